@@ -1,0 +1,51 @@
+"""The project's exceptions: one base, one subclass per kind of bad input."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = ["Problem", "WrnsgaError", "MissionError", "PlanError", "ProtocolError"]
+
+
+@dataclass(frozen=True, slots=True)
+class Problem:
+    """One thing wrong with an input file, located by its JSON path (`tasks[3].zone`)."""
+
+    path: str
+    message: str
+
+    def __str__(self) -> str:
+        return f"{self.path}: {self.message}" if self.path else self.message
+
+
+class WrnsgaError(Exception):
+    """Base of every error this project raises on purpose."""
+
+
+class _FileError(WrnsgaError):
+    kind = "file"
+
+    def __init__(self, source: str, problems: list[Problem]) -> None:
+        self.source = source
+        self.problems = list(problems)
+        lines = "\n".join(f"  {p}" for p in self.problems)
+        super().__init__(f"{source}: {len(self.problems)} problem(s) in the {self.kind} file\n{lines}")
+
+
+class MissionError(_FileError):
+    """A mission file that breaks `wrnsga-mission/1`: nothing of it was loaded."""
+
+    kind = "mission"
+
+
+class PlanError(_FileError):
+    """A plan file that breaks `wrnsga-plan/1` or names ids the mission lacks."""
+
+    kind = "plan"
+
+
+class ProtocolError(WrnsgaError):
+    """A message on the bus that is not what the wire format promises."""
+
+    def __init__(self, reason: str, detail: str = "") -> None:
+        self.reason = reason
+        super().__init__(f"{reason}: {detail}" if detail else reason)

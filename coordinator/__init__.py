@@ -1,0 +1,1 @@
+"""Coordinator: mission publishing, front merging, stopping rule."""

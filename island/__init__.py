@@ -1,0 +1,1 @@
+"""Island worker: the WRNSGA-II engine run behind Zenoh."""

@@ -1,0 +1,1 @@
+"""The bundled datasets and their generator."""

@@ -1,0 +1,1 @@
+"""The `wrnsga` command line."""
