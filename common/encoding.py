@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["PROFILE_MIN", "PROFILE_MAX", "PROFILE_NAMES", "Genomes"]
+__all__ = ["PROFILE_MIN", "PROFILE_MAX", "PROFILE_NAMES", "Genomes", "PlanBatch"]
 
 PROFILE_MIN = 0  # min_consumption
 PROFILE_MAX = 1  # max_speed
@@ -129,3 +129,30 @@ class Genomes:
         if n and (self.assign.sum(axis=2) == 0).any():
             problems.append("assign: every task needs at least one UAV")
         return problems
+
+
+@dataclass(frozen=True, slots=True)
+class PlanBatch:
+    """Plans with their fitness, as the engine exports them and the wire carries them.
+
+    objectives (N, 7) float64 in the order of `common.fitness.OBJECTIVES` (meaningful for valid
+    plans only); violations (N,) int32: total constraint violations, 0 for a valid plan.
+    """
+
+    genomes: Genomes
+    objectives: np.ndarray
+    violations: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.genomes)
+
+    def take(self, index: "np.ndarray | list[int] | slice") -> "PlanBatch":
+        return PlanBatch(self.genomes.take(index), self.objectives[index], self.violations[index])
+
+    @classmethod
+    def concat(cls, parts: "list[PlanBatch]") -> "PlanBatch":
+        return cls(
+            Genomes.concat([p.genomes for p in parts]),
+            np.concatenate([p.objectives for p in parts]),
+            np.concatenate([p.violations for p in parts]),
+        )

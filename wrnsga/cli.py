@@ -27,9 +27,15 @@ def main(
     )
 
 
+# Each module under wrnsga/commands/ adds its command(s) to `app` when imported.
+COMMAND_MODULES = ("validate", "evaluate", "generate", "solve", "coordinator", "island")
+
+
 def _register() -> None:
-    # Imported for their side effect: each module adds its command to `app`.
-    from .commands import evaluate, validate  # noqa: F401
+    import importlib
+
+    for name in COMMAND_MODULES:
+        importlib.import_module(f"{__package__}.commands.{name}")
 
 
 _register()
