@@ -319,7 +319,7 @@ def _polygon_problems(polygon: object, where: list[str | int]) -> list[Problem]:
         return problems
     shape = shapely.Polygon(ring)
     if not shape.is_valid:
-        problems.append(Problem(here, f"invalid polygon: {shapely.explain_validity(shape)}"))
+        problems.append(Problem(here, f"invalid polygon: {shapely.is_valid_reason(shape)}"))
     return problems
 
 
