@@ -1,0 +1,547 @@
+"""The compiled CSP fitness of one plan (MODEL.md "How a plan flies", "Constraints", "Objectives").
+
+Pure functions of (`KernelTables`, genome arrays) compiled with numba: the schedule by
+difference-constraint propagation, every constraint family counted per instance, and the
+seven objectives with the four risk factors on sampled trajectories. `common.fitness` is the
+Python face of this module.
+"""
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from .horizon import horizon_visible
+from .terrain import grid_elevation_ft
+
+# Constraint families, in `common.fitness.FAMILIES` order.
+SENSOR, TEMPORAL, VEHICLE, GCS_TYPE, GCS_CAPACITY, GCS_RANGE = 0, 1, 2, 3, 4, 5
+PATH, ALTITUDE, GROUND, SEPARATION, FUEL, FLIGHT_TIME, RANGE = 6, 7, 8, 9, 10, 11, 12
+N_FAMILIES = 13
+# Objectives, in `common.fitness.OBJECTIVES` order.
+COST, MAKESPAN, RISK, UAVS, FUEL_KG, FLIGHT_TIME_S, DISTANCE = 0, 1, 2, 3, 4, 5, 6
+N_OBJECTIVES = 7
+# Allen relations, in `common.mission.Relation` order.
+BEFORE, MEETS, OVERLAPS, STARTS, DURING, FINISHES, EQUALS = 0, 1, 2, 3, 4, 5, 6
+# What a UAV is doing on a trajectory segment.
+FLYING, PERFORMING, WAITING = 0, 1, 2
+
+EPS_S = 1e-6  # time tolerance of the schedule (s)
+GAP_S = 1.0  # strict inequalities of the Allen relations hold with this gap (MODEL.md)
+FEET_PER_NM = 6076.12
+
+
+@numba.njit(cache=True)
+def _add_edge(e_from, e_to, e_w, n, a, b, w):
+    e_from[n] = a
+    e_to[n] = b
+    e_w[n] = w
+    return n + 1
+
+
+@numba.njit(cache=True)
+def _relation_holds(rel, sa, ea, sb, eb):
+    if rel == BEFORE:
+        return sb >= ea - EPS_S
+    if rel == MEETS:
+        return abs(sb - ea) <= EPS_S
+    if rel == OVERLAPS:
+        return sb >= sa + GAP_S - EPS_S and ea >= sb + GAP_S - EPS_S and eb >= ea + GAP_S - EPS_S
+    if rel == STARTS:
+        return abs(sa - sb) <= EPS_S
+    if rel == DURING:
+        return sa >= sb - EPS_S and eb >= ea - EPS_S
+    if rel == FINISHES:
+        return abs(ea - eb) <= EPS_S
+    return abs(sa - sb) <= EPS_S and abs(ea - eb) <= EPS_S
+
+
+@numba.njit(cache=True)
+def schedule(tb, assign, prof, order, start, end, seq, seq_len):
+    """Earliest start times (T,) written into `start`/`end`; returns (consistent, temporal count).
+
+    Lower bounds (take-off at 0 + first leg, window earliest starts) are propagated through
+    the difference constraints of the UAVs' sequences and the time dependencies to a fixed
+    point, Bellman-Ford style, for at most T + 1 passes (MODEL.md, Times).
+    """
+    n_t = tb.n_tasks
+    n_u = tb.n_uavs
+    base = n_t
+    k = np.zeros(n_t, np.int64)
+    for t in range(n_t):
+        for u in range(n_u):
+            if assign[t, u]:
+                k[t] += 1
+    dur = np.empty(n_t)
+    for t in range(n_t):
+        dur[t] = tb.task_duration_s[t] / max(k[t], 1)
+    for u in range(n_u):
+        seq_len[u] = 0
+    for i in range(n_t):
+        t = order[i]
+        for u in range(n_u):
+            if assign[t, u]:
+                seq[u, seq_len[u]] = t
+                seq_len[u] += 1
+    for t in range(n_t):
+        start[t] = max(0.0, tb.task_window_lo_s[t])
+    n_dep = tb.dep_a.shape[0]
+    max_edges = n_t * n_u + 4 * n_dep + 1
+    e_from = np.empty(max_edges, np.int64)
+    e_to = np.empty(max_edges, np.int64)
+    e_w = np.empty(max_edges)
+    n_e = 0
+    for u in range(n_u):
+        if seq_len[u] == 0:
+            continue
+        first = seq[u, 0]
+        arrival = tb.leg_time_s[u, base, first, prof[first, u]]
+        if arrival > start[first]:
+            start[first] = arrival
+        for i in range(1, seq_len[u]):
+            a = seq[u, i - 1]
+            b = seq[u, i]
+            n_e = _add_edge(e_from, e_to, e_w, n_e, a, b, dur[a] + tb.leg_time_s[u, a, b, prof[b, u]])
+    for d in range(n_dep):
+        a = tb.dep_a[d]
+        b = tb.dep_b[d]
+        rel = tb.dep_relation[d]
+        da = dur[a]
+        db = dur[b]
+        if rel == BEFORE:
+            n_e = _add_edge(e_from, e_to, e_w, n_e, a, b, da)
+        elif rel == MEETS:
+            n_e = _add_edge(e_from, e_to, e_w, n_e, a, b, da)
+            n_e = _add_edge(e_from, e_to, e_w, n_e, b, a, -da)
+        elif rel == OVERLAPS:
+            n_e = _add_edge(e_from, e_to, e_w, n_e, a, b, GAP_S)
+            n_e = _add_edge(e_from, e_to, e_w, n_e, b, a, GAP_S - da)
+            n_e = _add_edge(e_from, e_to, e_w, n_e, a, b, da - db + GAP_S)
+        elif rel == STARTS:
+            n_e = _add_edge(e_from, e_to, e_w, n_e, a, b, 0.0)
+            n_e = _add_edge(e_from, e_to, e_w, n_e, b, a, 0.0)
+        elif rel == DURING:
+            n_e = _add_edge(e_from, e_to, e_w, n_e, b, a, 0.0)
+            n_e = _add_edge(e_from, e_to, e_w, n_e, a, b, da - db)
+        elif rel == FINISHES:
+            n_e = _add_edge(e_from, e_to, e_w, n_e, a, b, da - db)
+            n_e = _add_edge(e_from, e_to, e_w, n_e, b, a, db - da)
+        else:  # EQUALS
+            n_e = _add_edge(e_from, e_to, e_w, n_e, a, b, 0.0)
+            n_e = _add_edge(e_from, e_to, e_w, n_e, b, a, 0.0)
+            n_e = _add_edge(e_from, e_to, e_w, n_e, a, b, da - db)
+            n_e = _add_edge(e_from, e_to, e_w, n_e, b, a, db - da)
+    consistent = n_e == 0
+    if not consistent:
+        for _ in range(n_t + 1):
+            changed = False
+            for e in range(n_e):
+                candidate = start[e_from[e]] + e_w[e]
+                if candidate > start[e_to[e]] + EPS_S:
+                    start[e_to[e]] = candidate
+                    changed = True
+            if not changed:
+                consistent = True
+                break
+    for t in range(n_t):
+        end[t] = start[t] + dur[t]
+    broken = 0
+    for d in range(n_dep):
+        a = tb.dep_a[d]
+        b = tb.dep_b[d]
+        if not _relation_holds(tb.dep_relation[d], start[a], end[a], start[b], end[b]):
+            broken += 1
+    for t in range(n_t):
+        if end[t] > tb.task_window_hi_s[t] + EPS_S:
+            broken += 1
+    if not consistent and broken == 0:
+        broken = 1  # the UAVs' own sequences contradict each other (a cycle through shared tasks)
+    return consistent, broken
+
+
+@numba.njit(cache=True)
+def _append_leg(tb, u, a, b, p, t0, wt, wx, wy, wz, wk, wtask, n):
+    first = tb.leg_wp_start[u, a, b, p]
+    count = tb.leg_wp_count[u, a, b, p]
+    for i in range(count):
+        wt[n] = t0 + tb.wp_t[first + i]
+        wx[n] = tb.wp_x[first + i]
+        wy[n] = tb.wp_y[first + i]
+        wz[n] = tb.wp_z[first + i]
+        wk[n] = FLYING
+        wtask[n] = -1
+        n += 1
+    return n
+
+
+@numba.njit(cache=True)
+def _append_point(wt, wx, wy, wz, wk, wtask, n, t, x, y, z, kind, task):
+    wt[n] = t
+    wx[n] = x
+    wy[n] = y
+    wz[n] = z
+    wk[n] = kind
+    wtask[n] = task
+    return n + 1
+
+
+@numba.njit(cache=True)
+def evaluate_plan(tb, assign, prof, sensor, order, gcs, ret, objectives, violations,
+                  start, end, depart, takeoff, landing, fuel_used):
+    """Evaluate one plan into `objectives` (7,) and `violations` (13,).
+
+    Genes: assign (T, U) bool, prof (T, U), sensor (T, U), order (T,), gcs (U,), ret (U,).
+    Detail outputs: start, end (T,) s; depart (T, U) s (-1 where not assigned); takeoff,
+    landing (U,) s and fuel_used (U,) kg (0 for unused UAVs). Risk is computed for valid plans
+    only and is NaN otherwise (MODEL.md: objectives are for valid plans).
+    """
+    n_t = tb.n_tasks
+    n_u = tb.n_uavs
+    n_g = tb.n_gcs
+    n_s = tb.sensor_ok.shape[2]
+    base = n_t
+    for f in range(N_FAMILIES):
+        violations[f] = 0
+    seq = np.empty((n_u, max(n_t, 1)), np.int64)
+    seq_len = np.zeros(n_u, np.int64)
+    consistent, broken = schedule(tb, assign, prof, order, start, end, seq, seq_len)
+    violations[TEMPORAL] = broken
+
+    for t in range(n_t):
+        nobody = True
+        for u in range(n_u):
+            depart[t, u] = -1.0
+            if not assign[t, u]:
+                continue
+            nobody = False
+            s = sensor[t, u]
+            if s < 0 or s >= n_s or not tb.sensor_ok[t, u, s]:
+                violations[SENSOR] += 1
+            if tb.task_altitude_ft[t, u] > tb.uav_max_altitude_ft[u]:
+                violations[ALTITUDE] += 1
+        if nobody:
+            violations[SENSOR] += 1  # a task nobody performs: no sensor does it
+
+    for d in range(tb.vdep_a.shape[0]):
+        both = False
+        for u in range(n_u):
+            if assign[tb.vdep_a[d], u] and assign[tb.vdep_b[d], u]:
+                both = True
+        if both == (tb.vdep_relation[d] == 1):
+            violations[VEHICLE] += 1
+
+    per_gcs = np.zeros(max(n_g, 1), np.int64)
+    for u in range(n_u):
+        if seq_len[u] > 0:
+            if not tb.gcs_accepts[u, gcs[u]]:
+                violations[GCS_TYPE] += 1
+            per_gcs[gcs[u]] += 1
+    for g in range(n_g):
+        if per_gcs[g] > tb.gcs_max_uavs[g]:
+            violations[GCS_CAPACITY] += 1
+
+    # Per-UAV flight: legs, tasks, waits; and the trajectory as time-stamped 3-D waypoints.
+    width = 2
+    for u in range(n_u):
+        need = (seq_len[u] + 1) * tb.max_leg_wp + seq_len[u] * (max(tb.max_task_wp, 2) + 2)
+        if need > width:
+            width = need
+    wt = np.empty((n_u, width))
+    wx = np.empty((n_u, width))
+    wy = np.empty((n_u, width))
+    wz = np.empty((n_u, width))
+    wk = np.empty((n_u, width), np.int64)
+    wtask = np.empty((n_u, width), np.int64)
+    n_wp = np.zeros(n_u, np.int64)
+    climb_end = np.zeros(n_u)
+    descent_start = np.zeros(n_u)
+    cost = 0.0
+    total_fuel = 0.0
+    total_time = 0.0
+    total_dist = 0.0
+    makespan = 0.0
+    n_used = 0
+    for u in range(n_u):
+        takeoff[u] = 0.0
+        landing[u] = 0.0
+        fuel_used[u] = 0.0
+        if seq_len[u] == 0:
+            continue
+        n_used += 1
+        first = seq[u, 0]
+        p = prof[first, u]
+        leg = tb.leg_time_s[u, base, first, p]
+        t_off = start[first] - leg
+        depart[first, u] = t_off
+        fuel = tb.leg_fuel_kg[u, base, first, p]
+        dist = tb.leg_dist_nm[u, base, first, p]
+        if not tb.leg_ok[u, base, first, p]:
+            violations[PATH] += 1
+        climb_end[u] = t_off + tb.leg_climb_end_s[u, base, first, p]
+        n = _append_leg(tb, u, base, first, p, t_off, wt[u], wx[u], wy[u], wz[u], wk[u], wtask[u], 0)
+        sensor_cost = 0.0
+        for i in range(seq_len[u]):
+            t = seq[u, i]
+            d_t = end[t] - start[t]
+            s = sensor[t, u]
+            s_fuel = 0.0
+            if 0 <= s < n_s:
+                s_fuel = tb.sensor_fuel_kg_h[u, s]
+                sensor_cost += tb.sensor_cost_per_h[u, s] * d_t / 3600.0
+            fuel += (tb.task_fuel_kg_h[u] + s_fuel) * d_t / 3600.0
+            dist += tb.task_speed_kn[u] * d_t / 3600.0
+            z_task = tb.task_altitude_ft[t, u]
+            p0 = tb.task_path_start[t]
+            pc = tb.task_path_count[t]
+            if pc == 1:
+                n = _append_point(wt[u], wx[u], wy[u], wz[u], wk[u], wtask[u], n,
+                                  start[t], tb.tp_x[p0], tb.tp_y[p0], z_task, PERFORMING, t)
+                n = _append_point(wt[u], wx[u], wy[u], wz[u], wk[u], wtask[u], n,
+                                  end[t], tb.tp_x[p0], tb.tp_y[p0], z_task, PERFORMING, t)
+            else:
+                for j in range(pc):
+                    n = _append_point(wt[u], wx[u], wy[u], wz[u], wk[u], wtask[u], n,
+                                      start[t] + tb.tp_frac[p0 + j] * d_t, tb.tp_x[p0 + j],
+                                      tb.tp_y[p0 + j], z_task, PERFORMING, t)
+            x_exit = tb.tp_x[p0 + pc - 1]
+            y_exit = tb.tp_y[p0 + pc - 1]
+            if i + 1 < seq_len[u]:
+                nxt = seq[u, i + 1]
+                p = prof[nxt, u]
+                leg = tb.leg_time_s[u, t, nxt, p]
+                dep = start[nxt] - leg
+                if dep < end[t]:
+                    dep = end[t]  # only in an inconsistent schedule
+                depart[nxt, u] = dep
+                wait = dep - end[t]
+                if wait > 0.0:
+                    fuel += tb.task_fuel_kg_h[u] * wait / 3600.0
+                    n = _append_point(wt[u], wx[u], wy[u], wz[u], wk[u], wtask[u], n,
+                                      end[t], x_exit, y_exit, z_task, WAITING, t)
+                fuel += tb.leg_fuel_kg[u, t, nxt, p]
+                dist += tb.leg_dist_nm[u, t, nxt, p]
+                if not tb.leg_ok[u, t, nxt, p]:
+                    violations[PATH] += 1
+                n = _append_leg(tb, u, t, nxt, p, dep, wt[u], wx[u], wy[u], wz[u], wk[u], wtask[u], n)
+            else:
+                p = ret[u]
+                fuel += tb.leg_fuel_kg[u, t, base, p]
+                dist += tb.leg_dist_nm[u, t, base, p]
+                if not tb.leg_ok[u, t, base, p]:
+                    violations[PATH] += 1
+                descent_start[u] = end[t] + tb.leg_descent_start_s[u, t, base, p]
+                landing[u] = end[t] + tb.leg_time_s[u, t, base, p]
+                n = _append_leg(tb, u, t, base, p, end[t], wt[u], wx[u], wy[u], wz[u], wk[u], wtask[u], n)
+        n_wp[u] = n
+        takeoff[u] = t_off
+        fuel_used[u] = fuel
+        flight_s = landing[u] - t_off
+        if fuel > tb.uav_fuel_kg[u]:
+            violations[FUEL] += 1
+        if flight_s > tb.uav_max_flight_time_s[u]:
+            violations[FLIGHT_TIME] += 1
+        if dist > tb.uav_range_nm[u]:
+            violations[RANGE] += 1
+        cost += tb.uav_cost_per_h[u] * flight_s / 3600.0 + sensor_cost
+        total_fuel += fuel
+        total_time += flight_s
+        total_dist += dist
+        if landing[u] > makespan:
+            makespan = landing[u]
+
+    objectives[COST] = cost
+    objectives[MAKESPAN] = makespan
+    objectives[UAVS] = n_used
+    objectives[FUEL_KG] = total_fuel
+    objectives[FLIGHT_TIME_S] = total_time
+    objectives[DISTANCE] = total_dist
+    objectives[RISK] = np.nan
+    _sampled_checks(tb, gcs, seq_len, consistent, n_wp, wt, wx, wy, wz, wk, wtask, takeoff, landing,
+                    climb_end, descent_start, fuel_used, makespan, violations, objectives)
+
+
+@numba.njit(cache=True)
+def _sampled_checks(tb, gcs, seq_len, consistent, n_wp, wt, wx, wy, wz, wk, wtask, takeoff, landing,
+                    climb_end, descent_start, fuel_used, makespan, violations, objectives):
+    """GCS range, ground and separation on the airborne samples; the risk of valid plans."""
+    n_u = tb.n_uavs
+    dt = tb.sample_s
+    n_samples = int(makespan // dt) + 2
+    px = np.zeros((n_u, n_samples))
+    py = np.zeros((n_u, n_samples))
+    pz = np.zeros((n_u, n_samples))
+    kind = np.zeros((n_u, n_samples), np.int64)
+    task = np.zeros((n_u, n_samples), np.int64)
+    k_first = np.zeros(n_u, np.int64)
+    k_last = np.full(n_u, -1, np.int64)
+    v_max = np.zeros(n_u)
+    for u in range(n_u):
+        if seq_len[u] == 0:
+            continue
+        nw = n_wp[u]
+        for i in range(nw - 1):
+            span = wt[u, i + 1] - wt[u, i]
+            if span > 0.0:
+                speed = math.hypot(wx[u, i + 1] - wx[u, i], wy[u, i + 1] - wy[u, i]) / span * 3600.0
+                if speed > v_max[u]:
+                    v_max[u] = speed
+        # Airborne samples lie strictly between take-off and landing.
+        k0 = int(math.floor(takeoff[u] / dt)) + 1
+        k1 = int(math.ceil(landing[u] / dt)) - 1
+        if k1 >= n_samples:
+            k1 = n_samples - 1
+        k_first[u] = k0
+        k_last[u] = k1
+        g = gcs[u]
+        range_broken = False
+        ground_broken = False
+        ptr = 0
+        for k in range(k0, k1 + 1):
+            tau = k * dt
+            while ptr < nw - 2 and wt[u, ptr + 1] <= tau:
+                ptr += 1
+            span = wt[u, ptr + 1] - wt[u, ptr]
+            f = 0.0
+            if span > 0.0:
+                f = min(1.0, max(0.0, (tau - wt[u, ptr]) / span))
+            x = wx[u, ptr] + f * (wx[u, ptr + 1] - wx[u, ptr])
+            y = wy[u, ptr] + f * (wy[u, ptr + 1] - wy[u, ptr])
+            z = wz[u, ptr] + f * (wz[u, ptr + 1] - wz[u, ptr])
+            label = ptr
+            # At the instant a task or a wait ends the UAV still counts as doing it.
+            if tau == wt[u, ptr] and ptr > 0 and wk[u, ptr - 1] != FLYING:
+                label = ptr - 1
+            px[u, k] = x
+            py[u, k] = y
+            pz[u, k] = z
+            kind[u, k] = wk[u, label]
+            task[u, k] = wtask[u, label]
+            if not range_broken and math.hypot(x - tb.gcs_x[g], y - tb.gcs_y[g]) > tb.gcs_range_nm[g]:
+                range_broken = True
+            if not ground_broken and z < tb.terrain_max_ft:
+                terrain = grid_elevation_ft(tb.terrain_grid_ft, tb.terrain_x0, tb.terrain_y0,
+                                            tb.terrain_dx, tb.terrain_dy, x, y)
+                if z < terrain - 1e-6:
+                    ground_broken = True
+        if range_broken:
+            violations[GCS_RANGE] += 1
+        if ground_broken:
+            violations[GROUND] += 1
+
+    close = np.zeros((n_u, n_samples), np.bool_)
+    for i in range(n_u):
+        for j in range(i + 1, n_u):
+            if k_last[i] < k_first[i] or k_last[j] < k_first[j]:
+                continue
+            if _pair_close(tb.min_separation_nm, dt, i, j, k_first, k_last, v_max, px, py, pz,
+                           kind, task, close, False):
+                violations[SEPARATION] += 1
+
+    total = 0
+    for f in range(N_FAMILIES):
+        total += violations[f]
+    if total > 0:
+        return
+
+    # Risk (valid plans only): four factors, each the mean over used UAVs of a percentage.
+    for i in range(n_u):
+        for j in range(i + 1, n_u):
+            if k_last[i] >= k_first[i] and k_last[j] >= k_first[j]:
+                _pair_close(tb.risk_separation_nm, dt, i, j, k_first, k_last, v_max, px, py, pz,
+                            kind, task, close, True)
+    low_fuel = 0.0
+    near_ground = 0.0
+    out_of_sight = 0.0
+    near_others = 0.0
+    n_used = 0
+    for u in range(n_u):
+        if seq_len[u] == 0:
+            continue
+        n_used += 1
+        threshold = tb.low_fuel_fraction * tb.uav_fuel_kg[u]
+        left = tb.uav_fuel_kg[u] - fuel_used[u]
+        if threshold > 0.0:
+            low_fuel += 100.0 * min(1.0, max(0.0, (threshold - left) / threshold))
+        g = gcs[u]
+        airborne = 0
+        cruise_samples = 0
+        low = 0
+        blocked = 0
+        crowded = 0
+        for k in range(k_first[u], k_last[u] + 1):
+            airborne += 1
+            x = px[u, k]
+            y = py[u, k]
+            z = pz[u, k]
+            tau = k * dt
+            if climb_end[u] <= tau <= descent_start[u]:
+                cruise_samples += 1
+                terrain = grid_elevation_ft(tb.terrain_grid_ft, tb.terrain_x0, tb.terrain_y0,
+                                            tb.terrain_dx, tb.terrain_dy, x, y)
+                if z - terrain < tb.risk_ground_clearance_ft:
+                    low += 1
+            if not horizon_visible(tb.horizon_slope[g], tb.horizon_dr_nm, tb.gcs_x[g], tb.gcs_y[g],
+                                   tb.gcs_antenna_ft[g], x, y, z):
+                blocked += 1
+            if close[u, k]:
+                crowded += 1
+        if cruise_samples > 0:
+            near_ground += 100.0 * low / cruise_samples
+        if airborne > 0:
+            out_of_sight += 100.0 * blocked / airborne
+            near_others += 100.0 * crowded / airborne
+    if n_used > 0:
+        objectives[RISK] = (low_fuel + near_ground + out_of_sight + near_others) / (4.0 * n_used)
+    else:
+        objectives[RISK] = 0.0
+
+
+@numba.njit(cache=True)
+def _pair_close(threshold_nm, dt, i, j, k_first, k_last, v_max, px, py, pz, kind, task, close, mark):
+    """Whether UAVs i and j come closer than `threshold_nm` (3-D) at a common airborne sample,
+    except when both perform, or both wait after, the same task. With `mark`, every such
+    sample is flagged in `close` for both; otherwise the search stops at the first.
+
+    Samples where the horizontal distance rules out closeness for a while are skipped: the
+    distance changes by at most (v_i + v_j) * dt per sample, v being each UAV's fastest
+    segment, so the skip is exact with respect to the sampled instants.
+    """
+    step = (v_max[i] + v_max[j]) * dt / 3600.0 + 1e-9
+    k = max(k_first[i], k_first[j])
+    k_end = min(k_last[i], k_last[j])
+    found = False
+    while k <= k_end:
+        dh = math.hypot(px[i, k] - px[j, k], py[i, k] - py[j, k])
+        if dh >= threshold_nm:
+            skip = int((dh - threshold_nm) / step)
+            k += max(1, skip)
+            continue
+        dz = (pz[i, k] - pz[j, k]) / FEET_PER_NM
+        if math.sqrt(dh * dh + dz * dz) < threshold_nm:
+            exempt = (kind[i, k] != FLYING and kind[i, k] == kind[j, k] and task[i, k] == task[j, k])
+            if not exempt:
+                found = True
+                if not mark:
+                    return True
+                close[i, k] = True
+                close[j, k] = True
+        k += 1
+    return found
+
+
+@numba.njit(cache=True)
+def evaluate_batch(tb, assign, prof, sensor, order, gcs, ret, objectives, violations):
+    """Evaluate N plans: genes with a leading N axis; outputs (N, 7) and (N, 13)."""
+    n = assign.shape[0]
+    n_t = tb.n_tasks
+    n_u = tb.n_uavs
+    start = np.empty(n_t)
+    end = np.empty(n_t)
+    depart = np.empty((n_t, n_u))
+    takeoff = np.empty(n_u)
+    landing = np.empty(n_u)
+    fuel_used = np.empty(n_u)
+    for i in range(n):
+        evaluate_plan(tb, assign[i], prof[i], sensor[i], order[i], gcs[i], ret[i], objectives[i],
+                      violations[i], start, end, depart, takeoff, landing, fuel_used)
