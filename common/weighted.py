@@ -1,0 +1,282 @@
+"""The weighted random generator (paper section 3.2, Algorithms 1-3): NUS, DUS and DGS tables
+precomputed once per (search space, strategy mix), and numba kernels that draw from them.
+
+Every kernel takes uniforms in [0, 1) drawn beforehand from the run's `numpy.random.Generator`
+(never numba's RNG, never numpy's global state), so a run is reproducible from its seed.
+
+Draws follow Algorithm 3 (`weightedRandomValue`: subtract each candidate's weight from
+`u * total` and return the first that takes it below zero), with two precisions that the
+paper leaves open: a candidate of weight 0 is never drawn while a candidate of positive weight
+remains, and a zero total weight falls back to a uniform draw among the candidates (MODEL.md).
+Algorithm 1's DUS loop (lines 10-14) adds `weightedRandomValue(U, cDUS)` to a set until it has
+`num_UAV` members, i.e. it samples without replacement with probabilities proportional to the
+fixed weights cDUS; `draw_task_uavs` does exactly that without the rejections.
+"""
+from __future__ import annotations
+
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from .space import SearchSpace
+from .strategies import StrategyMix, strategy_weights
+
+__all__ = [
+    "WeightTables",
+    "build_weight_tables",
+    "weight_tables",
+    "draw_weighted",
+    "draw_uav_count",
+    "draw_task_uavs",
+    "draw_sensor",
+    "draw_assignments",
+    "draw_gcs",
+]
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a = np.ascontiguousarray(a)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, slots=True)
+class WeightTables:
+    """Everything the kernels need of one (search space, strategy mix). T tasks, U UAVs, G GCSs,
+    S sensor types (S' = max(S, 1)); every array is read-only and C-contiguous.
+
+    multi_uav         (T,)      bool     task may take several UAVs
+    capable           (T, U)    bool     the paper's xi: u carries a sensor that can do t
+    has_capable       (T,)      bool     some UAV can do t
+    nus_cdf           (T, U)    float64  P(task t gets <= k UAVs) at column k - 1 (NUS, lines 4-8);
+                                         a single-UAV task (or one no UAV can do) is all ones
+    dus               (T, U)    float64  DUS weight of u for t (lines 10-14), normalised over the
+                                         candidates, 0 elsewhere
+    dus_candidate     (T, U)    bool     the capable UAVs, or every UAV if none is capable
+    dgs               (U, G)    float64  DGS weight of g for u (lines 20-23), normalised
+    dgs_candidate     (U, G)    bool     GCSs accepting u's type, or every GCS if none does
+    has_accepting     (U,)      bool     some GCS accepts u's type
+    gcs_accepts       (U, G)    bool     as in the search space
+    sensor_ok         (T, U, S) bool     as in the search space
+    sensor_choices    (T, U, S') int8    sensors a uniform draw picks from for (t, u): the valid
+                                         ones first, or every type when (t, u) has none
+    n_sensor_choices  (T, U)    int64    how many entries of `sensor_choices` count
+    precedences       (K, 2)    int64    (a, b): task a must come before task b in the order
+    precedences_acyclic bool             the precedence graph has no cycle
+    """
+
+    multi_uav: np.ndarray
+    capable: np.ndarray
+    has_capable: np.ndarray
+    nus_cdf: np.ndarray
+    dus: np.ndarray
+    dus_candidate: np.ndarray
+    dgs: np.ndarray
+    dgs_candidate: np.ndarray
+    has_accepting: np.ndarray
+    gcs_accepts: np.ndarray
+    sensor_ok: np.ndarray
+    sensor_choices: np.ndarray
+    n_sensor_choices: np.ndarray
+    precedences: np.ndarray
+    precedences_acyclic: bool
+
+
+def _acyclic(n_tasks: int, precedences: np.ndarray) -> bool:
+    """Kahn's algorithm on the precedence graph (self-loops count as cycles)."""
+    indegree = np.zeros(n_tasks, np.int64)
+    successors: list[list[int]] = [[] for _ in range(n_tasks)]
+    for a, b in precedences:
+        successors[int(a)].append(int(b))
+        indegree[int(b)] += 1
+    ready = [t for t in range(n_tasks) if indegree[t] == 0]
+    seen = 0
+    while ready:
+        t = ready.pop()
+        seen += 1
+        for s in successors[t]:
+            indegree[s] -= 1
+            if indegree[s] == 0:
+                ready.append(s)
+    return seen == n_tasks
+
+
+def build_weight_tables(space: SearchSpace, mix: StrategyMix) -> WeightTables:
+    """Algorithm 1's cost vectors cNUS, cDUS and cDGS for every task and UAV, with Algorithm 2
+    (`strategy_weights`) on the values MODEL.md fixes: NUS v = 1..n with n the number of UAVs
+    able to do the task; DUS v = distance (60 NM units) among the capable UAVs; DGS v = distance
+    among the GCSs accepting the UAV's type (any GCS if none does)."""
+    n_t, n_u, n_g, n_s = space.n_tasks, space.n_uavs, space.n_gcs, space.n_sensor_types
+    capable = np.asarray(space.capable, bool).reshape(n_t, n_u)
+    has_capable = capable.any(axis=1)
+    multi = np.asarray(space.multi_uav, bool).reshape(n_t)
+
+    nus_cdf = np.ones((n_t, n_u))
+    dus = np.zeros((n_t, n_u))
+    dus_candidate = np.where(has_capable[:, None], capable, True)
+    for t in range(n_t):
+        n_able = int(capable[t].sum())
+        if multi[t] and n_able > 1:
+            probs = strategy_weights(np.arange(1, n_able + 1, dtype=float), mix.nus)
+            cdf = np.cumsum(probs)
+            cdf[n_able - 1 :] = 1.0
+            nus_cdf[t, :n_able] = cdf
+        candidates = np.flatnonzero(dus_candidate[t])
+        if candidates.size:
+            dus[t, candidates] = strategy_weights(space.task_distance[t, candidates], mix.dus)
+
+    accepts = np.asarray(space.gcs_accepts, bool).reshape(n_u, n_g)
+    has_accepting = accepts.any(axis=1)
+    dgs_candidate = np.where(has_accepting[:, None], accepts, True)
+    dgs = np.zeros((n_u, n_g))
+    for u in range(n_u):
+        candidates = np.flatnonzero(dgs_candidate[u])
+        if candidates.size:
+            dgs[u, candidates] = strategy_weights(space.gcs_distance[u, candidates], mix.dgs)
+
+    sensor_ok = np.asarray(space.sensor_ok, bool).reshape(n_t, n_u, n_s)
+    width = max(n_s, 1)
+    sensor_choices = np.zeros((n_t, n_u, width), np.int8)
+    n_choices = np.zeros((n_t, n_u), np.int64)
+    for t in range(n_t):
+        for u in range(n_u):
+            valid = np.flatnonzero(sensor_ok[t, u])
+            if valid.size == 0:
+                valid = np.arange(n_s)
+            sensor_choices[t, u, : valid.size] = valid
+            n_choices[t, u] = valid.size
+
+    precedences = np.asarray(space.precedences, np.int64).reshape(-1, 2)
+    return WeightTables(
+        multi_uav=_frozen(multi),
+        capable=_frozen(capable),
+        has_capable=_frozen(has_capable),
+        nus_cdf=_frozen(nus_cdf),
+        dus=_frozen(dus),
+        dus_candidate=_frozen(dus_candidate),
+        dgs=_frozen(dgs),
+        dgs_candidate=_frozen(dgs_candidate),
+        has_accepting=_frozen(has_accepting),
+        gcs_accepts=_frozen(accepts),
+        sensor_ok=_frozen(sensor_ok),
+        sensor_choices=_frozen(sensor_choices),
+        n_sensor_choices=_frozen(n_choices),
+        precedences=_frozen(precedences),
+        precedences_acyclic=_acyclic(n_t, precedences),
+    )
+
+
+_CACHE_SIZE = 16
+_cache: "OrderedDict[tuple[int, StrategyMix], tuple[SearchSpace, WeightTables]]" = OrderedDict()
+
+
+def weight_tables(space: SearchSpace, mix: StrategyMix) -> WeightTables:
+    """`build_weight_tables`, memoised on the identity of `space` (a few entries, least recently
+    used dropped; the cache holds the space itself, so its id cannot be reused meanwhile)."""
+    key = (id(space), mix)
+    hit = _cache.get(key)
+    if hit is not None and hit[0] is space:
+        _cache.move_to_end(key)
+        return hit[1]
+    tables = build_weight_tables(space, mix)
+    _cache[key] = (space, tables)
+    while len(_cache) > _CACHE_SIZE:
+        _cache.popitem(last=False)
+    return tables
+
+
+@numba.njit(cache=True)
+def draw_weighted(weights: np.ndarray, candidate: np.ndarray, taken: np.ndarray, u: float) -> int:
+    """Algorithm 3 over the candidates (K,) bool not yet taken (K,) bool, with weights (K,) and
+    one uniform u in [0, 1); -1 if no candidate is left. Zero total weight: uniform."""
+    total = 0.0
+    n_free = 0
+    for j in range(weights.shape[0]):
+        if candidate[j] and not taken[j]:
+            n_free += 1
+            total += weights[j]
+    if n_free == 0:
+        return -1
+    if total > 0.0:
+        remaining = u * total
+        last = -1
+        for j in range(weights.shape[0]):
+            if candidate[j] and not taken[j] and weights[j] > 0.0:
+                last = j
+                remaining -= weights[j]
+                if remaining < 0.0:
+                    return j
+        return last  # rounding: u * total at the very top
+    pick = min(int(u * n_free), n_free - 1)
+    for j in range(weights.shape[0]):
+        if candidate[j] and not taken[j]:
+            if pick == 0:
+                return j
+            pick -= 1
+    return -1
+
+
+@numba.njit(cache=True)
+def draw_uav_count(nus_cdf_row: np.ndarray, u: float) -> int:
+    """NUS (Algorithm 1 lines 4-8): the number k >= 1 of UAVs, the first k with u < cdf[k - 1]."""
+    for j in range(nus_cdf_row.shape[0]):
+        if u < nus_cdf_row[j]:
+            return j + 1
+    return max(nus_cdf_row.shape[0], 1)
+
+
+@numba.njit(cache=True)
+def draw_task_uavs(
+    nus_cdf_row: np.ndarray,
+    dus_row: np.ndarray,
+    candidate_row: np.ndarray,
+    u_count: float,
+    u_uavs: np.ndarray,
+    out_row: np.ndarray,
+) -> None:
+    """One task's UAV set (Algorithm 1 lines 3-15) into out_row (U,) bool: k by NUS from u_count,
+    then k distinct UAVs by DUS without replacement, the j-th drawn with u_uavs[j] (U,)."""
+    out_row[:] = False
+    k = draw_uav_count(nus_cdf_row, u_count)
+    for j in range(k):
+        pick = draw_weighted(dus_row, candidate_row, out_row, u_uavs[j])
+        if pick < 0:
+            break
+        out_row[pick] = True
+
+
+@numba.njit(cache=True)
+def draw_sensor(choices_row: np.ndarray, n_choices: int, u: float) -> int:
+    """A sensor drawn uniformly among the first n_choices of choices_row (S',); -1 if none."""
+    if n_choices <= 0:
+        return -1
+    return int(choices_row[min(int(u * n_choices), n_choices - 1)])
+
+
+@numba.njit(cache=True)
+def draw_assignments(
+    nus_cdf: np.ndarray,
+    dus: np.ndarray,
+    dus_candidate: np.ndarray,
+    u_count: np.ndarray,
+    u_uavs: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """Allele 1 of N individuals (Algorithm 1 lines 2-16) into out (N, T, U) bool, from the
+    uniforms u_count (N, T) (NUS) and u_uavs (N, T, U) (DUS)."""
+    for i in range(out.shape[0]):
+        for t in range(out.shape[1]):
+            draw_task_uavs(nus_cdf[t], dus[t], dus_candidate[t], u_count[i, t], u_uavs[i, t], out[i, t])
+
+
+@numba.njit(cache=True)
+def draw_gcs(dgs: np.ndarray, dgs_candidate: np.ndarray, u: np.ndarray, out: np.ndarray) -> None:
+    """Allele 5 of N individuals (Algorithm 1 lines 20-23) by DGS into out (N, U) int16 from the
+    uniforms u (N, U)."""
+    n_g = dgs.shape[1]
+    none_taken = np.zeros(n_g, np.bool_)
+    for i in range(out.shape[0]):
+        for v in range(out.shape[1]):
+            out[i, v] = draw_weighted(dgs[v], dgs_candidate[v], none_taken, u[i, v])
