@@ -147,7 +147,8 @@ class Routes:
         """Pack routes given for pairs i < j ((k, 2) NM each, missing = unreachable).
 
         The diagonal gets the single points, j -> i the reversed i -> j; lengths are measured on
-        the polylines, so length_nm[i, j] == polyline_length_nm(path(i, j)) exactly.
+        the polylines i -> j (length_nm[i, j] == polyline_length_nm(path(i, j)) up to rounding)
+        and copied to j -> i, so length_nm is exactly symmetric.
         """
         points_xy = np.asarray(points_xy, dtype=float).reshape(-1, 2)
         n = len(points_xy)
@@ -172,13 +173,11 @@ class Routes:
         vertex_xy = np.concatenate(pieces) if pieces else np.empty((0, 2))
         # Lengths from the packed vertices: segment lengths summed per route (float order kept).
         length_nm = np.full((n, n), np.inf)
+        np.fill_diagonal(length_nm, 0.0)
         segment_nm = np.hypot(*np.diff(vertex_xy, axis=0).T) if len(vertex_xy) > 1 else np.empty(0)
-        for i in range(n):
-            for j in range(n):
-                count = path_count[i, j]
-                if count:
-                    start = path_start[i, j]
-                    length_nm[i, j] = float(segment_nm[start : start + count - 1].sum()) if count > 1 else 0.0
+        for i, j in polylines:
+            start, count = path_start[i, j], path_count[i, j]
+            length_nm[i, j] = length_nm[j, i] = float(segment_nm[start : start + count - 1].sum())
         return cls(_frozen(length_nm), _frozen(vertex_xy), _frozen(path_start), _frozen(path_count))
 
 
