@@ -1,0 +1,381 @@
+"""The WRNSGA-II engine of one island (paper section 3.3, Figure 5), transport-free.
+
+One `step()` is one generation. Generation 0 draws `offspring_size` weighted random plans (the
+paper's lambda individuals), evaluates them and keeps the best `population_size` (mu). Every
+later generation draws 2 x lambda parents by tournament on (rank, crowding), makes lambda
+children (`common.variation.vary`: crossover, weighted mutation, repair), evaluates them with
+any immigrants, and keeps the best mu of parents + children + immigrants by constrained NSGA-II
+survival (`common.nsga2`). Identical plans (same `Genomes.keys()`) enter a pool once; the newer
+copy is kept, and newer plans win full ties, so that equally bad invalid plans drift.
+
+Archive and stopping rule (paper, "stopping criteria"):
+  * The archive is the non-dominated set of every valid plan evaluated so far (elitist: a plan
+    leaves only when a newcomer dominates it). It holds one plan per distinct objective vector:
+    a newcomer equal in all seven objectives to an archived plan does not enter (the incumbent
+    stays), so plans that differ only in genes that fly the same do not churn it.
+  * The front CHANGED at generation g when the archive's set of plan keys after g differs from
+    that after g - 1 (for g = 0: from the empty set). With the incumbent rule above, this is
+    exactly "some newcomer entered the archive" (removals only happen when one enters).
+  * `stalled_generations` counts the consecutive generations, up to and including the latest,
+    whose front did not change, counted only once a valid plan exists (a run without a valid
+    plan never converges; it runs to `max_generations`, as in the paper's datasets 15-16).
+  * `converged` once stalled_generations >= stall_generations; the run is `finished` when it has
+    converged or its generation index reached max_generations.
+
+Randomness comes only from the engine's `numpy.random.default_rng(seed)`; `snapshot()` and
+`restore()` carry its state so a restored engine continues bit-identically.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from common.encoding import Genomes, PlanBatch
+from common.errors import WrnsgaError
+from common.nsga2 import rank_and_crowding, survival_order, tournament
+from common.pareto import front_of, merge_fronts, plan_keys, unique_rows
+from common.strategies import StrategyKind, StrategyMix
+from common.variation import random_population, vary
+
+if TYPE_CHECKING:
+    from common.fitness import Fitness
+
+__all__ = [
+    "SNAPSHOT_FORMAT",
+    "EngineSettings",
+    "EngineReport",
+    "EngineOrderError",
+    "StallRule",
+    "Engine",
+]
+
+SNAPSHOT_FORMAT = "wrnsga-engine/1"
+
+
+class EngineOrderError(WrnsgaError):
+    """An engine method called before the state it needs exists (e.g. `front()` before `step()`),
+    or a snapshot that does not fit."""
+
+
+@dataclass(frozen=True, slots=True)
+class EngineSettings:
+    """Run parameters; defaults are the paper's (30 + 300, 10 % mutation, stop after 10
+    unchanged generations or 1000 generations, binary tournament)."""
+
+    population_size: int = 30
+    offspring_size: int = 300
+    mutation_rate: float = 0.1
+    stall_generations: int = 10
+    max_generations: int = 1000
+    tournament_size: int = 2
+
+    def __post_init__(self) -> None:
+        problems = []
+        for name in ("population_size", "offspring_size", "stall_generations", "tournament_size"):
+            if getattr(self, name) < 1:
+                problems.append(f"{name} must be at least 1, got {getattr(self, name)}")
+        if self.max_generations < 0:
+            problems.append(f"max_generations must be at least 0, got {self.max_generations}")
+        if not 0.0 <= self.mutation_rate <= 1.0:
+            problems.append(f"mutation_rate must lie in [0, 1], got {self.mutation_rate}")
+        if problems:
+            raise ValueError("; ".join(problems))
+
+    def as_dict(self) -> dict[str, int | float]:
+        return asdict(self)
+
+
+@dataclass(frozen=True, slots=True)
+class EngineReport:
+    """State after the latest generation.
+
+    generation: index of the latest generation (0 = initial population); evaluations: plans
+    evaluated so far (children and immigrants included); front_size: plans in `front()`;
+    valid_plans: valid plans in the current population; first_valid_generation: the generation
+    that evaluated the first valid plan (None: none yet); stalled_generations, converged,
+    front_changed: see the module docstring.
+    """
+
+    generation: int
+    evaluations: int
+    front_size: int
+    valid_plans: int
+    first_valid_generation: int | None
+    stalled_generations: int
+    converged: bool
+    front_changed: bool
+
+
+@dataclass(slots=True)
+class StallRule:
+    """The paper's stopping rule, fed one front (a set of plan keys) per generation."""
+
+    stall_generations: int
+    stalled: int = 0
+    first_valid_generation: int | None = None
+    previous: frozenset[bytes] = frozenset()
+    changed: bool = False
+
+    def update(self, generation: int, front_keys: frozenset[bytes]) -> bool:
+        """Record the archive's keys after `generation`; returns whether the front changed."""
+        self.changed = front_keys != self.previous
+        self.previous = front_keys
+        if front_keys and self.first_valid_generation is None:
+            self.first_valid_generation = generation
+        if self.changed or not front_keys:
+            self.stalled = 0
+        else:
+            self.stalled += 1
+        return self.changed
+
+    @property
+    def converged(self) -> bool:
+        return self.first_valid_generation is not None and self.stalled >= self.stall_generations
+
+
+class Engine:
+    """WRNSGA-II on one island: `step()` in a loop until `finished`; `front()`, `emigrants(k)`,
+    `immigrate(genomes)`, `report()` between steps; `snapshot()` / `restore()` for checkpoints."""
+
+    def __init__(self, fitness: "Fitness", mix: StrategyMix, settings: EngineSettings, seed: int) -> None:
+        self._fitness = fitness
+        self._space = fitness.space
+        self._mix = mix
+        self._settings = settings
+        self._seed = int(seed)
+        self._rng = np.random.default_rng(self._seed)
+        self._generation = -1
+        self._evaluations = 0
+        self._population: PlanBatch | None = None  # survivors, best first
+        self._rank = np.zeros(0, dtype=np.int64)
+        self._crowding = np.zeros(0)
+        self._archive: PlanBatch | None = None  # valid non-dominated plans so far
+        self._immigrants: list[Genomes] = []
+        self._stall = StallRule(settings.stall_generations)
+
+    # -- properties ---------------------------------------------------------------------------
+    @property
+    def settings(self) -> EngineSettings:
+        return self._settings
+
+    @property
+    def mix(self) -> StrategyMix:
+        return self._mix
+
+    @property
+    def seed(self) -> int:
+        return self._seed
+
+    @property
+    def generation(self) -> int:
+        """Index of the latest generation; -1 before the first `step()`."""
+        return self._generation
+
+    @property
+    def finished(self) -> bool:
+        """Converged (stopping rule) or max_generations reached. `step()` may still be called."""
+        return self._generation >= 0 and (
+            self._stall.converged or self._generation >= self._settings.max_generations
+        )
+
+    # -- the generation -----------------------------------------------------------------------
+    def _evaluate(self, genomes: Genomes) -> PlanBatch:
+        evaluation = self._fitness.evaluate(genomes)
+        self._evaluations += len(genomes)
+        return PlanBatch(
+            genomes,
+            np.asarray(evaluation.objectives, dtype=np.float64),
+            np.asarray(evaluation.total, dtype=np.int32),
+        )
+
+    def _take_immigrants(self) -> list[Genomes]:
+        immigrants, self._immigrants = self._immigrants, []
+        return immigrants
+
+    def step(self) -> EngineReport:
+        """Run one generation and report on it; the first call builds generation 0."""
+        settings = self._settings
+        if self._population is None:
+            newcomers = [random_population(self._space, self._mix, settings.offspring_size, self._rng)]
+            newcomers += self._take_immigrants()
+            fresh = self._evaluate(Genomes.concat(newcomers) if len(newcomers) > 1 else newcomers[0])
+            pool = fresh
+        else:
+            population = self._population
+            n = settings.offspring_size
+            pick_a = tournament(self._rank, self._crowding, n, self._rng, settings.tournament_size)
+            pick_b = tournament(self._rank, self._crowding, n, self._rng, settings.tournament_size)
+            children = vary(
+                self._space,
+                self._mix,
+                population.genomes.take(pick_a),
+                population.genomes.take(pick_b),
+                settings.mutation_rate,
+                self._rng,
+            )
+            newcomers = [children, *self._take_immigrants()]
+            fresh = self._evaluate(Genomes.concat(newcomers) if len(newcomers) > 1 else children)
+            pool = PlanBatch.concat([fresh, population])  # newer first: they win full ties
+        pool = pool.take(unique_rows(plan_keys(pool.genomes)))
+        rank, crowding = rank_and_crowding(pool.objectives, pool.violations, settings.population_size)
+        keep = survival_order(rank, crowding)[: settings.population_size]
+        self._population = pool.take(keep)
+        self._rank, self._crowding = rank[keep], crowding[keep]
+        self._generation += 1
+        self._update_archive(fresh)
+        return self.report()
+
+    def _update_archive(self, fresh: PlanBatch) -> None:
+        valid = fresh.take(np.flatnonzero(fresh.violations == 0))
+        if len(valid):
+            if self._archive is None:
+                self._archive = front_of(valid, one_per_objective_vector=True)
+            else:
+                self._archive = merge_fronts(self._archive, valid, one_per_objective_vector=True)
+        keys = frozenset() if self._archive is None else frozenset(bytes(k) for k in plan_keys(self._archive.genomes))
+        self._stall.update(self._generation, keys)
+
+    # -- queries ------------------------------------------------------------------------------
+    def _require_started(self, what: str) -> PlanBatch:
+        if self._population is None:
+            raise EngineOrderError(f"Engine.{what}() needs a generation: call step() first")
+        return self._population
+
+    def front(self) -> PlanBatch:
+        """The archive (non-dominated valid plans of everything evaluated, in the order they
+        entered); with no valid plan yet, the current population's plans with the fewest
+        violations (objectives of those mean nothing)."""
+        population = self._require_started("front")
+        if self._archive is not None and len(self._archive):
+            return self._archive
+        return population.take(np.flatnonzero(population.violations == population.violations.min()))
+
+    def population(self) -> PlanBatch:
+        """The current population (mu plans), best first by survival order."""
+        return self._require_started("population")
+
+    def emigrants(self, k: int) -> PlanBatch:
+        """The k best plans of the current population by survival order (fewer if it is smaller)."""
+        if k < 0:
+            raise ValueError(f"k must be >= 0, got {k}")
+        return self._require_started("emigrants").take(slice(0, k))
+
+    def immigrate(self, genomes: Genomes) -> None:
+        """Queue plans from elsewhere: they are evaluated here (their numbers never trusted) and
+        join the next survival. Shapes must fit this mission."""
+        space = self._space
+        problems = genomes.shape_problems(space.n_tasks, space.n_uavs, space.n_gcs, space.n_sensor_types)
+        if problems:
+            raise ValueError("immigrants do not fit this mission: " + "; ".join(problems))
+        if len(genomes):
+            self._immigrants.append(genomes.copy())
+
+    def report(self) -> EngineReport:
+        population = self._require_started("report")
+        return EngineReport(
+            generation=self._generation,
+            evaluations=self._evaluations,
+            front_size=len(self.front()),
+            valid_plans=int((population.violations == 0).sum()),
+            first_valid_generation=self._stall.first_valid_generation,
+            stalled_generations=self._stall.stalled,
+            converged=self._stall.converged,
+            front_changed=self._stall.changed,
+        )
+
+    # -- checkpoints --------------------------------------------------------------------------
+    def snapshot(self) -> dict[str, object]:
+        """Plain, msgpack-able data: numbers, strings, lists, dicts and bytes (arrays as dtype,
+        shape and raw bytes; the RNG state as JSON text, its integers exceed 64 bits)."""
+        pending = Genomes.concat(self._immigrants) if self._immigrants else None
+        return {
+            "format": SNAPSHOT_FORMAT,
+            "settings": self._settings.as_dict(),
+            "mix": list(self._mix.as_tuple()),
+            "seed": self._seed,
+            "rng": json.dumps(self._rng.bit_generator.state),
+            "generation": self._generation,
+            "evaluations": self._evaluations,
+            "stall": {
+                "stalled": self._stall.stalled,
+                "first_valid_generation": self._stall.first_valid_generation,
+                "changed": self._stall.changed,
+            },
+            "population": None if self._population is None else _batch_to_plain(self._population),
+            "rank": _array_to_plain(self._rank),
+            "crowding": _array_to_plain(self._crowding),
+            "archive": None if self._archive is None else _batch_to_plain(self._archive),
+            "immigrants": None if pending is None else _genomes_to_plain(pending),
+        }
+
+    @classmethod
+    def restore(cls, fitness: "Fitness", snapshot: dict[str, object]) -> "Engine":
+        """An engine that continues exactly where `snapshot()` was taken (same fitness mission)."""
+        if snapshot.get("format") != SNAPSHOT_FORMAT:
+            raise EngineOrderError(f"expected an engine snapshot {SNAPSHOT_FORMAT!r}, got {snapshot.get('format')!r}")
+        settings = EngineSettings(**snapshot["settings"])  # type: ignore[arg-type]
+        mix = StrategyMix(*(StrategyKind(k) for k in snapshot["mix"]))  # type: ignore[union-attr]
+        engine = cls(fitness, mix, settings, int(snapshot["seed"]))  # type: ignore[arg-type]
+        engine._rng.bit_generator.state = json.loads(str(snapshot["rng"]))
+        engine._generation = int(snapshot["generation"])  # type: ignore[arg-type]
+        engine._evaluations = int(snapshot["evaluations"])  # type: ignore[arg-type]
+        stall = snapshot["stall"]
+        assert isinstance(stall, dict)
+        engine._stall.stalled = int(stall["stalled"])
+        engine._stall.first_valid_generation = stall["first_valid_generation"]
+        engine._stall.changed = bool(stall["changed"])
+        population = snapshot["population"]
+        if population is not None:
+            engine._population = _batch_from_plain(population)  # type: ignore[arg-type]
+            space = engine._space
+            problems = engine._population.genomes.shape_problems(
+                space.n_tasks, space.n_uavs, space.n_gcs, space.n_sensor_types
+            )
+            if problems:
+                raise EngineOrderError("snapshot does not fit this mission: " + "; ".join(problems))
+        engine._rank = _array_from_plain(snapshot["rank"])  # type: ignore[arg-type]
+        engine._crowding = _array_from_plain(snapshot["crowding"])  # type: ignore[arg-type]
+        if snapshot["archive"] is not None:
+            engine._archive = _batch_from_plain(snapshot["archive"])  # type: ignore[arg-type]
+            engine._stall.previous = frozenset(bytes(k) for k in plan_keys(engine._archive.genomes))
+        if snapshot["immigrants"] is not None:
+            engine._immigrants = [_genomes_from_plain(snapshot["immigrants"])]  # type: ignore[arg-type]
+        return engine
+
+
+# -- plain-data codecs of arrays (dtype, shape, bytes) ----------------------------------------
+def _array_to_plain(a: np.ndarray) -> dict[str, object]:
+    a = np.ascontiguousarray(a)
+    return {"dtype": a.dtype.str, "shape": list(a.shape), "data": a.tobytes()}
+
+
+def _array_from_plain(d: dict[str, object]) -> np.ndarray:
+    shape = tuple(int(s) for s in d["shape"])  # type: ignore[union-attr]
+    return np.frombuffer(bytes(d["data"]), dtype=np.dtype(str(d["dtype"]))).reshape(shape).copy()  # type: ignore[arg-type]
+
+
+def _genomes_to_plain(g: Genomes) -> dict[str, object]:
+    return {name: _array_to_plain(a) for name, a in g.as_arrays().items()}
+
+
+def _genomes_from_plain(d: dict[str, object]) -> Genomes:
+    return Genomes.from_arrays({name: _array_from_plain(v) for name, v in d.items()})  # type: ignore[arg-type]
+
+
+def _batch_to_plain(b: PlanBatch) -> dict[str, object]:
+    return {
+        "genomes": _genomes_to_plain(b.genomes),
+        "objectives": _array_to_plain(b.objectives),
+        "violations": _array_to_plain(b.violations),
+    }
+
+
+def _batch_from_plain(d: dict[str, object]) -> PlanBatch:
+    return PlanBatch(
+        _genomes_from_plain(d["genomes"]),  # type: ignore[arg-type]
+        _array_from_plain(d["objectives"]),  # type: ignore[arg-type]
+        _array_from_plain(d["violations"]),  # type: ignore[arg-type]
+    )

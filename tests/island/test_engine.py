@@ -1,0 +1,165 @@
+"""Tests of the transport-free engine `island.engine` on the tiny mission and on fed fronts."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import msgpack
+import numpy as np
+import pytest
+
+from common.encoding import Genomes, PlanBatch
+from common.pareto import non_dominated, plan_keys
+from common.strategies import StrategyMix
+from island.engine import Engine, EngineOrderError, EngineSettings, StallRule
+
+TINY = Path(__file__).resolve().parents[1] / "data" / "tiny.json"
+
+
+@pytest.fixture(scope="module")
+def fitness():  # type: ignore[no-untyped-def]
+    from common.fitness import Fitness
+    from common.loading import load_mission
+
+    return Fitness.of(load_mission(TINY))
+
+
+SMALL = EngineSettings(population_size=12, offspring_size=40, stall_generations=4, max_generations=60)
+
+
+def _keys(batch: PlanBatch) -> frozenset[bytes]:
+    return frozenset(bytes(k) for k in plan_keys(batch.genomes))
+
+
+def test_stall_rule_fires_exactly_after_s_unchanged_generations() -> None:
+    """Fed fronts: nothing valid for 3 generations (never counts), a front at generation 3,
+    a change at 5, then unchanged: converged first at generation 5 + S, not before."""
+    s = 3
+    rule = StallRule(s)
+    a, b = frozenset({b"a"}), frozenset({b"a", b"b"})
+    fronts = [frozenset(), frozenset(), frozenset(), a, a, b, b, b, b, b]
+    seen = []
+    for generation, front in enumerate(fronts):
+        changed = rule.update(generation, front)
+        seen.append((changed, rule.stalled, rule.converged))
+    assert rule.first_valid_generation == 3
+    assert [c for c, _, _ in seen] == [False, False, False, True, False, True, False, False, False, False]
+    assert [n for _, n, _ in seen] == [0, 0, 0, 0, 1, 0, 1, 2, 3, 4]
+    assert [v for _, _, v in seen] == [False] * 8 + [True, True]
+
+
+def test_stall_rule_never_converges_without_valid_plans() -> None:
+    """An empty front forever never stalls: a run without valid plans runs to max_generations."""
+    rule = StallRule(2)
+    for generation in range(20):
+        rule.update(generation, frozenset())
+    assert not rule.converged and rule.stalled == 0
+
+
+def test_calls_out_of_order_raise(fitness) -> None:  # type: ignore[no-untyped-def]
+    """front, emigrants and report before the first step raise EngineOrderError."""
+    engine = Engine(fitness, StrategyMix.paper_best(), SMALL, seed=0)
+    for call in (engine.front, engine.report, lambda: engine.emigrants(2)):
+        with pytest.raises(EngineOrderError):
+            call()
+
+
+def test_reports_follow_the_archive_and_the_rule(fitness) -> None:  # type: ignore[no-untyped-def]
+    """Each report's front_changed is 'archive keys differ from the previous generation's';
+    stalled_generations counts the trailing unchanged ones; the engine finishes exactly when
+    that count reaches stall_generations (or at max_generations); the archive is non-dominated
+    and no plan of any population dominates an archived plan; evaluations add up."""
+    engine = Engine(fitness, StrategyMix.paper_best(), SMALL, seed=3)
+    previous: frozenset[bytes] = frozenset()
+    stalled = 0
+    seen_valid: list[np.ndarray] = []
+    while not engine.finished:
+        report = engine.step()
+        front = engine.front()
+        keys = _keys(front) if report.first_valid_generation is not None else frozenset()
+        assert report.front_changed == (keys != previous)
+        stalled = 0 if (report.front_changed or not keys) else stalled + 1
+        assert report.stalled_generations == stalled
+        assert report.converged == (keys != frozenset() and stalled >= SMALL.stall_generations)
+        assert report.evaluations == SMALL.offspring_size * (report.generation + 1)
+        previous = keys
+        pop = engine.population()
+        seen_valid.append(pop.objectives[pop.violations == 0])
+        if keys:
+            assert (front.violations == 0).all() and non_dominated(front.objectives).all()
+            assert len(np.unique(front.objectives, axis=0)) == len(front)
+    final = engine.report()
+    assert final.converged or final.generation == SMALL.max_generations
+    assert final.first_valid_generation is not None
+    front = engine.front().objectives
+    union = np.concatenate([front, *seen_valid])
+    assert non_dominated(union)[: len(front)].all()
+
+
+def test_same_seed_same_front(fitness) -> None:  # type: ignore[no-untyped-def]
+    """Two engines with the same seed produce identical fronts, populations and reports."""
+    runs = []
+    for _ in range(2):
+        engine = Engine(fitness, StrategyMix.paper_best(), SMALL, seed=11)
+        reports = [engine.step() for _ in range(8)]
+        runs.append((reports, engine.front(), engine.population()))
+    (r1, f1, p1), (r2, f2, p2) = runs
+    assert r1 == r2
+    assert [bytes(k) for k in plan_keys(f1.genomes)] == [bytes(k) for k in plan_keys(f2.genomes)]
+    np.testing.assert_array_equal(f1.objectives, f2.objectives)
+    np.testing.assert_array_equal(p1.genomes.order, p2.genomes.order)
+
+
+def test_snapshot_restore_continues_identically(fitness) -> None:  # type: ignore[no-untyped-def]
+    """A snapshot passed through msgpack and restored continues bit-identically to the
+    original engine, pending immigrants included."""
+    engine = Engine(fitness, StrategyMix.constant(), SMALL, seed=5)
+    for _ in range(4):
+        engine.step()
+    donor = Engine(fitness, StrategyMix.paper_best(), SMALL, seed=99)
+    donor.step()
+    engine.immigrate(donor.emigrants(3).genomes)
+    blob = msgpack.packb(engine.snapshot(), use_bin_type=True)
+    twin = Engine.restore(fitness, msgpack.unpackb(blob, raw=False))
+    assert twin.report() == engine.report()
+    for _ in range(6):
+        assert engine.step() == twin.step()
+    a, b = engine.population(), twin.population()
+    for name, array in a.genomes.as_arrays().items():
+        np.testing.assert_array_equal(array, b.genomes.as_arrays()[name])
+    np.testing.assert_array_equal(engine.front().objectives, twin.front().objectives)
+
+
+def test_immigrants_are_evaluated_and_join_survival(fitness) -> None:  # type: ignore[no-untyped-def]
+    """Immigrants count as evaluations of the receiving engine and compete in its next
+    survival: the best plans of an engine migrated into a twin that has seen them survive."""
+    source = Engine(fitness, StrategyMix.paper_best(), SMALL, seed=1)
+    for _ in range(5):
+        source.step()
+    target = Engine(fitness, StrategyMix.paper_best(), SMALL, seed=2)
+    target.step()
+    best = source.emigrants(5)
+    before = target.report().evaluations
+    target.immigrate(best.genomes)
+    target.step()
+    assert target.report().evaluations == before + SMALL.offspring_size + 5
+    assert len(target.emigrants(100)) == SMALL.population_size
+    with pytest.raises(ValueError):
+        target.immigrate(Genomes.empty(1, 9, 9))  # shapes of another mission
+
+
+def test_max_generations_zero_finishes_after_initial_population(fitness) -> None:  # type: ignore[no-untyped-def]
+    """max_generations = 0: generation 0 only; offspring_size plans evaluated, mu kept."""
+    settings = EngineSettings(population_size=7, offspring_size=25, max_generations=0)
+    engine = Engine(fitness, StrategyMix.paper_best(), settings, seed=0)
+    assert not engine.finished
+    report = engine.step()
+    assert engine.finished and report.generation == 0 and report.evaluations == 25
+    assert len(engine.population()) == 7
+
+
+def test_settings_are_validated() -> None:
+    """Nonsense settings are refused with the reason."""
+    with pytest.raises(ValueError, match="mutation_rate"):
+        EngineSettings(mutation_rate=1.5)
+    with pytest.raises(ValueError, match="population_size"):
+        EngineSettings(population_size=0)
