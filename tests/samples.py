@@ -1,0 +1,36 @@
+"""Sample plans for wire and transport tests (importable from any test: tests/ is on sys.path)."""
+from __future__ import annotations
+
+import numpy as np
+
+from common.encoding import Genomes, PlanBatch
+from common.wire import Dims
+
+DIMS = Dims(n_tasks=5, n_uavs=3, n_gcs=2, n_sensor_types=2)
+
+
+def random_plans(n: int, dims: Dims = DIMS, seed: int = 0) -> PlanBatch:
+    """`n` plans that satisfy `Genomes.shape_problems` for `dims`."""
+    rng = np.random.default_rng(seed)
+    genomes = Genomes.empty(n, dims.n_tasks, dims.n_uavs)
+    for i in range(n):
+        genomes.order[i] = rng.permutation(dims.n_tasks)
+        for t in range(dims.n_tasks):
+            uavs = rng.choice(dims.n_uavs, size=int(rng.integers(1, dims.n_uavs + 1)), replace=False)
+            genomes.assign[i, t, uavs] = True
+            genomes.sensor[i, t, uavs] = rng.integers(0, dims.n_sensor_types, size=len(uavs))
+            genomes.path_profile[i, t, uavs] = rng.integers(0, 2, size=len(uavs))
+        genomes.gcs[i] = rng.integers(0, dims.n_gcs, size=dims.n_uavs)
+        genomes.return_profile[i] = rng.integers(0, 2, size=dims.n_uavs)
+    objectives = rng.random((n, dims.n_objectives)) * 100
+    violations = rng.integers(0, 3, size=n).astype(np.int32)
+    return PlanBatch(genomes, objectives, violations)
+
+
+def assert_same_plans(a: PlanBatch, b: PlanBatch) -> None:
+    for name, array in a.genomes.as_arrays().items():
+        other = b.genomes.as_arrays()[name]
+        assert array.dtype == other.dtype and array.shape == other.shape, name
+        assert np.array_equal(array, other), name
+    assert np.array_equal(a.objectives, b.objectives)
+    assert np.array_equal(a.violations, b.violations)
