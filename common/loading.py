@@ -20,7 +20,6 @@ import re
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import replace
 from functools import lru_cache
-from importlib import resources
 from pathlib import Path
 
 import jsonschema
@@ -68,6 +67,7 @@ DEFAULT_ANTENNA_FT = 30.0
 JsonPath = Sequence[str | int]
 """A location in a JSON document: object keys and array indices, outermost first."""
 
+_SCHEMA_DIR = Path(__file__).resolve().parent / "schemas"
 _ID_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_-]*$")
 _ID_KINDS = ("uavs", "ground_stations", "tasks", "no_fly_zones")
 # Schema failures after which the document can still be built into a Mission for the
@@ -117,7 +117,9 @@ def read_json(path: str | Path) -> tuple[object | None, list[Problem]]:
 
 @lru_cache(maxsize=None)
 def _validator(name: str) -> jsonschema.protocols.Validator:
-    text = resources.files("common").joinpath("schemas", name).read_text(encoding="utf-8")
+    # Next to this module (not importlib.resources: under pytest `common` may resolve as a
+    # namespace package that also spans tests/common).
+    text = (_SCHEMA_DIR / name).read_text(encoding="utf-8")
     schema = json.loads(text)
     cls = jsonschema.validators.validator_for(schema)
     cls.check_schema(schema)
