@@ -138,10 +138,13 @@ class TerrainModel:
 
     The compiled checks (`grid_elevation_ft`, `grid_line_of_sight`) run on this grid, so they
     differ from the exact surface by the error of re-interpolating it bilinearly at spacing h:
-    inside the terrain a small fraction of the relief (of the order of h times the change of
-    slope across a source cell edge; tests measure under 3 % of the relief at source spacing
-    about 2 NM), and within one grid cell of the rectangle's edge, where the exact surface steps
-    to sea level and the grid ramps down over one cell, up to the edge elevation itself.
+    - inside the terrain, at most about h / 2 times the change of slope across a source cell
+      edge. On smooth relief this is tiny (measured 0.25 % of the relief, 16 ft of 6300 ft, for
+      hills on a 1.5-2.3 NM source grid; tests bound it by 3 %). On rough grids whose node
+      values are uncorrelated and whose spacing is close to h, a resampled cell can cut a
+      source peak: measured up to 14-40 % of the relief at single points (mean under 5 %).
+    - within one grid cell of the rectangle's edge, where the exact surface steps to sea
+      level and the grid ramps down over one cell: up to the edge elevation itself.
     """
 
     terrain: Terrain | None
