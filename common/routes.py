@@ -10,7 +10,7 @@ import shapely
 from scipy.sparse import csr_array
 from scipy.sparse.csgraph import dijkstra
 
-__all__ = ["ObstacleIndex", "Routes", "polyline_length_nm", "shortest_routes"]
+__all__ = ["ObstacleIndex", "RouteMethod", "Routes", "polyline_length_nm", "shortest_routes"]
 
 # DE-9IM pattern: the open segment (the line's interior) meets the polygon's interior.
 _CROSSES_INTERIOR = "T********"
