@@ -1,1 +1,223 @@
-"""`wrnsga solve`."""
+"""`wrnsga solve MISSION --out DIR`: run WRNSGA-II (paper section 3.3) and write the front.
+
+The command is a thin layer over `solve_single_island`; `--islands N` with N > 1 hands over
+to `wrnsga.commands.solve_islands.solve_islands` (the island model), when that module exists.
+"""
+from __future__ import annotations
+
+import importlib
+import logging
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from common.encoding import PlanBatch
+from common.errors import MissionError
+from common.output import OutputPaths, hypervolume_summary, write_run
+from common.strategies import StrategyKind, StrategyMix
+from island.engine import Engine, EngineReport, EngineSettings
+from wrnsga.cli import app
+
+__all__ = ["SolveResult", "solve_single_island", "solve"]
+
+logger = logging.getLogger(__name__)
+
+EXIT_INVALID_INPUT = 2
+ISLANDS_MODULE = "wrnsga.commands.solve_islands"
+
+
+@dataclass(frozen=True, slots=True)
+class SolveResult:
+    """What a run produced: the final report, the front written and the files."""
+
+    report: EngineReport
+    front: PlanBatch
+    summary: dict[str, object]
+    paths: OutputPaths
+
+    @property
+    def found_valid(self) -> bool:
+        return bool(len(self.front)) and bool((self.front.violations == 0).any())
+
+
+def solve_single_island(
+    mission_path: Path,
+    out_dir: Path,
+    mix: StrategyMix,
+    settings: EngineSettings,
+    seed: int,
+    on_generation: Callable[[Engine, EngineReport], None] | None = None,
+) -> SolveResult:
+    """Load the mission, run one engine until it converges or reaches max_generations (or the
+    user interrupts it), write front.json, front.csv and summary.json to `out_dir`.
+
+    Raises `MissionError` for a bad mission file. A run without a valid plan is not an error:
+    the front is then the least-violating plans (see `Engine.front`).
+    """
+    from common.fitness import Fitness
+    from common.loading import load_mission
+
+    began = time.perf_counter()
+    mission = load_mission(mission_path)
+    fitness = Fitness.of(mission)
+    precompute_s = time.perf_counter() - began
+    logger.info("solve start mission=%s mix=%s seed=%d precompute_s=%.3f", mission.name, mix, seed, precompute_s)
+    engine = Engine(fitness, mix, settings, seed)
+    interrupted = False
+    report = engine.step()
+    try:
+        if on_generation is not None:
+            on_generation(engine, report)
+        while not engine.finished:
+            report = engine.step()
+            if on_generation is not None:
+                on_generation(engine, report)
+    except KeyboardInterrupt:
+        interrupted = True
+        report = engine.report()
+        logger.warning("solve interrupted generation=%d", report.generation)
+    wall_time_s = time.perf_counter() - began
+    front = engine.front()
+    summary: dict[str, object] = {
+        "mission": mission.name,
+        "mission_file": str(mission_path),
+        "settings": {**settings.as_dict(), "strategies": dict(zip(("nus", "dus", "dgs"), mix.as_tuple()))},
+        "seed": seed,
+        "islands": 1,
+        "generations": report.generation,
+        "evaluations": report.evaluations,
+        "wall_time_s": wall_time_s,
+        "precompute_s": precompute_s,
+        "converged": report.converged,
+        "stopped_by": "interrupt" if interrupted else ("stall" if report.converged else "max_generations"),
+        "valid_plans": int((front.violations == 0).sum()),
+        "first_valid_generation": report.first_valid_generation,
+        "hypervolume": hypervolume_summary(front),
+    }
+    paths = write_run(out_dir, fitness, front, summary)
+    logger.info(
+        "solve done generations=%d evaluations=%d front=%d valid=%s wall_time_s=%.2f",
+        report.generation, report.evaluations, len(front), summary["valid_plans"], wall_time_s,
+    )
+    return SolveResult(report, front, summary, paths)
+
+
+def _progress_callback(settings: EngineSettings) -> tuple[Callable[[Engine, EngineReport], None], Callable[[], None]]:
+    """A rich progress bar on stderr: generation, valid plans, front size, evaluations/s and an
+    APPROXIMATE hypervolume of the front on its own bounds (display only)."""
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from common.hypervolume import hv_approx, shared_bounds
+
+    progress = Progress(
+        TextColumn("generation"),
+        MofNCompleteColumn(),
+        BarColumn(),
+        TextColumn("{task.fields[status]}"),
+        TimeElapsedColumn(),
+        console=Console(stderr=True),
+        transient=False,
+    )
+    task = progress.add_task("solve", total=settings.max_generations, status="")
+    started = time.perf_counter()
+    last_hv = [0.0]
+    progress.start()
+
+    def update(engine: Engine, report: EngineReport) -> None:
+        rate = report.evaluations / max(time.perf_counter() - started, 1e-9)
+        if report.front_changed:
+            valid = engine.front()
+            points = valid.objectives[valid.violations == 0]
+            last_hv[0] = hv_approx(points, shared_bounds([points]), n_samples=2048)
+        status = (
+            f"valid {report.valid_plans}/{engine.settings.population_size}  front {report.front_size}  "
+            f"stalled {report.stalled_generations}/{engine.settings.stall_generations}  "
+            f"{rate:,.0f} eval/s  hv≈{last_hv[0]:.3f}"
+        )
+        progress.update(task, completed=report.generation, status=status)
+
+    return update, progress.stop
+
+
+def _islands_entry() -> Callable[..., object] | None:
+    try:
+        module = importlib.import_module(ISLANDS_MODULE)
+    except ModuleNotFoundError as error:
+        if error.name == ISLANDS_MODULE:
+            return None
+        raise
+    return getattr(module, "solve_islands", None)
+
+
+@app.command()
+def solve(
+    mission: Annotated[Path, typer.Argument(help="Mission file (wrnsga-mission/1).")],
+    out: Annotated[Path, typer.Option("--out", help="Directory for front.json, front.csv, summary.json.")],
+    islands: Annotated[int, typer.Option(min=1, help="Number of islands (1: this process only).")] = 1,
+    nus: Annotated[StrategyKind, typer.Option(help="NUS strategy (number of UAVs per task).")] = StrategyKind.GEOMETRIC,
+    dus: Annotated[StrategyKind, typer.Option(help="DUS strategy (which UAVs, by distance).")] = StrategyKind.HARMONIC,
+    dgs: Annotated[StrategyKind, typer.Option(help="DGS strategy (which GCS, by distance).")] = StrategyKind.HARMONIC,
+    seed: Annotated[int, typer.Option(help="Random seed: same seed, same front.")] = 0,
+    max_generations: Annotated[int, typer.Option(min=0, help="Stop after this many generations.")] = 1000,
+    stall_generations: Annotated[int, typer.Option(min=1, help="Stop when the front is unchanged this long.")] = 10,
+    population_size: Annotated[int, typer.Option(min=1, help="mu: plans kept per generation.")] = 30,
+    offspring_size: Annotated[int, typer.Option(min=1, help="lambda: children per generation.")] = 300,
+    mutation_rate: Annotated[float, typer.Option(min=0.0, max=1.0, help="Per-gene mutation probability.")] = 0.1,
+) -> None:
+    """Search MISSION for non-dominated plans with WRNSGA-II and write them to --out."""
+    mix = StrategyMix(nus, dus, dgs)
+    try:
+        settings = EngineSettings(
+            population_size=population_size,
+            offspring_size=offspring_size,
+            mutation_rate=mutation_rate,
+            stall_generations=stall_generations,
+            max_generations=max_generations,
+        )
+    except ValueError as error:
+        typer.echo(f"error: {error}", err=True)
+        raise typer.Exit(EXIT_INVALID_INPUT) from None
+    if islands > 1:
+        entry = _islands_entry()
+        if entry is None:
+            typer.echo(f"error: --islands {islands}: the island model is not available yet (use --islands 1)", err=True)
+            raise typer.Exit(EXIT_INVALID_INPUT)
+        try:
+            entry(mission_path=mission, out_dir=out, islands=islands, mix=mix, settings=settings, seed=seed)
+        except MissionError as error:
+            typer.echo(str(error), err=True)
+            raise typer.Exit(EXIT_INVALID_INPUT) from None
+        return
+    callback: Callable[[Engine, EngineReport], None] | None = None
+    stop: Callable[[], None] = lambda: None  # noqa: E731
+    if sys.stderr.isatty():
+        callback, stop = _progress_callback(settings)
+    try:
+        result = solve_single_island(mission, out, mix, settings, seed, callback)
+    except MissionError as error:
+        stop()
+        typer.echo(str(error), err=True)
+        raise typer.Exit(EXIT_INVALID_INPUT) from None
+    stop()
+    summary = result.summary
+    hv = summary["hypervolume"]
+    assert isinstance(hv, dict)
+    if result.found_valid:
+        typer.echo(
+            f"{summary['valid_plans']} non-dominated valid plans after {summary['generations']} generations "
+            f"({summary['evaluations']} evaluations, {summary['wall_time_s']:.1f} s, "
+            f"{'converged' if summary['converged'] else 'stopped by ' + str(summary['stopped_by'])}); "
+            f"hypervolume {hv['value']:.4f} on the front's own bounds; written to {out}"
+        )
+    else:
+        fewest = int(result.front.violations.min()) if len(result.front) else 0
+        typer.echo(
+            f"no valid plan found in {summary['generations']} generations; wrote the {len(result.front)} "
+            f"least-violating plans ({fewest} violations each) with their violations to {out}"
+        )

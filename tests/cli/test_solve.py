@@ -1,0 +1,140 @@
+"""Tests of `wrnsga solve` through Typer's CliRunner and one real subprocess."""
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+import types
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from common.fitness import FAMILIES, OBJECTIVES
+from wrnsga.cli import app
+
+DATA = Path(__file__).resolve().parents[1] / "data"
+REPO = Path(__file__).resolve().parents[2]
+
+
+def _small_mission() -> Path:
+    """Dataset 1 of the paper when it exists, else the tiny test mission."""
+    dataset = REPO / "missions" / "dataset-01.json"
+    return dataset if dataset.exists() else DATA / "tiny.json"
+
+
+def _solve(*args: str) -> "object":
+    return CliRunner().invoke(app, ["solve", *args], catch_exceptions=False)
+
+
+def test_solve_finds_valid_plans_and_writes_the_files(tmp_path: Path) -> None:
+    """On a small mission solve exits 0, finds valid plans within 100 generations, and writes
+    front.json (wrnsga-plan/1 plans with named objectives and per-family violations),
+    front.csv (plan index + seven objectives, one row per plan) and summary.json (every
+    required key, hypervolume with bounds and reference point)."""
+    out = tmp_path / "run"
+    result = _solve(str(_small_mission()), "--out", str(out), "--seed", "1", "--max-generations", "100")
+    assert result.exit_code == 0, result.output
+    assert "non-dominated valid plans" in result.output
+    summary = json.loads((out / "summary.json").read_text())
+    for key in ("mission", "settings", "seed", "generations", "evaluations", "wall_time_s", "converged",
+                "valid_plans", "hypervolume", "first_valid_generation"):
+        assert key in summary, key
+    assert summary["seed"] == 1
+    assert summary["valid_plans"] > 0
+    assert summary["first_valid_generation"] is not None and summary["first_valid_generation"] <= 100
+    assert summary["generations"] <= 100
+    assert summary["settings"]["strategies"] == {"nus": "geometric", "dus": "harmonic", "dgs": "harmonic"}
+    assert summary["settings"]["population_size"] == 30 and summary["settings"]["offspring_size"] == 300
+    hv = summary["hypervolume"]
+    assert 0.0 <= hv["value"] <= 1.0
+    assert set(hv["ideal"]) == set(OBJECTIVES) and set(hv["reference_point"].values()) == {1.0}
+    front = json.loads((out / "front.json").read_text())
+    assert len(front["plans"]) == summary["valid_plans"] == summary["front_size"]
+    for plan in front["plans"]:
+        assert plan["plan"]["format"] == "wrnsga-plan/1"
+        assert list(plan["objectives"]) == list(OBJECTIVES)
+        assert plan["valid"] and plan["violations"]["total"] == 0
+        assert list(plan["violations"]["by_family"]) == list(FAMILIES)
+    rows = list(csv.reader((out / "front.csv").open()))
+    assert rows[0] == ["plan", *OBJECTIVES]
+    assert len(rows) - 1 == len(front["plans"])
+    first = front["plans"][0]["objectives"]
+    assert float(rows[1][1]) == pytest.approx(first["cost"])
+    assert not list(out.glob(".*.tmp")), "temporary files left behind"
+
+
+def test_same_seed_same_front_files(tmp_path: Path) -> None:
+    """Two runs with the same seed write the same front.json."""
+    texts = []
+    for name in ("a", "b"):
+        out = tmp_path / name
+        result = _solve(str(DATA / "tiny.json"), "--out", str(out), "--seed", "7", "--max-generations", "15")
+        assert result.exit_code == 0, result.output
+        texts.append((out / "front.json").read_text())
+    assert texts[0] == texts[1]
+
+
+def test_no_valid_plan_is_not_an_error(tmp_path: Path) -> None:
+    """A mission no plan can satisfy (a 600 s task with a 10 s window): exit 0, says so, writes
+    the least-violating plans with their violations; HV 0, not converged, no first valid."""
+    mission = json.loads((DATA / "tiny.json").read_text())
+    mission["tasks"][0]["window_s"] = [0, 10]
+    path = tmp_path / "impossible.json"
+    path.write_text(json.dumps(mission))
+    out = tmp_path / "run"
+    result = _solve(str(path), "--out", str(out), "--max-generations", "3", "--offspring-size", "40")
+    assert result.exit_code == 0, result.output
+    assert "no valid plan" in result.output
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["hypervolume"]["value"] == 0.0
+    assert summary["valid_plans"] == 0 and summary["first_valid_generation"] is None
+    assert summary["converged"] is False and summary["generations"] == 3
+    front = json.loads((out / "front.json").read_text())
+    assert front["valid"] is False and front["plans"]
+    totals = {p["violations"]["total"] for p in front["plans"]}
+    assert len(totals) == 1 and totals.pop() >= 1
+    for plan in front["plans"]:
+        assert plan["violations"]["by_family"]["temporal"] >= 1
+        assert set(plan["objectives"].values()) == {None}
+    rows = list(csv.reader((out / "front.csv").open()))
+    assert all(cell == "" for row in rows[1:] for cell in row[1:])
+
+
+def test_bad_mission_exits_2_with_its_problems(tmp_path: Path) -> None:
+    """A malformed mission file: exit status 2, the MissionError's problems on stderr, no files."""
+    out = tmp_path / "run"
+    result = _solve(str(DATA / "malformed.json"), "--out", str(out))
+    assert result.exit_code == 2
+    assert "problem(s) in the mission file" in result.stderr
+    assert not (out / "summary.json").exists()
+
+
+def test_islands_hook(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """--islands N > 1 calls wrnsga.commands.solve_islands.solve_islands with the run's
+    parameters when that module exists; without it, exit 2 'not available yet'."""
+    calls: list[dict[str, object]] = []
+    module = types.ModuleType("wrnsga.commands.solve_islands")
+    module.solve_islands = lambda **kwargs: calls.append(kwargs)  # type: ignore[attr-defined]
+    monkeypatch.setitem(sys.modules, "wrnsga.commands.solve_islands", module)
+    result = _solve(str(DATA / "tiny.json"), "--out", str(tmp_path), "--islands", "3", "--seed", "5")
+    assert result.exit_code == 0, result.output
+    assert calls and calls[0]["islands"] == 3 and calls[0]["seed"] == 5
+    monkeypatch.setitem(sys.modules, "wrnsga.commands.solve_islands", None)  # import fails
+    result = _solve(str(DATA / "tiny.json"), "--out", str(tmp_path), "--islands", "3")
+    assert result.exit_code == 2 and "not available yet" in result.stderr
+
+
+def test_solve_subprocess(tmp_path: Path) -> None:
+    """The real entry point (`python -m wrnsga solve`) runs quietly when stderr is not a
+    terminal (no progress bar) and writes summary.json."""
+    out = tmp_path / "run"
+    process = subprocess.run(
+        [sys.executable, "-m", "wrnsga", "solve", str(DATA / "tiny.json"), "--out", str(out),
+         "--max-generations", "5", "--offspring-size", "60"],
+        capture_output=True, text=True, timeout=120, cwd=REPO,
+    )
+    assert process.returncode == 0, process.stderr
+    assert process.stderr == ""
+    assert json.loads((out / "summary.json").read_text())["generations"] <= 5
