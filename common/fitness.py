@@ -16,7 +16,7 @@ from .space import SearchSpace
 from .tables import KernelTables, build_tables
 from .terrain import TerrainModel
 
-__all__ = ["OBJECTIVES", "FAMILIES", "Evaluation", "Fitness"]
+__all__ = ["OBJECTIVES", "FAMILIES", "RISK_FACTORS", "Evaluation", "Fitness"]
 
 OBJECTIVES: tuple[str, ...] = (
     "cost", "makespan_s", "risk_pct", "uavs", "fuel_kg", "flight_time_s", "distance_nm",
@@ -25,6 +25,9 @@ FAMILIES: tuple[str, ...] = (
     "sensor", "temporal", "vehicle", "gcs_type", "gcs_capacity", "gcs_range", "path",
     "altitude", "ground", "separation", "fuel", "flight_time", "range",
 )
+
+
+RISK_FACTORS: tuple[str, ...] = ("low_fuel", "near_ground", "out_of_sight", "near_others")
 
 
 @dataclass(frozen=True, slots=True)
@@ -98,8 +101,9 @@ class Fitness:
         start, end = np.zeros(n_t), np.zeros(n_t)
         depart = np.zeros((n_t, n_u))
         takeoff, landing, fuel_used = np.zeros(n_u), np.zeros(n_u), np.zeros(n_u)
+        risk_factors = np.zeros(4)
         kernel.evaluate_plan(self.tables, *genes, objectives, violations, start, end, depart,
-                             takeoff, landing, fuel_used)
+                             takeoff, landing, fuel_used, risk_factors)
         assign, order = genes[0], genes[3]
         uavs = []
         for u, uav in enumerate(self.mission.uavs):
@@ -126,6 +130,10 @@ class Fitness:
             "objectives": {
                 name: (None if np.isnan(value) else (int(value) if name == "uavs" else float(value)))
                 for name, value in zip(OBJECTIVES, objectives)
+            },
+            "risk_factors_pct": {
+                name: (None if np.isnan(value) else float(value))
+                for name, value in zip(RISK_FACTORS, risk_factors)
             },
             "timeline": uavs,
         }

@@ -188,13 +188,14 @@ def _append_point(wt, wx, wy, wz, wk, wtask, n, t, x, y, z, kind, task):
 
 @numba.njit(cache=True)
 def evaluate_plan(tb, assign, prof, sensor, order, gcs, ret, objectives, violations,
-                  start, end, depart, takeoff, landing, fuel_used):
+                  start, end, depart, takeoff, landing, fuel_used, risk_factors):
     """Evaluate one plan into `objectives` (7,) and `violations` (13,).
 
     Genes: assign (T, U) bool, prof (T, U), sensor (T, U), order (T,), gcs (U,), ret (U,).
     Detail outputs: start, end (T,) s; depart (T, U) s (-1 where not assigned); takeoff,
-    landing (U,) s and fuel_used (U,) kg (0 for unused UAVs). Risk is computed for valid plans
-    only and is NaN otherwise (MODEL.md: objectives are for valid plans).
+    landing (U,) s and fuel_used (U,) kg (0 for unused UAVs); risk_factors (4,) % (low fuel,
+    near ground, out of line of sight, near others). Risk is computed for valid plans only and
+    is NaN otherwise (MODEL.md: objectives are for valid plans).
     """
     n_t = tb.n_tasks
     n_u = tb.n_uavs
@@ -357,13 +358,13 @@ def evaluate_plan(tb, assign, prof, sensor, order, gcs, ret, objectives, violati
     objectives[FLIGHT_TIME_S] = total_time
     objectives[DISTANCE] = total_dist
     objectives[RISK] = np.nan
-    _sampled_checks(tb, gcs, seq_len, consistent, n_wp, wt, wx, wy, wz, wk, wtask, takeoff, landing,
-                    climb_end, descent_start, fuel_used, makespan, violations, objectives)
+    _sampled_checks(tb, gcs, seq_len, n_wp, wt, wx, wy, wz, wk, wtask, takeoff, landing,
+                    climb_end, descent_start, fuel_used, makespan, violations, objectives, risk_factors)
 
 
 @numba.njit(cache=True)
-def _sampled_checks(tb, gcs, seq_len, consistent, n_wp, wt, wx, wy, wz, wk, wtask, takeoff, landing,
-                    climb_end, descent_start, fuel_used, makespan, violations, objectives):
+def _sampled_checks(tb, gcs, seq_len, n_wp, wt, wx, wy, wz, wk, wtask, takeoff, landing,
+                    climb_end, descent_start, fuel_used, makespan, violations, objectives, risk_factors):
     """GCS range, ground and separation on the airborne samples; the risk of valid plans."""
     n_u = tb.n_uavs
     dt = tb.sample_s
@@ -438,6 +439,8 @@ def _sampled_checks(tb, gcs, seq_len, consistent, n_wp, wt, wx, wy, wz, wk, wtas
                            kind, task, close, False):
                 violations[SEPARATION] += 1
 
+    for f in range(4):
+        risk_factors[f] = np.nan
     total = 0
     for f in range(N_FAMILIES):
         total += violations[f]
@@ -491,10 +494,12 @@ def _sampled_checks(tb, gcs, seq_len, consistent, n_wp, wt, wx, wy, wz, wk, wtas
         if airborne > 0:
             out_of_sight += 100.0 * blocked / airborne
             near_others += 100.0 * crowded / airborne
-    if n_used > 0:
-        objectives[RISK] = (low_fuel + near_ground + out_of_sight + near_others) / (4.0 * n_used)
-    else:
-        objectives[RISK] = 0.0
+    scale = 1.0 / n_used if n_used > 0 else 0.0
+    risk_factors[0] = low_fuel * scale
+    risk_factors[1] = near_ground * scale
+    risk_factors[2] = out_of_sight * scale
+    risk_factors[3] = near_others * scale
+    objectives[RISK] = (risk_factors[0] + risk_factors[1] + risk_factors[2] + risk_factors[3]) / 4.0
 
 
 @numba.njit(cache=True)
@@ -542,6 +547,7 @@ def evaluate_batch(tb, assign, prof, sensor, order, gcs, ret, objectives, violat
     takeoff = np.empty(n_u)
     landing = np.empty(n_u)
     fuel_used = np.empty(n_u)
+    risk_factors = np.empty(4)
     for i in range(n):
         evaluate_plan(tb, assign[i], prof[i], sensor[i], order[i], gcs[i], ret[i], objectives[i],
-                      violations[i], start, end, depart, takeoff, landing, fuel_used)
+                      violations[i], start, end, depart, takeoff, landing, fuel_used, risk_factors)
