@@ -472,7 +472,7 @@ def _task(d: Mapping[str, object]) -> Task:
         duration_s=_float(d["duration_s"]),
         multi_uav=bool(d.get("multi_uav", False)),
         altitude_ft=None if altitude is None else _float(altitude),
-        window_s=None if window is None else (_float(window[0]), _float(window[1])),  # type: ignore[index]
+        window_s=None if not isinstance(window, list) else (_float(window[0]), _float(window[1])),
     )
 
 
