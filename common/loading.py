@@ -51,7 +51,6 @@ from .mission import (
 
 __all__ = [
     "DEFAULT_ANTENNA_FT",
-    "JsonPath",
     "json_path",
     "read_json",
     "schema_problems",
@@ -63,9 +62,6 @@ __all__ = [
 ]
 
 DEFAULT_ANTENNA_FT = 30.0
-
-JsonPath = Sequence[str | int]
-"""A location in a JSON document: object keys and array indices, outermost first."""
 
 _SCHEMA_DIR = Path(__file__).resolve().parent / "schemas"
 _ID_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_-]*$")
