@@ -22,12 +22,12 @@ from .weighted import WeightTables, draw_assignments, draw_gcs, draw_sensor, dra
 __all__ = ["random_population", "vary", "repair", "Operator", "OPERATORS", "precedence_passes"]
 
 
-def precedence_passes(n_tasks: int, acyclic: bool) -> int:
-    """The bound on passes of the precedence swap repair. Each swap of a broken pair (a, b)
-    strictly raises sum_t rank(t) * position(t) for any topological rank, a sum below T^3, so on
-    an acyclic graph the repair ends before T^3 + 1 passes (in practice after a few); a cycle
-    can never be satisfied, and T + 1 passes are spent on it before giving up."""
-    return n_tasks**3 + 1 if acyclic else n_tasks + 1
+def precedence_passes(n_tasks: int) -> int:
+    """The bound on passes of the precedence swap repair over an acyclic set of pairs. Each
+    swap of a broken pair (a, b) strictly raises sum_t rank(t) * position(t) for a topological
+    rank of the pairs, a sum below T^3, so the repair ends before T^3 + 1 passes (in practice
+    after a few); the bound only guards against a bug looping forever."""
+    return n_tasks**3 + 1
 
 
 @numba.njit(cache=True)
@@ -169,8 +169,8 @@ def _repair_in_place(tables: WeightTables, genomes: Genomes, rng: np.random.Gene
         tables.dgs_candidate,
         tables.has_accepting,
         tables.gcs_accepts,
-        tables.precedences,
-        precedence_passes(n_t, tables.precedences_acyclic),
+        tables.repairable_precedences,
+        precedence_passes(n_t),
         u_task,
         u_sensor,
         u_gcs,
@@ -192,8 +192,9 @@ def repair(space: SearchSpace, mix: StrategyMix, genomes: Genomes, rng: np.rando
        does, is redrawn by DGS.
     5. The order is made a permutation (repeats replaced by the missing tasks, ascending), then
        each broken precedence pair (a, b) of `space.precedences` (before, meets) is swapped in
-       the order, pass after pass, until none is broken; with cyclic precedences it stops after
-       T + 1 passes (see `precedence_passes`).
+       the order, pass after pass, until none is broken (this ends: see `precedence_passes`).
+       Pairs on a cycle of precedences (b leads back to a) cannot all hold: they are left
+       alone, for the fitness to count; every other pair is satisfied.
 
     Genes already valid are kept: repairing a repaired genome changes nothing.
     """

@@ -53,7 +53,7 @@ class WeightTables:
     nus_cdf           (T, U)    float64  P(task t gets <= k UAVs) at column k - 1 (NUS, lines 4-8);
                                          a single-UAV task (or one no UAV can do) is all ones
     dus               (T, U)    float64  DUS weight of u for t (lines 10-14), normalised over the
-                                         candidates, 0 elsewhere
+                                         candidates, 0 elsewhere; uniform if no UAV is capable
     dus_candidate     (T, U)    bool     the capable UAVs, or every UAV if none is capable
     dgs               (U, G)    float64  DGS weight of g for u (lines 20-23), normalised
     dgs_candidate     (U, G)    bool     GCSs accepting u's type, or every GCS if none does
@@ -64,7 +64,9 @@ class WeightTables:
                                          ones first, or every type when (t, u) has none
     n_sensor_choices  (T, U)    int64    how many entries of `sensor_choices` count
     precedences       (K, 2)    int64    (a, b): task a must come before task b in the order
-    precedences_acyclic bool             the precedence graph has no cycle
+    repairable_precedences (K', 2) int64 the pairs not on a cycle (b does not lead back to a):
+                                         an acyclic set that swap repair always satisfies
+    precedences_acyclic bool             the precedence graph has no cycle (K' == K)
     """
 
     multi_uav: np.ndarray
@@ -81,26 +83,20 @@ class WeightTables:
     sensor_choices: np.ndarray
     n_sensor_choices: np.ndarray
     precedences: np.ndarray
+    repairable_precedences: np.ndarray
     precedences_acyclic: bool
 
 
-def _acyclic(n_tasks: int, precedences: np.ndarray) -> bool:
-    """Kahn's algorithm on the precedence graph (self-loops count as cycles)."""
-    indegree = np.zeros(n_tasks, np.int64)
-    successors: list[list[int]] = [[] for _ in range(n_tasks)]
-    for a, b in precedences:
-        successors[int(a)].append(int(b))
-        indegree[int(b)] += 1
-    ready = [t for t in range(n_tasks) if indegree[t] == 0]
-    seen = 0
-    while ready:
-        t = ready.pop()
-        seen += 1
-        for s in successors[t]:
-            indegree[s] -= 1
-            if indegree[s] == 0:
-                ready.append(s)
-    return seen == n_tasks
+def _reachability(n_tasks: int, precedences: np.ndarray) -> np.ndarray:
+    """(T, T) bool: task a reaches task b through one or more precedence pairs."""
+    reach = np.zeros((n_tasks, n_tasks), bool)
+    if len(precedences):
+        reach[precedences[:, 0], precedences[:, 1]] = True
+    while True:
+        wider = reach | ((reach.astype(np.int64) @ reach.astype(np.int64)) > 0)
+        if (wider == reach).all():
+            return reach
+        reach = wider
 
 
 def build_weight_tables(space: SearchSpace, mix: StrategyMix) -> WeightTables:
@@ -123,9 +119,11 @@ def build_weight_tables(space: SearchSpace, mix: StrategyMix) -> WeightTables:
             cdf = np.cumsum(probs)
             cdf[n_able - 1 :] = 1.0
             nus_cdf[t, :n_able] = cdf
-        candidates = np.flatnonzero(dus_candidate[t])
-        if candidates.size:
+        if has_capable[t]:
+            candidates = np.flatnonzero(capable[t])
             dus[t, candidates] = strategy_weights(space.task_distance[t, candidates], mix.dus)
+        elif n_u:
+            dus[t] = 1.0 / n_u  # nobody can do it: a UAV drawn uniformly (MODEL.md)
 
     accepts = np.asarray(space.gcs_accepts, bool).reshape(n_u, n_g)
     has_accepting = accepts.any(axis=1)
@@ -149,6 +147,8 @@ def build_weight_tables(space: SearchSpace, mix: StrategyMix) -> WeightTables:
             n_choices[t, u] = valid.size
 
     precedences = np.asarray(space.precedences, np.int64).reshape(-1, 2)
+    reach = _reachability(n_t, precedences)
+    on_cycle = reach[precedences[:, 1], precedences[:, 0]]  # b reaches a again (a == b included)
     return WeightTables(
         multi_uav=_frozen(multi),
         capable=_frozen(capable),
@@ -164,7 +164,8 @@ def build_weight_tables(space: SearchSpace, mix: StrategyMix) -> WeightTables:
         sensor_choices=_frozen(sensor_choices),
         n_sensor_choices=_frozen(n_choices),
         precedences=_frozen(precedences),
-        precedences_acyclic=_acyclic(n_t, precedences),
+        repairable_precedences=_frozen(precedences[~on_cycle]),
+        precedences_acyclic=not bool(on_cycle.any()),
     )
 
 

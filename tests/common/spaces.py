@@ -91,7 +91,7 @@ def tiny_space() -> SearchSpace:
     UAV 0 carries EOIR, UAV 1 EOIR and SAR, UAV 2 SAR.
     task 0 (single, EOIR): UAVs 0, 1 capable; distances 1, 2 (UAV 2 at 3, incapable).
     task 1 (multi, EOIR or SAR): all capable; distances 1, 2, 4.
-    task 2 (single, a third kind nobody carries: no sensor type accepted): nobody capable.
+    task 2 (single, no sensor type accepted): nobody capable; distances 1, 2, 3.
     GCS 0 accepts UAVs 0 and 1, GCS 1 accepts UAVs 1 only; UAV 2 has no accepting GCS.
     GCS distances: UAV 0 (1, 3), UAV 1 (2, 1), UAV 2 (1, 1).
     Precedence: task 2 before task 0.
@@ -107,7 +107,7 @@ def tiny_space() -> SearchSpace:
         multi_uav=_ro(np.array([False, True, False])),
         sensor_ok=_ro(sensor_ok),
         capable=_ro(sensor_ok.any(axis=2)),
-        task_distance=_ro(np.array([[1.0, 2.0, 3.0], [1.0, 2.0, 4.0], [1.0, 1.0, 1.0]])),
+        task_distance=_ro(np.array([[1.0, 2.0, 3.0], [1.0, 2.0, 4.0], [1.0, 2.0, 3.0]])),
         gcs_distance=_ro(np.array([[1.0, 3.0], [2.0, 1.0], [1.0, 1.0]])),
         gcs_accepts=_ro(np.array([[True, False], [True, True], [False, False]])),
         precedences=_ro(np.array([[2, 0]], np.int64)),
