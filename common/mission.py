@@ -179,7 +179,7 @@ class VehicleDependency:
     relation: VehicleRelation
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True, slots=True, eq=False)
 class Terrain:
     """Elevation grid in feet: row 0 on the north edge, column 0 on the west edge."""
 
@@ -193,6 +193,15 @@ class Terrain:
         grid = np.array(self.elevation_ft, dtype=float)
         grid.setflags(write=False)
         object.__setattr__(self, "elevation_ft", grid)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Terrain):
+            return NotImplemented
+        return (self.west, self.south, self.east, self.north) == (other.west, other.south, other.east, other.north) \
+            and np.array_equal(self.elevation_ft, other.elevation_ft)
+
+    def __hash__(self) -> int:
+        return hash((self.west, self.south, self.east, self.north, self.elevation_ft.tobytes()))
 
 
 @dataclass(frozen=True, slots=True)
