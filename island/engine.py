@@ -36,7 +36,7 @@ import numpy as np
 from common.encoding import Genomes, PlanBatch
 from common.errors import WrnsgaError
 from common.nsga2 import rank_and_crowding, survival_order, tournament
-from common.pareto import front_of, merge_fronts, plan_keys, unique_rows
+from common.pareto import dominance_update, plan_keys, unique_rows
 from common.strategies import StrategyKind, StrategyMix
 from common.variation import random_population, vary
 
@@ -153,6 +153,8 @@ class Engine:
         self._rank = np.zeros(0, dtype=np.int64)
         self._crowding = np.zeros(0)
         self._archive: PlanBatch | None = None  # valid non-dominated plans so far
+        self._archive_keys: list[bytes] = []  # aligned with the archive's rows
+        self._population_keys: list[bytes] = []  # aligned with the population's rows
         self._immigrants: list[Genomes] = []
         self._stall = StallRule(settings.stall_generations)
 
@@ -202,7 +204,8 @@ class Engine:
             newcomers = [random_population(self._space, self._mix, settings.offspring_size, self._rng)]
             newcomers += self._take_immigrants()
             fresh = self._evaluate(Genomes.concat(newcomers) if len(newcomers) > 1 else newcomers[0])
-            pool = fresh
+            pool, pool_keys = fresh, plan_keys(fresh.genomes)
+            fresh_keys = pool_keys
         else:
             population = self._population
             n = settings.offspring_size
@@ -218,25 +221,42 @@ class Engine:
             )
             newcomers = [children, *self._take_immigrants()]
             fresh = self._evaluate(Genomes.concat(newcomers) if len(newcomers) > 1 else children)
+            fresh_keys = plan_keys(fresh.genomes)
             pool = PlanBatch.concat([fresh, population])  # newer first: they win full ties
-        pool = pool.take(unique_rows(plan_keys(pool.genomes)))
+            pool_keys = fresh_keys + self._population_keys
+        unique = unique_rows(pool_keys)
+        if unique.size < len(pool):
+            pool = pool.take(unique)
+            pool_keys = [pool_keys[i] for i in unique]
         rank, crowding = rank_and_crowding(pool.objectives, pool.violations, settings.population_size)
         keep = survival_order(rank, crowding)[: settings.population_size]
         self._population = pool.take(keep)
+        self._population_keys = [pool_keys[i] for i in keep]
         self._rank, self._crowding = rank[keep], crowding[keep]
         self._generation += 1
-        self._update_archive(fresh)
+        self._update_archive(fresh, fresh_keys)
         return self.report()
 
-    def _update_archive(self, fresh: PlanBatch) -> None:
-        valid = fresh.take(np.flatnonzero(fresh.violations == 0))
-        if len(valid):
+    def _update_archive(self, fresh: PlanBatch, fresh_keys: list[bytes]) -> None:
+        """Elitist archive update (see the module docstring); feeds the stopping rule."""
+        valid = np.flatnonzero(fresh.violations == 0)
+        if valid.size:
             if self._archive is None:
-                self._archive = front_of(valid, one_per_objective_vector=True)
+                front_objectives = np.zeros((0, fresh.objectives.shape[1]))
             else:
-                self._archive = merge_fronts(self._archive, valid, one_per_objective_vector=True)
-        keys = frozenset() if self._archive is None else frozenset(bytes(k) for k in plan_keys(self._archive.genomes))
-        self._stall.update(self._generation, keys)
+                front_objectives = self._archive.objectives
+            enter, leave = dominance_update(front_objectives, fresh.objectives[valid])
+            if enter.any():
+                incoming = valid[enter]
+                entering = fresh.take(incoming)
+                entering_keys = [fresh_keys[i] for i in incoming]
+                if self._archive is None:
+                    self._archive, self._archive_keys = entering, entering_keys
+                else:
+                    stay = np.flatnonzero(~leave)
+                    self._archive = PlanBatch.concat([self._archive.take(stay), entering])
+                    self._archive_keys = [self._archive_keys[i] for i in stay] + entering_keys
+        self._stall.update(self._generation, frozenset(self._archive_keys))
 
     # -- queries ------------------------------------------------------------------------------
     def _require_started(self, what: str) -> PlanBatch:
@@ -330,6 +350,7 @@ class Engine:
         population = snapshot["population"]
         if population is not None:
             engine._population = _batch_from_plain(population)  # type: ignore[arg-type]
+            engine._population_keys = plan_keys(engine._population.genomes)
             space = engine._space
             problems = engine._population.genomes.shape_problems(
                 space.n_tasks, space.n_uavs, space.n_gcs, space.n_sensor_types
@@ -340,7 +361,8 @@ class Engine:
         engine._crowding = _array_from_plain(snapshot["crowding"])  # type: ignore[arg-type]
         if snapshot["archive"] is not None:
             engine._archive = _batch_from_plain(snapshot["archive"])  # type: ignore[arg-type]
-            engine._stall.previous = frozenset(bytes(k) for k in plan_keys(engine._archive.genomes))
+            engine._archive_keys = plan_keys(engine._archive.genomes)
+            engine._stall.previous = frozenset(engine._archive_keys)
         if snapshot["immigrants"] is not None:
             engine._immigrants = [_genomes_from_plain(snapshot["immigrants"])]  # type: ignore[arg-type]
         return engine

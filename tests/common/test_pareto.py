@@ -1,10 +1,12 @@
 """Tests of `common.pareto`: non-dominated filtering and duplicate-aware front merging."""
 from __future__ import annotations
 
+import moocore
 import numpy as np
+import pytest
 
 from common.encoding import Genomes, PlanBatch
-from common.pareto import front_of, merge_fronts, non_dominated, plan_keys
+from common.pareto import dominance_update, front_of, merge_fronts, non_dominated, plan_keys
 
 
 def _batch(objectives: list[list[float]], violations: list[int], ids: list[int]) -> PlanBatch:
@@ -37,8 +39,8 @@ def test_plan_keys_equal_genomes_keys() -> None:
     g = batch.genomes
     g.path_profile[0, :, 0] = 1  # genes of unassigned pairs (UAV 0 does nothing in plan 0)
     keys = plan_keys(g)
-    assert [bytes(k) for k in keys] == g.keys()
-    assert bytes(keys[0]) == bytes(keys[3])
+    assert keys == g.keys()
+    assert keys[0] == keys[3] and len(set(keys)) == 3
 
 
 def test_merge_is_front_of_union_deduplicated() -> None:
@@ -75,3 +77,30 @@ def test_front_without_valid_plans_is_least_violating() -> None:
     assert (merged.violations == 1).all()
     valid = _batch([[9, 9]], [0], [8])
     assert _ids(merge_fronts(merged, valid)) == [8]
+
+
+def test_dominance_update_hand_case() -> None:
+    """Front (1,3) (3,1); newcomers (2,2) enters, (1,3) equal to an incumbent does not,
+    (0,3) enters and pushes out (1,3), (4,4) is dominated, a second (2,2) is a duplicate."""
+    front = np.array([[1.0, 3.0], [3.0, 1.0]])
+    new = np.array([[2.0, 2.0], [1.0, 3.0], [0.0, 3.0], [4.0, 4.0], [2.0, 2.0]])
+    enter, leave = dominance_update(front, new)
+    assert enter.tolist() == [True, False, True, False, False]
+    assert leave.tolist() == [True, False]
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_dominance_update_equals_front_of_union(seed: int) -> None:
+    """Applying enter/leave to a front gives the non-dominated set of front + newcomers with
+    one point per objective vector (incumbents first), on random small-integer objectives
+    (many ties and duplicates)."""
+    rng = np.random.default_rng(seed)
+    m = int(rng.integers(2, 6))
+    union0 = rng.integers(0, 4, size=(40, m)).astype(float)
+    front = union0[moocore.is_nondominated(union0, keep_weakly=False)]
+    new = rng.integers(0, 4, size=(30, m)).astype(float)
+    enter, leave = dominance_update(front, new)
+    updated = np.concatenate([front[~leave], new[enter]])
+    union = np.concatenate([front, new])
+    expected = union[moocore.is_nondominated(union, keep_weakly=False)]
+    assert sorted(map(tuple, updated)) == sorted(map(tuple, expected))
