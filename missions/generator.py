@@ -321,13 +321,10 @@ def _relation_holds(relation: Relation, sa: float, ea: float, sb: float, eb: flo
 
 @dataclass(slots=True)
 class _Design:
-    """The documents of one attempt before calibration against the real fitness."""
+    """The documents of one attempt, before the real fitness has checked the plan."""
 
     mission: Json
     plan: Json
-    windowed: list[int]
-    delayed: dict[int, float]
-    slack_s: float
 
 
 def design_attempt(dataset_id: int, seed: int, attempt: int) -> _Design | None:
@@ -559,8 +556,6 @@ def design_attempt(dataset_id: int, seed: int, attempt: int) -> _Design | None:
             sched = trial
         else:
             planned_tasks[t].window_s = None
-    for t, earliest in delayed.items():
-        tasks[t].window = (earliest, 1e9)
 
     # ---- ground stations: each used UAV under the station that covers it best
     required = np.zeros((n_u, len(sites)))
@@ -644,10 +639,12 @@ def design_attempt(dataset_id: int, seed: int, attempt: int) -> _Design | None:
         "settings": {"nfz_margin_nm": NFZ_MARGIN_NM, "sample_s": 30.0, "min_separation_nm": 0.1,
                      "risk_separation_nm": 2.0, "risk_ground_clearance_ft": 1000.0, "low_fuel_fraction": 0.2},
     }
-    # Windows: provisional latest ends, set from the real schedule in calibration.
+    # Windows around the estimated schedule, with a slack that shrinks as the dataset id grows.
+    slack = max(600.0, 3000.0 - 2400.0 * d.level)
     for t in windowed:
-        if t not in delayed:
-            tasks[t].window = (0.0, 1e9)
+        earliest = delayed.get(t, max(0.0, math.floor((sched.start_s[t] - slack) / 60.0) * 60.0))
+        latest = math.ceil((sched.end_s[t] + slack) / 60.0) * 60.0
+        tasks[t].window = (float(earliest), float(latest))
     mission["tasks"] = [_task_json(t) for t in tasks]
 
     order = sorted(range(n_t), key=lambda t: (float(sched.start_s[t]), t))
@@ -674,8 +671,7 @@ def design_attempt(dataset_id: int, seed: int, attempt: int) -> _Design | None:
         "gcs": plan_gcs,
         "return_profiles": {uavs[u].id: names[return_profile.get(u, 0)] for u in range(n_u)},
     }
-    slack = max(600.0, 3000.0 - 2400.0 * d.level)
-    return _Design(mission, plan, windowed, delayed, slack)
+    return _Design(mission, plan)
 
 
 def _closed(ring: np.ndarray) -> np.ndarray:
@@ -732,47 +728,24 @@ def _task_json(task: _Task) -> Json:
 # ----------------------------------------------------------------------------- calibration
 
 
-def _calibrate(design: _Design, source: str) -> tuple[Json, Json, dict[str, float]] | None:
-    """Fly the designed plan with the real fitness, set the latest ends of the windows from its
-    schedule (plus the design's slack), and check the plan has no violation."""
+def _verify(design: _Design, source: str) -> tuple[Json, dict[str, float]] | None:
+    """Fly the designed plan with the real fitness: its canonical plan document and objectives
+    when it violates nothing, else None."""
     from common.fitness import OBJECTIVES, Fitness
     from common.loading import mission_from_dict
     from common.planfile import plan_from_dict, plan_to_dict
 
     mission = mission_from_dict(design.mission, source)
     genomes = plan_from_dict(mission, design.plan, source)
-    fitness = Fitness.of(mission)
-    timeline = fitness.timeline(genomes)
-    violations = timeline["violations"]
-    assert isinstance(violations, dict)
-    if violations["total"] != 0:
-        log.debug("attempt rejected source=%s by_family=%s", source, violations["by_family"])
-        return None
-    start: dict[str, float] = {}
-    end: dict[str, float] = {}
-    for entry in timeline["timeline"]:  # type: ignore[union-attr]
-        for item in entry["tasks"]:
-            start[item["task"]] = item["start_s"]
-            end[item["task"]] = item["end_s"]
-    tasks = design.mission["tasks"]
-    assert isinstance(tasks, list)
-    for t in design.windowed:
-        task = tasks[t]
-        tid = task["id"]
-        if t in design.delayed:
-            earliest = design.delayed[t]
-        else:
-            earliest = max(0.0, math.floor((start[tid] - design.slack_s) / 60.0) * 60.0)
-        latest = math.ceil((end[tid] + design.slack_s) / 60.0) * 60.0
-        task["window_s"] = [float(earliest), float(latest)]
-    mission = mission_from_dict(design.mission, source)
-    genomes = plan_from_dict(mission, design.plan, source)
     evaluation = Fitness.of(mission).evaluate(genomes)
     if int(evaluation.total[0]) != 0:
+        from common.fitness import FAMILIES
+
+        by_family = {f: int(v) for f, v in zip(FAMILIES, evaluation.violations[0]) if v}
+        log.debug("attempt rejected source=%s violations=%s", source, by_family)
         return None
     objectives = {name: float(v) for name, v in zip(OBJECTIVES, evaluation.objectives[0])}
-    plan = plan_to_dict(mission, genomes)
-    return design.mission, plan, objectives
+    return plan_to_dict(mission, genomes), objectives
 
 
 def generate_dataset(dataset_id: int, seed: int = DEFAULT_SEED, max_attempts: int = MAX_ATTEMPTS) -> GeneratedDataset:
@@ -786,12 +759,12 @@ def generate_dataset(dataset_id: int, seed: int = DEFAULT_SEED, max_attempts: in
         design = design_attempt(dataset_id, seed, attempt)
         if design is None:
             continue
-        result = _calibrate(design, f"dataset-{dataset_id:02d} (seed {seed}, attempt {attempt})")
+        result = _verify(design, f"dataset-{dataset_id:02d} (seed {seed}, attempt {attempt})")
         if result is None:
             continue
-        mission, plan, objectives = result
+        plan, objectives = result
         log.info("generated dataset=%d seed=%d attempt=%d", dataset_id, seed, attempt)
-        return GeneratedDataset(dataset_id, seed, attempt, mission, plan, objectives)
+        return GeneratedDataset(dataset_id, seed, attempt, design.mission, plan, objectives)
     raise GenerationError(f"dataset {dataset_id}: no valid design within {max_attempts} attempts (seed {seed})")
 
 
