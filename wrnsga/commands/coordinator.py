@@ -1,1 +1,90 @@
-"""`wrnsga coordinator`."""
+"""`wrnsga coordinator MISSION --listen tcp/0.0.0.0:7447 --islands N --out DIR`: coordinate a run
+of islands started elsewhere with `wrnsga island --connect tcp/HOST:7447` (docs/PROTOCOL.md)."""
+from __future__ import annotations
+
+import threading
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from common.errors import MissionError
+from common.keys import check_id, new_run_id
+from common.strategies import StrategyMix
+from common.wire import RunSettings, TopologyKind
+from common.zenoh_config import Mode, ZenohSettings
+from wrnsga.cli import app
+
+__all__ = ["coordinator"]
+
+EXIT_INVALID_INPUT = 2
+
+
+@app.command()
+def coordinator(
+    mission: Annotated[Path, typer.Argument(help="Mission file (wrnsga-mission/1).")],
+    out: Annotated[Path, typer.Option("--out", help="Directory for front.json, front.csv, summary.json.")],
+    listen: Annotated[list[str] | None, typer.Option("--listen", help="Zenoh endpoint to listen on (repeatable).")] = None,
+    connect: Annotated[list[str] | None, typer.Option("--connect", help="Zenoh endpoint to connect to, e.g. a router.")] = None,
+    islands: Annotated[int, typer.Option(min=1, help="Islands to wait for before the stopping rule starts.")] = 2,
+    seed: Annotated[int, typer.Option(help="Run seed: island seeds derive from it and their slot.")] = 0,
+    max_generations: Annotated[int, typer.Option(min=1, help="Each island stops after this many generations.")] = 1000,
+    run_id: Annotated[str | None, typer.Option(help="Run id (namespace wrnsga/<run>/); random if not given.")] = None,
+    mix: Annotated[str | None, typer.Option(help="One mix nus,dus,dgs for every island (default: distinct mixes).")] = None,
+    migration_interval: Annotated[int, typer.Option(min=1, help="Generations between migrations.")] = 5,
+    migrants: Annotated[int, typer.Option(min=0, help="Best plans sent to each neighbour per migration.")] = 3,
+    topology: Annotated[TopologyKind, typer.Option(help="Migration topology.")] = TopologyKind.RING,
+    stall_rounds: Annotated[int, typer.Option(min=1, help="Stop when the global front is unchanged this many rounds.")] = 10,
+    time_limit: Annotated[float | None, typer.Option(min=0.1, help="Stop after this many seconds.")] = None,
+    grace: Annotated[float, typer.Option(min=0.0, help="Start with the islands present after this many seconds.")] = 60.0,
+    population_size: Annotated[int, typer.Option(min=2, help="mu: plans kept per generation.")] = 30,
+    offspring_size: Annotated[int, typer.Option(min=1, help="lambda: children per generation.")] = 300,
+    mutation_rate: Annotated[float, typer.Option(min=0.0, max=1.0, help="Per-gene mutation probability.")] = 0.1,
+    mode: Annotated[Mode, typer.Option(help="Zenoh mode of the coordinator.")] = Mode.PEER,
+    zenoh_config: Annotated[Path | None, typer.Option(help="A whole Zenoh JSON5 config (deploy/); --listen/--connect override its endpoints.")] = None,
+) -> None:
+    """Publish MISSION, hand out strategy mixes, merge the islands' fronts, stop by the rule, write --out."""
+    from coordinator.service import CoordinatorOptions
+    from coordinator.state import StopRule
+    from wrnsga.commands.solve_islands import coordinate, stop_on_signals
+
+    try:
+        run = check_id(run_id, "run id") if run_id else new_run_id()
+        one_mix = StrategyMix.parse(mix) if mix else None
+        options = CoordinatorOptions(
+            run_id=run,
+            zenoh=ZenohSettings(mode=mode, listen=tuple(listen or ["tcp/0.0.0.0:7447"]), connect=tuple(connect or [])),
+            zenoh_config=zenoh_config.read_text() if zenoh_config else None,
+            settings=RunSettings(
+                population_size=population_size,
+                offspring_size=offspring_size,
+                mutation_rate=mutation_rate,
+                max_generations=max_generations,
+                migration_interval=migration_interval,
+                migrants=migrants,
+                topology=topology,
+            ),
+            seed=seed,
+            mix=one_mix,
+            rule=StopRule(expected_islands=islands, stall_rounds=stall_rounds, time_limit_s=time_limit, grace_s=grace,
+                          join_timeout_s=max(120.0, grace)),
+        )
+    except (ValueError, OSError) as error:
+        typer.echo(f"error: {error}", err=True)
+        raise typer.Exit(EXIT_INVALID_INPUT) from None
+
+    def announce(locators: list[str]) -> None:
+        typer.echo(f"run {run}: waiting for {islands} islands on {', '.join(locators)}; "
+                   f"start them with: wrnsga island --connect <endpoint> --run-id {run}", err=True)
+
+    stop = threading.Event()
+    try:
+        with stop_on_signals(stop):
+            outcome = coordinate(mission, out, options, stop, on_ready=announce)
+    except MissionError as error:
+        typer.echo(str(error), err=True)
+        raise typer.Exit(EXIT_INVALID_INPUT) from None
+    result = outcome.result
+    valid = int((result.front.violations == 0).sum()) if result.front is not None else 0
+    typer.echo(f"run {run}: {valid} non-dominated valid plans from {len(result.islands)} islands "
+               f"({result.wall_time_s:.1f} s, stopped by {result.reason}); written to {out}")

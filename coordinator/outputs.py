@@ -1,0 +1,58 @@
+"""The files a coordinated run writes (`front.json`, `front.csv`, `summary.json`, as `solve`
+does through `common.output`), with `islands` and `dropped_messages` added."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from common.encoding import PlanBatch
+from common.fitness import Fitness
+from common.output import OutputPaths, write_run
+from common.wire import RunSettings
+
+from coordinator.service import RunResult
+
+__all__ = ["run_summary", "write_outputs"]
+
+
+def run_summary(mission_name: str, mission_file: str, settings: RunSettings, seed: int, result: RunResult) -> dict[str, object]:
+    """summary.json's figures for a run of several islands: generations is the most any island
+    ran, evaluations the sum, first_valid_generation the earliest of any island."""
+    islands = result.islands
+    first_valid = [i["first_valid_generation"] for i in islands if i["first_valid_generation"] is not None]
+    front = result.front
+    return {
+        "mission": mission_name,
+        "mission_file": mission_file,
+        "run_id": result.run,
+        "settings": settings.to_wire(),
+        "seed": seed,
+        "n_islands": len(islands),
+        "generations": max((int(i["generations"]) for i in islands), default=0),  # type: ignore[call-overload]
+        "evaluations": sum(int(i["evaluations"]) for i in islands),  # type: ignore[call-overload]
+        "wall_time_s": result.wall_time_s,
+        "converged": result.reason.startswith("global front unchanged"),
+        "stopped_by": result.reason,
+        "rounds": result.rounds,
+        "valid_plans": int((front.violations == 0).sum()) if front is not None else 0,
+        "first_valid_generation": min(first_valid) if first_valid else None,  # type: ignore[type-var]
+        "messages_received": result.messages_received,
+        "bytes_received": result.bytes_received,
+    }
+
+
+def write_outputs(
+    out_dir: Path, fitness: Fitness, mission_file: str, settings: RunSettings, seed: int, result: RunResult
+) -> OutputPaths:
+    front = result.front if result.front is not None else _empty(fitness)
+    summary = run_summary(fitness.mission.name, mission_file, settings, seed, result)
+    extra: dict[str, object] = {"islands": result.islands, "dropped_messages": result.dropped, **result.extra}
+    return write_run(out_dir, fitness, front, summary, extra)
+
+
+def _empty(fitness: Fitness) -> PlanBatch:
+    import numpy as np
+
+    from common.encoding import Genomes
+
+    space = fitness.space
+    return PlanBatch(Genomes.empty(0, space.n_tasks, space.n_uavs), np.zeros((0, 7)), np.zeros(0, np.int32))

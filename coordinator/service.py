@@ -1,0 +1,329 @@
+"""The coordinator over Zenoh (issue 4; docs/PROTOCOL.md): serve the mission and assignments,
+track islands by liveliness, merge their fronts, apply the stopping rule, broadcast stop.
+
+All Zenoh callbacks only enqueue (ZENOH.md pitfall 5); one loop drains the queue, answers
+queries, checks every message, and owns `RunState`. Every wait is bounded.
+"""
+from __future__ import annotations
+
+import json
+import logging
+import queue
+import threading
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import zenoh
+
+from common.encoding import PlanBatch
+from common.errors import ProtocolError
+from common.fitness import Fitness
+from common.keys import RunKeys, is_valid_id
+from common.loading import mission_to_dict
+from common.mission import Mission
+from common.strategies import StrategyMix
+from common.wire import (
+    ENCODING,
+    Dims,
+    DropCounter,
+    DropReason,
+    FrontMessage,
+    MissionMessage,
+    RunSettings,
+    StopMessage,
+    TopologyMessage,
+)
+from common.zenoh_config import ZenohSettings, config_json5
+
+from coordinator.state import IslandState, RunState, StopRule
+
+__all__ = ["COORDINATOR_ID", "CoordinatorOptions", "RunResult", "Coordinator"]
+
+log = logging.getLogger(__name__)
+
+COORDINATOR_ID = "coordinator"
+_BLOCK = zenoh.CongestionControl.BLOCK
+
+
+@dataclass(frozen=True, slots=True)
+class CoordinatorOptions:
+    run_id: str
+    zenoh: ZenohSettings = ZenohSettings()
+    zenoh_config: str | None = None
+    settings: RunSettings = RunSettings()
+    seed: int = 1
+    mix: StrategyMix | None = None
+    rule: StopRule = StopRule()
+    final_timeout_s: float = 10.0
+    lost_linger_s: float = 1.0
+    topology_every_s: float = 1.0
+    stop_every_s: float = 0.5
+    tick_s: float = 0.05
+    verify: bool = True
+
+
+@dataclass(frozen=True, slots=True)
+class RunResult:
+    run: str
+    reason: str
+    front: PlanBatch | None
+    islands: list[dict[str, object]]
+    dropped: dict[str, int]
+    rounds: int
+    wall_time_s: float
+    messages_received: int
+    bytes_received: int
+    extra: dict[str, object] = field(default_factory=dict)
+
+
+class Coordinator:
+    """`with Coordinator(mission, options) as c: c.locators(); c.run(stop_event)`."""
+
+    def __init__(self, mission: Mission, options: CoordinatorOptions, fitness: Fitness | None = None) -> None:
+        self.mission = mission
+        self.options = options
+        self.keys = RunKeys(options.run_id)
+        self.fitness = fitness or Fitness.of(mission)
+        self.dims = Dims.of_mission(mission)
+        self.drops = DropCounter()
+        self.state = RunState(options.rule, options.seed, options.mix, time.monotonic())
+        self.ready = threading.Event()
+        self._mission_dict = mission_to_dict(mission)
+        self._events: queue.Queue[tuple[str, object]] = queue.Queue()
+        self._session: zenoh.Session | None = None
+        self._token: zenoh.LivelinessToken | None = None
+        self._messages_received = 0
+        self._bytes_received = 0
+
+    # -- session -------------------------------------------------------------------------------
+    def __enter__(self) -> "Coordinator":
+        options = self.options
+        if options.zenoh_config is None:
+            config = zenoh.Config.from_json5(config_json5(options.zenoh))
+        else:
+            config = zenoh.Config.from_json5(options.zenoh_config)
+            if options.zenoh.listen:
+                config.insert_json5("listen/endpoints", json.dumps(list(options.zenoh.listen)))
+            if options.zenoh.connect:
+                config.insert_json5("connect/endpoints", json.dumps(list(options.zenoh.connect)))
+        session = zenoh.open(config)
+        self._session = session
+        try:
+            keys = self.keys
+            events = self._events
+            session.declare_queryable(keys.mission, lambda query: events.put(("query", query)))
+            session.declare_subscriber(
+                keys.fronts, lambda s: events.put(("front", (str(s.key_expr), s.payload.to_bytes())))
+            )
+            session.liveliness().declare_subscriber(
+                keys.alive_islands,
+                lambda s: events.put(("alive", (str(s.key_expr), s.kind == zenoh.SampleKind.PUT))),
+                history=True,
+            )
+            session.put(keys.mission, self._mission_message(None).encode(), encoding=zenoh.Encoding(ENCODING),
+                        congestion_control=_BLOCK)
+            self._token = session.liveliness().declare_token(keys.alive_coordinator)
+        except BaseException:
+            session.close()
+            self._session = None
+            raise
+        self.ready.set()
+        log.info("event=coordinator_ready run=%s islands=%d locators=%s", self.keys.run, options.rule.expected_islands,
+                 ",".join(self.locators()))
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        session, self._session = self._session, None
+        if session is not None:
+            session.close()
+
+    def locators(self) -> list[str]:
+        """The endpoints this coordinator really listens on (the port of a `:0` listener
+        resolved), read from the admin space."""
+        session = self._require_session()
+        zid = str(session.zid())
+        for reply in session.get(f"@/{zid}/**", timeout=2.0):
+            if reply.ok is None:
+                continue
+            try:
+                info = json.loads(reply.ok.payload.to_bytes())
+            except ValueError:
+                continue
+            if isinstance(info, dict) and isinstance(info.get("locators"), list):
+                return [str(loc) for loc in info["locators"]]
+        return []
+
+    def _require_session(self) -> zenoh.Session:
+        if self._session is None:
+            raise RuntimeError("the coordinator's session is not open: use `with Coordinator(...) as c`")
+        return self._session
+
+    # -- messages ------------------------------------------------------------------------------
+    def _mission_message(self, island: str | None) -> MissionMessage:
+        assignment = self.state.assign(island, time.monotonic()) if island is not None else None
+        return MissionMessage(self.keys.run, COORDINATOR_ID, self._mission_dict, self.dims, self.options.settings, assignment)
+
+    def _put(self, key: str, payload: bytes) -> None:
+        self._require_session().put(key, payload, encoding=zenoh.Encoding(ENCODING), congestion_control=_BLOCK)
+
+    def _publish_topology(self) -> None:
+        message = TopologyMessage(self.keys.run, COORDINATOR_ID, self.state.topology_epoch,
+                                  self.options.settings.topology, self.state.topology())
+        self._put(self.keys.ctl_topology, message.encode())
+
+    def _answer(self, query: zenoh.Query) -> None:
+        with query:
+            island = query.parameters.get("island")
+            if island is not None and not is_valid_id(island):
+                self.drops.record(ProtocolError(DropReason.FIELD.value, f"join query with island id {island[:80]!r}"),
+                                  key=self.keys.mission)
+                query.reply_err(b"island: expected 1-64 characters of [A-Za-z0-9_.-]")
+                return
+            query.reply(self.keys.mission, self._mission_message(island).encode(), encoding=zenoh.Encoding(ENCODING))
+
+    def _verify(self, front: PlanBatch) -> PlanBatch:
+        """The plans with the coordinator's own objectives and violations; ProtocolError
+        (`mismatch`) if the island's figures disagree."""
+        if not self.options.verify or len(front) == 0:
+            return front
+        evaluation = self.fitness.evaluate(front.genomes)
+        total = np.asarray(evaluation.total, dtype=np.int32)
+        objectives = np.asarray(evaluation.objectives, dtype=np.float64)
+        valid = total == 0
+        if not np.array_equal(total, front.violations) or not np.allclose(
+            objectives[valid], front.objectives[valid], rtol=1e-9, atol=1e-9, equal_nan=True
+        ):
+            raise ProtocolError(DropReason.MISMATCH.value, "the coordinator's evaluation disagrees with the sender's")
+        return PlanBatch(front.genomes, objectives, total)
+
+    def _on_front(self, key: str, payload: bytes, now: float) -> None:
+        self._messages_received += 1
+        self._bytes_received += len(payload)
+        try:
+            island = self.keys.island_of_front(key)
+            message = FrontMessage.decode(payload, run=self.keys.run, dims=self.dims)
+            if island is None or island != message.sender:
+                raise ProtocolError(DropReason.KEY.value, f"a front from {message.sender} on {key}")
+            front = self._verify(message.front) if message.front is not None else None
+        except ProtocolError as error:
+            self.drops.record(error, key=key)
+            return
+        if self.state.accept_report(message, front, now):
+            front_size = len(self.state.front) if self.state.front is not None else 0
+            log.info("event=global_front_changed island=%s generation=%d size=%d round=%d",
+                     message.sender, message.progress.generation, front_size, self.state.rounds)
+
+    def _handle(self, event: tuple[str, object], now: float) -> bool:
+        """One event; returns whether membership changed."""
+        tag, data = event
+        if tag == "query":
+            self._answer(data)  # type: ignore[arg-type]
+        elif tag == "front":
+            key, payload = data  # type: ignore[misc]
+            self._on_front(key, payload, now)
+        elif tag == "alive":
+            key, present = data  # type: ignore[misc]
+            island = self.keys.island_of_alive(key)
+            if island is None:
+                self.drops.record(ProtocolError(DropReason.KEY.value, f"a token on {key}"), key=key)
+                return False
+            return self.state.island_up(island, now) if present else self.state.island_down(island, now)
+        return False
+
+    def _pump(self, until: float) -> bool:
+        """Handle events until `until` (monotonic s) or the queue is empty after the first wait;
+        returns whether membership changed."""
+        changed = False
+        timeout = max(0.0, until - time.monotonic())
+        try:
+            event = self._events.get(timeout=timeout)
+        except queue.Empty:
+            return False
+        changed |= self._handle(event, time.monotonic())
+        for _ in range(10_000):
+            try:
+                event = self._events.get_nowait()
+            except queue.Empty:
+                break
+            changed |= self._handle(event, time.monotonic())
+        return changed
+
+    # -- the run -------------------------------------------------------------------------------
+    def run(self, stop_event: threading.Event | None = None, give_up: threading.Event | None = None) -> RunResult:
+        """Coordinate until the stopping rule (or `stop_event`, or `give_up`: every local island
+        exited) says stop; then stop the islands, collect their last reports and return the
+        result (files are the caller's business)."""
+        self._require_session()
+        stop_event = stop_event or threading.Event()
+        options = self.options
+        state = self.state
+        began = time.monotonic()
+        last_topology = 0.0
+        last_epoch = -1
+        reason: str | None = None
+        while reason is None:
+            now = time.monotonic()
+            if stop_event.is_set():
+                reason = "interrupted"
+                break
+            if give_up is not None and give_up.is_set():
+                self._pump(now + options.tick_s)  # their last reports may still be queued
+                reason = state.stop_reason(time.monotonic()) or "every local island exited"
+                break
+            reason = state.stop_reason(now)
+            if reason is not None:
+                break
+            if state.topology_epoch != last_epoch or now - last_topology >= options.topology_every_s:
+                self._publish_topology()
+                last_topology, last_epoch = now, state.topology_epoch
+            self._pump(now + options.tick_s)
+        log.info("event=run_stopping run=%s reason=%r rounds=%d stalled_rounds=%d", self.keys.run, reason,
+                 state.rounds, state.stalled_rounds)
+        self._stop_islands(reason)
+        front_size = len(state.front) if state.front is not None else 0
+        log.info("event=run_stopped run=%s reason=%r front=%d dropped=%s", self.keys.run, reason, front_size,
+                 state.dropped_totals(self.drops.as_dict()))
+        return RunResult(
+            run=self.keys.run,
+            reason=reason,
+            front=state.front,
+            islands=state.islands_summary(),
+            dropped=state.dropped_totals(self.drops.as_dict()),
+            rounds=state.rounds,
+            wall_time_s=time.monotonic() - began,
+            messages_received=self._messages_received,
+            bytes_received=self._bytes_received,
+        )
+
+    def _stop_islands(self, reason: str) -> None:
+        """Put `stop` (again every `stop_every_s`) until every island that was running has sent
+        its last report, or left `lost_linger_s` ago (a token's DELETE may overtake the last
+        report: declarations and data travel at different priorities), or `final_timeout_s`."""
+        options = self.options
+        message = StopMessage(self.keys.run, COORDINATOR_ID, reason).encode()
+        deadline = time.monotonic() + options.final_timeout_s
+        waiting = set(self.state.running_islands())
+        while True:
+            self._put(self.keys.ctl_stop, message)
+            resend_at = min(deadline, time.monotonic() + options.stop_every_s)
+            while time.monotonic() < resend_at and self._still_waiting(waiting):
+                self._pump(min(resend_at, time.monotonic() + options.tick_s))
+            if not self._still_waiting(waiting):
+                return
+            if time.monotonic() >= deadline:
+                log.warning("event=islands_unresponsive islands=%s", ",".join(sorted(waiting)))
+                return
+
+    def _still_waiting(self, waiting: set[str]) -> bool:
+        now = time.monotonic()
+        for island in list(waiting):
+            record = self.state.islands[island]
+            done = record.state in (IslandState.FINISHED, IslandState.STOPPED)
+            gone = record.state is IslandState.LOST and record.lost_at is not None and now - record.lost_at > self.options.lost_linger_s
+            if done or gone:
+                waiting.discard(island)
+        return bool(waiting)

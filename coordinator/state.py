@@ -1,0 +1,277 @@
+"""The coordinator's run state, transport-free: islands, the global front, rounds, the stopping
+rule (docs/PROTOCOL.md, "The run", steps 5 and 6). Plain data, ready to be checkpointed.
+
+A *round* ends when every active island (token present, status running, reported within
+`stale_after_s`) has reported since the previous round ended. The global front stalls in a
+round in which no plan entered it; the run stops when it has stalled for `stall_rounds`
+consecutive rounds (counted only once a valid plan exists, as the engine's own rule), when every
+island has finished or stopped, or at the time limit.
+"""
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+from enum import Enum
+
+from common.encoding import PlanBatch
+from common.pareto import merge_fronts, plan_keys
+from common.strategies import StrategyMix
+from common.wire import Assignment, FrontMessage, IslandProgress, IslandStatus
+
+from coordinator.mixes import MixBook
+
+__all__ = ["StopRule", "IslandState", "IslandRecord", "RunState"]
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True, slots=True)
+class StopRule:
+    """expected_islands: start the rule once this many have joined, or after `grace_s` with at
+    least one; join_timeout_s: give up when no island joined at all by then."""
+
+    expected_islands: int = 2
+    stall_rounds: int = 10
+    time_limit_s: float | None = None
+    grace_s: float = 30.0
+    join_timeout_s: float = 120.0
+    stale_after_s: float = 30.0
+
+
+class IslandState(str, Enum):
+    JOINING = "joining"  # assigned, token not seen yet
+    RUNNING = "running"
+    FINISHED = "finished"
+    STOPPED = "stopped"
+    LOST = "lost"  # token gone while running
+
+    @property
+    def terminal(self) -> bool:
+        return self in (IslandState.FINISHED, IslandState.STOPPED, IslandState.LOST)
+
+
+@dataclass(slots=True)
+class IslandRecord:
+    id: str
+    slot: int
+    mix: StrategyMix
+    state: IslandState = IslandState.JOINING
+    alive: bool = False
+    progress: IslandProgress = field(default_factory=IslandProgress)
+    last_seq: int = 0
+    last_report_at: float | None = None
+    reports: int = 0
+    fronts: int = 0
+    plans_received: int = 0
+    joined_at: float | None = None
+    lost_at: float | None = None
+
+    def as_summary(self) -> dict[str, object]:
+        """The island's entry in summary.json `islands`."""
+        p = self.progress
+        return {
+            "id": self.id,
+            "slot": self.slot,
+            "mix": str(self.mix),
+            "generations": p.generation + 1 if self.reports else 0,
+            "evaluations": p.evaluations,
+            "migrants_sent": p.migrants_sent,
+            "migrants_received": p.migrants_received,
+            "front_size": p.front_size,
+            "status": self.state.value,
+            "first_valid_generation": p.first_valid_generation,
+            "reports": self.reports,
+            "fronts_received": self.fronts,
+            "messages_sent": p.messages_sent,
+            "bytes_sent": p.bytes_sent,
+            "busy_s": p.busy_s,
+            "messaging_s": p.messaging_s,
+            "messaging_share": p.messaging_s / p.busy_s if p.busy_s > 0 else 0.0,
+            "dropped_messages": dict(p.dropped),
+        }
+
+
+def _key_set(batch: PlanBatch | None) -> frozenset[bytes]:
+    if batch is None or len(batch) == 0:
+        return frozenset()
+    return frozenset(bytes(k) for k in plan_keys(batch.genomes))
+
+
+class RunState:
+    """Everything the coordinator knows about a run; every method takes `now` (monotonic s)."""
+
+    def __init__(self, rule: StopRule, run_seed: int, mix: StrategyMix | None, began_at: float) -> None:
+        self.rule = rule
+        self.book = MixBook(run_seed, mix)
+        self.islands: dict[str, IslandRecord] = {}
+        self.front: PlanBatch | None = None
+        self.began_at = began_at
+        self.started_at: float | None = None
+        self.rounds = 0
+        self.stalled_rounds = 0
+        self.topology_epoch = 0
+        self._front_keys: frozenset[bytes] = frozenset()
+        self._pending: set[str] = set()
+        self._round_reports = 0
+        self._round_changed = False
+
+    # -- membership ----------------------------------------------------------------------------
+    def assign(self, island: str, now: float) -> Assignment:
+        """The island's assignment (the same one again for a known id)."""
+        assignment = self.book.assign(island)
+        if island not in self.islands:
+            self.islands[island] = IslandRecord(island, assignment.slot, assignment.mix)
+            log.info("event=island_assigned island=%s slot=%d mix=%s", island, assignment.slot, assignment.mix)
+        return assignment
+
+    def island_up(self, island: str, now: float) -> bool:
+        """A token appeared; returns whether membership changed (a known island only)."""
+        record = self.islands.get(island)
+        if record is None or record.alive:
+            return False
+        record.alive = True
+        if record.state in (IslandState.JOINING, IslandState.LOST):
+            record.state = IslandState.RUNNING
+            record.joined_at = record.joined_at or now
+        self.topology_epoch += 1
+        log.info("event=island_up island=%s slot=%d", island, record.slot)
+        self._update_start(now)
+        return True
+
+    def island_down(self, island: str, now: float) -> bool:
+        record = self.islands.get(island)
+        if record is None or not record.alive:
+            return False
+        record.alive = False
+        record.lost_at = now
+        if not record.state.terminal:
+            record.state = IslandState.LOST
+            log.warning("event=island_lost island=%s slot=%d generation=%d", island, record.slot, record.progress.generation)
+        self.topology_epoch += 1
+        self._pending.discard(island)
+        self._check_round(now)
+        return True
+
+    def topology(self) -> tuple[str, ...]:
+        """Islands to migrate between, in slot order: token present and not done."""
+        members = [r for r in self.islands.values() if r.alive and not r.state.terminal]
+        return tuple(r.id for r in sorted(members, key=lambda r: r.slot))
+
+    def _active(self, now: float) -> set[str]:
+        return {
+            r.id
+            for r in self.islands.values()
+            if r.alive
+            and r.state is IslandState.RUNNING
+            and (r.last_report_at is None or now - r.last_report_at <= self.rule.stale_after_s)
+        }
+
+    # -- reports -------------------------------------------------------------------------------
+    def accept_report(self, message: FrontMessage, front: PlanBatch | None, now: float) -> bool:
+        """Record an island's report; `front` (already checked) is merged into the global front.
+        Returns whether the global front changed. A report of an unknown island registers it
+        with the mix it reports (a coordinator that restarted, islands that kept running)."""
+        record = self.islands.get(message.sender)
+        if record is None:
+            self.assign(message.sender, now)
+            record = self.islands[message.sender]
+            record.mix = message.mix
+        if message.seq <= record.last_seq:
+            return False
+        record.last_seq = message.seq
+        record.progress = message.progress
+        record.last_report_at = now
+        record.reports += 1
+        if message.status is IslandStatus.FINISHED:
+            record.state = IslandState.FINISHED
+        elif message.status is IslandStatus.STOPPED:
+            record.state = IslandState.STOPPED
+        elif record.state in (IslandState.JOINING, IslandState.LOST):
+            record.state = IslandState.RUNNING
+        changed = False
+        if front is not None:
+            record.fronts += 1
+            record.plans_received += len(front)
+            changed = self.merge(front)
+        self._pending.discard(message.sender)
+        self._round_reports += 1
+        self._update_start(now)
+        self._check_round(now)
+        return changed
+
+    def merge(self, batch: PlanBatch) -> bool:
+        """Merge plans into the global non-dominated set; whether any plan entered it."""
+        base = self.front if self.front is not None else batch.take(slice(0, 0))
+        merged = merge_fronts(base, batch, one_per_objective_vector=True)
+        keys = _key_set(merged)
+        changed = keys != self._front_keys
+        self.front, self._front_keys = merged, keys
+        if changed:
+            self._round_changed = True
+        return changed
+
+    @property
+    def front_is_valid(self) -> bool:
+        return self.front is not None and len(self.front) > 0 and bool((self.front.violations == 0).all())
+
+    # -- rounds and the stopping rule ----------------------------------------------------------
+    def _update_start(self, now: float) -> None:
+        if self.started_at is not None:
+            return
+        joined = sum(1 for r in self.islands.values() if r.state is not IslandState.JOINING)
+        if joined >= self.rule.expected_islands or (joined >= 1 and now - self.began_at >= self.rule.grace_s):
+            self.started_at = now
+            self._pending = self._active(now)
+            self._round_reports = 0
+            self._round_changed = False
+            log.info("event=run_started islands=%d", joined)
+
+    def _check_round(self, now: float) -> None:
+        if self.started_at is None:
+            return
+        self._pending &= self._active(now)
+        if self._pending or self._round_reports == 0:
+            return
+        self.rounds += 1
+        if self._round_changed or not self.front_is_valid:
+            self.stalled_rounds = 0
+        else:
+            self.stalled_rounds += 1
+        self._round_changed = False
+        self._round_reports = 0
+        self._pending = self._active(now)
+
+    def stop_reason(self, now: float) -> str | None:
+        """Why the run should stop now, or None to go on."""
+        rule = self.rule
+        self._update_start(now)
+        self._check_round(now)
+        if rule.time_limit_s is not None and now - self.began_at >= rule.time_limit_s:
+            return "time limit"
+        if self.started_at is None:
+            if not self.islands and now - self.began_at >= rule.join_timeout_s:
+                return "no island joined"
+            return None
+        if self.stalled_rounds >= rule.stall_rounds:
+            return f"global front unchanged for {self.stalled_rounds} rounds"
+        records = list(self.islands.values())
+        if records and all(r.state.terminal for r in records):
+            if all(r.state is IslandState.FINISHED for r in records):
+                return "every island reached the generation limit"
+            return "no island left running"
+        return None
+
+    # -- results -------------------------------------------------------------------------------
+    def running_islands(self) -> list[str]:
+        return [r.id for r in self.islands.values() if r.alive and not r.state.terminal]
+
+    def islands_summary(self) -> list[dict[str, object]]:
+        return [r.as_summary() for r in sorted(self.islands.values(), key=lambda r: r.slot)]
+
+    def dropped_totals(self, own: dict[str, int]) -> dict[str, int]:
+        """The coordinator's own drops plus the latest counts every island reported, by reason."""
+        totals: dict[str, int] = dict(own)
+        for record in self.islands.values():
+            for reason, count in record.progress.dropped.items():
+                totals[reason] = totals.get(reason, 0) + count
+        return dict(sorted(totals.items()))

@@ -1,0 +1,463 @@
+"""One island of the island model (issue 4; docs/PROTOCOL.md, "The run"): join a run over Zenoh,
+run WRNSGA-II with the strategy mix handed out, migrate elites, stream the front.
+
+The engine never waits on the network: Zenoh callbacks only put bytes into bounded queues
+(ZENOH.md pitfalls 3 and 5), and the loop drains them between generations. The loop is bounded
+by the generation limit and by a stop Event (set by a signal, the coordinator's word, or the
+coordinator's absence past a timeout).
+"""
+from __future__ import annotations
+
+import json
+import logging
+import queue
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field, fields, replace
+
+import numpy as np
+import zenoh
+
+from common.encoding import Genomes
+from common.errors import MissionError, ProtocolError, WrnsgaError
+from common.mission import Mission
+from common.keys import ANY_RUN_COORDINATORS, RunKeys, check_id, new_island_id, run_of_key
+from common.strategies import StrategyMix
+from common.wire import (
+    ENCODING,
+    Dims,
+    DropCounter,
+    DropReason,
+    FrontMessage,
+    IslandProgress,
+    IslandStatus,
+    MigrantsMessage,
+    MissionMessage,
+    RunSettings,
+    StopMessage,
+    TopologyKind,
+    TopologyMessage,
+)
+from common.zenoh_config import ZenohSettings, config_json5
+from island.engine import Engine, EngineSettings
+from island.neighbours import neighbours
+
+__all__ = ["IslandError", "IslandOverrides", "IslandOptions", "IslandResult", "IslandWorker", "run_island", "open_session"]
+
+log = logging.getLogger(__name__)
+
+_BLOCK = zenoh.CongestionControl.BLOCK
+
+
+class IslandError(WrnsgaError):
+    """The island could not take part in a run: no run found, several runs, or no mission."""
+
+
+@dataclass(frozen=True, slots=True)
+class IslandOverrides:
+    """Settings an island may set for itself instead of taking the coordinator's."""
+
+    migration_interval: int | None = None
+    migrants: int | None = None
+    topology: TopologyKind | None = None
+    coordinator_timeout_s: float | None = None
+
+    def apply(self, settings: RunSettings) -> RunSettings:
+        changes = {f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None}
+        return replace(settings, **changes)
+
+
+@dataclass(frozen=True, slots=True)
+class IslandOptions:
+    """How one island joins. `zenoh_config`: the JSON5 text of a whole Zenoh config (deploy/),
+    used instead of `zenoh`; the endpoints of `zenoh`, when given, are set on it either way."""
+
+    zenoh: ZenohSettings = ZenohSettings()
+    zenoh_config: str | None = None
+    run_id: str | None = None
+    island_id: str | None = None
+    join_timeout_s: float = 60.0
+    query_timeout_s: float = 2.0
+    migrant_inbox: int = 64
+    control_inbox: int = 256
+    resend_every: int = 20
+    overrides: IslandOverrides = IslandOverrides()
+
+
+@dataclass(frozen=True, slots=True)
+class IslandResult:
+    run: str
+    island: str
+    status: IslandStatus
+    reason: str
+    mix: StrategyMix
+    progress: IslandProgress
+
+
+def open_session(settings: ZenohSettings, config_text: str | None = None) -> zenoh.Session:
+    """A Zenoh session from our settings, or from a config file's text with our endpoints set."""
+    if config_text is None:
+        return zenoh.open(zenoh.Config.from_json5(config_json5(settings)))
+    config = zenoh.Config.from_json5(config_text)
+    if settings.connect:
+        config.insert_json5("connect/endpoints", _json_list(settings.connect))
+    if settings.listen:
+        config.insert_json5("listen/endpoints", _json_list(settings.listen))
+    return zenoh.open(config)
+
+
+def _json_list(items: tuple[str, ...]) -> str:
+    return json.dumps(list(items))
+
+
+class _Inbox:
+    """A bounded queue fed by Zenoh callbacks: (key, payload bytes); a full inbox drops the
+    newest message and counts it (`overflow`)."""
+
+    def __init__(self, size: int, drops: DropCounter) -> None:
+        self._queue: queue.Queue[tuple[str, str, bytes]] = queue.Queue(maxsize=size)
+        self._drops = drops
+
+    def put(self, tag: str, key: str, payload: bytes) -> None:
+        try:
+            self._queue.put_nowait((tag, key, payload))
+        except queue.Full:
+            self._drops.record(DropReason.OVERFLOW, key=key)
+
+    def sample_callback(self, tag: str) -> Callable[[zenoh.Sample], None]:
+        def on_sample(sample: zenoh.Sample) -> None:
+            self.put(tag, str(sample.key_expr), sample.payload.to_bytes())
+
+        return on_sample
+
+    def drain(self, limit: int) -> list[tuple[str, str, bytes]]:
+        items: list[tuple[str, str, bytes]] = []
+        while len(items) < limit:
+            try:
+                items.append(self._queue.get_nowait())
+            except queue.Empty:
+                break
+        return items
+
+    def get(self, timeout_s: float) -> tuple[str, str, bytes] | None:
+        try:
+            return self._queue.get(timeout=timeout_s)
+        except queue.Empty:
+            return None
+
+
+@dataclass(slots=True)
+class _Counters:
+    migrants_sent: int = 0
+    migrants_received: int = 0
+    messages_sent: int = 0
+    bytes_sent: int = 0
+    busy_s: float = 0.0
+    messaging_s: float = 0.0
+    reports: int = 0
+
+
+@dataclass(slots=True)
+class _View:
+    """What the island knows of the run besides its engine."""
+
+    topology: TopologyKind = TopologyKind.RING
+    islands: tuple[str, ...] = ()
+    epoch: int = -1
+    coordinator_alive: bool = True
+    coordinator_lost_at: float | None = None
+    stop_reason: str | None = None
+    extra: dict[str, int] = field(default_factory=dict)
+
+
+class IslandWorker:
+    """One island's whole life: `run()` opens a session, joins, searches, reports, leaves.
+
+    `stop(reason)` (from any thread, e.g. a signal handler) ends the loop after the current
+    generation; `joined` is set once the island has its mission and engine.
+    """
+
+    def __init__(self, options: IslandOptions, stop_event: threading.Event | None = None) -> None:
+        self.options = options
+        self.island_id = check_id(options.island_id or new_island_id(), "island id")
+        self.drops = DropCounter()
+        self.joined = threading.Event()
+        self.run_id: str | None = options.run_id
+        self.mix: StrategyMix | None = None
+        self._stop = stop_event or threading.Event()
+        self._stop_reason = "signal"
+        self._counters = _Counters()
+        self._view = _View()
+        self._migrants = _Inbox(options.migrant_inbox, self.drops)
+        self._control = _Inbox(options.control_inbox, self.drops)
+        self._publishers: dict[str, zenoh.Publisher] = {}
+        self._last_progress = IslandProgress()
+
+    # -- control from outside ------------------------------------------------------------------
+    def stop(self, reason: str = "signal") -> None:
+        self._stop_reason = reason
+        self._stop.set()
+
+    @property
+    def progress(self) -> IslandProgress:
+        """The progress of the latest report sent."""
+        return self._last_progress
+
+    # -- the whole life ------------------------------------------------------------------------
+    def run(self) -> IslandResult:
+        options = self.options
+        with open_session(options.zenoh, options.zenoh_config) as session:
+            deadline = time.monotonic() + options.join_timeout_s
+            run = self.run_id or self._discover_run(session, deadline)
+            self.run_id = run
+            keys = RunKeys(run)
+            me = self.island_id
+            # Subscribers first, the token last (ZENOH.md): the token means ready.
+            session.declare_subscriber(keys.migrants_inbox(me), self._migrants.sample_callback("migrants"))
+            session.declare_subscriber(keys.ctl_all, self._control.sample_callback("ctl"))
+            session.declare_subscriber(keys.mission, self._control.sample_callback("mission"))
+            session.liveliness().declare_subscriber(keys.alive_coordinator, self._on_coordinator, history=True)
+            welcome, mission = self._join(session, keys, deadline)
+            assert welcome.assignment is not None
+            from common.fitness import Fitness
+
+            fitness = Fitness.of(mission)
+            settings = options.overrides.apply(welcome.settings)
+            engine = Engine(fitness, welcome.assignment.mix, _engine_settings(settings), seed=welcome.assignment.seed)
+            self.mix = welcome.assignment.mix
+            rng = np.random.default_rng([welcome.assignment.seed, 1])
+            log.info(
+                "event=island_joined run=%s island=%s slot=%d mix=%s seed=%d precompute_s=%.3f",
+                run, me, welcome.assignment.slot, self.mix, welcome.assignment.seed, fitness.precompute_s,
+            )
+            token = session.liveliness().declare_token(keys.alive_island(me))
+            self.joined.set()
+            try:
+                status, reason = self._loop(session, keys, engine, settings, welcome.dims, rng)
+                self._report(session, keys, engine, status, with_front=True)
+            finally:
+                token.undeclare()
+            log.info(
+                "event=island_left run=%s island=%s status=%s reason=%r generation=%d migrants_sent=%d migrants_received=%d",
+                run, me, status.value, reason, engine.generation, self._counters.migrants_sent, self._counters.migrants_received,
+            )
+            return IslandResult(run, me, status, reason, self.mix, self._last_progress)
+
+    # -- joining -------------------------------------------------------------------------------
+    def _discover_run(self, session: zenoh.Session, deadline: float) -> str:
+        """The run id of the one coordinator on the network (retrying until `deadline`)."""
+        while not self._stop.is_set() and time.monotonic() < deadline:
+            runs: set[str] = set()
+            for reply in session.liveliness().get(ANY_RUN_COORDINATORS, timeout=self.options.query_timeout_s):
+                if reply.ok is not None:
+                    run = run_of_key(str(reply.ok.key_expr))
+                    if run is not None:
+                        runs.add(run)
+            if len(runs) == 1:
+                return runs.pop()
+            if len(runs) > 1:
+                raise IslandError(f"several runs on the network ({', '.join(sorted(runs))}): pass --run-id")
+            self._stop.wait(0.2)
+        raise IslandError(f"no coordinator found within {self.options.join_timeout_s:g} s (is it running, is --connect right?)")
+
+    def _join(self, session: zenoh.Session, keys: RunKeys, deadline: float) -> tuple[MissionMessage, Mission]:
+        """Ask the coordinator for the mission and this island's assignment, until an ok reply."""
+        selector = f"{keys.mission}?island={self.island_id}"
+        wait_s = 0.1
+        while not self._stop.is_set() and time.monotonic() < deadline:
+            for reply in session.get(selector, timeout=self.options.query_timeout_s):
+                if reply.ok is None:
+                    log.warning("event=join_refused run=%s island=%s error=%r", keys.run, self.island_id,
+                                reply.err.payload.to_bytes()[:200] if reply.err is not None else b"")
+                    continue
+                try:
+                    message = MissionMessage.decode(reply.ok.payload.to_bytes(), run=keys.run)
+                    if message.assignment is None or message.assignment.island != self.island_id:
+                        raise ProtocolError(DropReason.FIELD.value, "a join reply without this island's assignment")
+                    mission = _mission_of(message)
+                except ProtocolError as error:
+                    self.drops.record(error, key=keys.mission)
+                    continue
+                return message, mission
+            self._stop.wait(wait_s)
+            wait_s = min(1.0, wait_s * 2)
+        if self._stop.is_set():
+            raise IslandError("stopped before joining")
+        raise IslandError(f"no mission from run {keys.run} within {self.options.join_timeout_s:g} s")
+
+    def _on_coordinator(self, sample: zenoh.Sample) -> None:
+        self._control.put("coordinator", str(sample.key_expr), b"1" if sample.kind == zenoh.SampleKind.PUT else b"0")
+
+    # -- the loop ------------------------------------------------------------------------------
+    def _loop(
+        self,
+        session: zenoh.Session,
+        keys: RunKeys,
+        engine: Engine,
+        settings: RunSettings,
+        dims: Dims,
+        rng: np.random.Generator,
+    ) -> tuple[IslandStatus, str]:
+        counters = self._counters
+        dirty = False
+        since_full = 0
+        while not self._stop.is_set():
+            began = time.perf_counter()
+            report = engine.step()
+            stepped = time.perf_counter()
+            dirty = dirty or report.front_changed
+            self._handle_control(keys)
+            self._handle_migrants(keys, engine, dims)
+            generation = report.generation
+            if settings.migrants > 0 and generation > 0 and generation % settings.migration_interval == 0:
+                self._emigrate(session, keys, engine, settings, rng, generation)
+            finished = generation >= settings.max_generations
+            if generation % settings.report_interval == 0 and not finished:
+                since_full += 1
+                full = dirty or since_full >= self.options.resend_every
+                self._report(session, keys, engine, IslandStatus.RUNNING, with_front=full)
+                if full:
+                    dirty, since_full = False, 0
+            ended = time.perf_counter()
+            counters.busy_s += ended - began
+            counters.messaging_s += ended - stepped
+            if finished:
+                return IslandStatus.FINISHED, "generation limit"
+            view = self._view
+            if view.stop_reason is not None:
+                return IslandStatus.STOPPED, view.stop_reason
+            if not view.coordinator_alive and view.coordinator_lost_at is not None:
+                if time.monotonic() - view.coordinator_lost_at > settings.coordinator_timeout_s:
+                    return IslandStatus.STOPPED, "coordinator gone"
+        return IslandStatus.STOPPED, self._stop_reason
+
+    def _handle_control(self, keys: RunKeys) -> None:
+        view = self._view
+        for tag, key, payload in self._control.drain(self.options.control_inbox):
+            if tag == "coordinator":
+                alive = payload == b"1"
+                if alive != view.coordinator_alive:
+                    log.info("event=coordinator_%s run=%s island=%s", "back" if alive else "lost", keys.run, self.island_id)
+                view.coordinator_alive = alive
+                view.coordinator_lost_at = None if alive else time.monotonic()
+                continue
+            try:
+                if tag == "mission":
+                    MissionMessage.decode(payload, run=keys.run)  # already joined: only checked
+                elif key == keys.ctl_stop:
+                    stop = StopMessage.decode(payload, run=keys.run)
+                    view.stop_reason = f"coordinator: {stop.reason}"
+                elif key == keys.ctl_topology:
+                    topology = TopologyMessage.decode(payload, run=keys.run)
+                    if topology.epoch >= view.epoch:
+                        view.epoch, view.topology, view.islands = topology.epoch, topology.topology, topology.islands
+                else:
+                    raise ProtocolError(DropReason.KIND.value, f"nothing is expected on {key}")
+            except ProtocolError as error:
+                self.drops.record(error, key=key)
+
+    def _handle_migrants(self, keys: RunKeys, engine: Engine, dims: Dims) -> None:
+        arrived: list[Genomes] = []
+        for _, key, payload in self._migrants.drain(self.options.migrant_inbox):
+            try:
+                ends = keys.ends_of_migrants(key)
+                message = MigrantsMessage.decode(payload, run=keys.run, dims=dims)
+                if ends is None or ends != (self.island_id, message.sender) or message.to != self.island_id:
+                    raise ProtocolError(DropReason.KEY.value, f"{message.sender} -> {message.to} on {key}")
+            except ProtocolError as error:
+                self.drops.record(error, key=key)
+                continue
+            arrived.append(message.plans.genomes)
+            self._counters.migrants_received += len(message.plans)
+        if arrived:
+            engine.immigrate(Genomes.concat(arrived) if len(arrived) > 1 else arrived[0])
+
+    def _publisher(self, session: zenoh.Session, key: str) -> zenoh.Publisher:
+        publisher = self._publishers.get(key)
+        if publisher is None:
+            publisher = session.declare_publisher(key, congestion_control=_BLOCK, encoding=zenoh.Encoding(ENCODING))
+            self._publishers[key] = publisher
+        return publisher
+
+    def _emigrate(
+        self,
+        session: zenoh.Session,
+        keys: RunKeys,
+        engine: Engine,
+        settings: RunSettings,
+        rng: np.random.Generator,
+        generation: int,
+    ) -> None:
+        view = self._view
+        targets = neighbours(view.topology, view.islands, self.island_id, rng)
+        if not targets:
+            return
+        plans = engine.emigrants(settings.migrants)
+        for target in targets:
+            payload = MigrantsMessage(keys.run, self.island_id, target, generation, plans).encode()
+            self._publisher(session, keys.migrants(target, self.island_id)).put(payload)
+            self._counters.migrants_sent += len(plans)
+            self._counters.messages_sent += 1
+            self._counters.bytes_sent += len(payload)
+
+    def _report(self, session: zenoh.Session, keys: RunKeys, engine: Engine, status: IslandStatus, *, with_front: bool) -> None:
+        report = engine.report()
+        counters = self._counters
+        counters.reports += 1
+        progress = IslandProgress(
+            generation=report.generation,
+            evaluations=report.evaluations,
+            front_size=report.front_size,
+            valid_plans=report.valid_plans,
+            first_valid_generation=report.first_valid_generation,
+            stalled_generations=report.stalled_generations,
+            converged=report.converged,
+            migrants_sent=counters.migrants_sent,
+            migrants_received=counters.migrants_received,
+            messages_sent=counters.messages_sent + 1,
+            bytes_sent=counters.bytes_sent,
+            busy_s=counters.busy_s,
+            messaging_s=counters.messaging_s,
+            dropped=self.drops.as_dict(),
+        )
+        assert self.mix is not None
+        message = FrontMessage(keys.run, self.island_id, counters.reports, status, self.mix, progress,
+                               engine.front() if with_front else None)
+        payload = message.encode()
+        self._publisher(session, keys.front(self.island_id)).put(payload)
+        counters.messages_sent += 1
+        counters.bytes_sent += len(payload)
+        self._last_progress = progress
+
+
+def _engine_settings(settings: RunSettings) -> EngineSettings:
+    return EngineSettings(
+        population_size=settings.population_size,
+        offspring_size=settings.offspring_size,
+        mutation_rate=settings.mutation_rate,
+        stall_generations=settings.stall_generations,
+        max_generations=settings.max_generations,
+        tournament_size=settings.tournament_size,
+    )
+
+
+def _mission_of(message: MissionMessage) -> Mission:
+    """The Mission of a mission message; ProtocolError(`mission`) if it does not load, or
+    `shape` if its sizes are not the ones the message announces."""
+    from common.loading import mission_from_dict
+
+    try:
+        mission = mission_from_dict(message.mission, f"mission of run {message.run}")
+    except MissionError as error:
+        raise ProtocolError(DropReason.MISSION.value, str(error)[:500]) from None
+    except (TypeError, ValueError, KeyError, AttributeError, IndexError) as error:
+        raise ProtocolError(DropReason.MISSION.value, f"{type(error).__name__}: {error}") from None
+    if Dims.of_mission(mission) != message.dims:
+        raise ProtocolError(DropReason.SHAPE.value, f"mission sizes {Dims.of_mission(mission)} differ from {message.dims}")
+    return mission
+
+
+def run_island(options: IslandOptions, stop_event: threading.Event | None = None) -> IslandResult:
+    """Join a run and search until stopped (see `IslandWorker`)."""
+    return IslandWorker(options, stop_event).run()
