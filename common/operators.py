@@ -37,13 +37,38 @@ def draw_cuts(n: int, length: int, rng: np.random.Generator) -> np.ndarray:
     return np.sort(rng.integers(0, length + 1, size=(n, 2)), axis=1)
 
 
+@numba.njit(cache=True)
+def _two_point_kernel(a: np.ndarray, b: np.ndarray, cuts: np.ndarray, out: np.ndarray) -> None:
+    for i in range(a.shape[0]):
+        c1 = cuts[i, 0]
+        c2 = cuts[i, 1]
+        for j in range(a.shape[1]):
+            if c1 <= j < c2:
+                for k in range(a.shape[2]):
+                    out[i, j, k] = a[i, j, k]
+            else:
+                for k in range(a.shape[2]):
+                    out[i, j, k] = b[i, j, k]
+
+
 def two_point(a: np.ndarray, b: np.ndarray, cuts: np.ndarray) -> np.ndarray:
-    """Two-point crossover along axis 1 of a and b (N, L, ...): child i takes a[i, j, ...] for
-    cuts[i, 0] <= j < cuts[i, 1] and b[i, j, ...] elsewhere, with cuts (N, 2)."""
-    positions = np.arange(a.shape[1])
-    inside = (positions >= cuts[:, :1]) & (positions < cuts[:, 1:])
-    inside = inside.reshape(inside.shape + (1,) * (a.ndim - 2))
-    return np.where(inside, a, b)
+    """Two-point crossover along axis 1 of a and b (N, L, ...), same shape and dtype: child i
+    takes a[i, j, ...] for cuts[i, 0] <= j < cuts[i, 1] and b[i, j, ...] elsewhere, cuts (N, 2).
+    (One compiled kernel for every dtype: the genes are copied as their bytes.)"""
+    if a.shape != b.shape or a.dtype != b.dtype:
+        raise ValueError(f"two_point needs equal shapes and dtypes; got {a.shape} {a.dtype} and {b.shape} {b.dtype}")
+    a = np.ascontiguousarray(a)
+    b = np.ascontiguousarray(b)
+    out = np.empty_like(a)
+    n, length = a.shape[0], a.shape[1]
+    if out.size:
+        _two_point_kernel(
+            a.view(np.uint8).reshape(n, length, -1),
+            b.view(np.uint8).reshape(n, length, -1),
+            np.ascontiguousarray(cuts, np.int64),
+            out.view(np.uint8).reshape(n, length, -1),
+        )
+    return out
 
 
 @numba.njit(cache=True)
@@ -164,13 +189,15 @@ def _mutate_kernel(
     n_u = assign.shape[2]
     n_g = dgs.shape[1]
     old = np.empty(n_u, np.bool_)
+    taken = np.empty(n_u, np.bool_)
     none_taken = np.zeros(n_g, np.bool_)
     for i in range(assign.shape[0]):
         for t in range(assign.shape[1]):
             fresh_set = u_task[i, t] < rate
             if fresh_set:
-                old[:] = assign[i, t]
-                draw_task_uavs(nus_cdf[t], dus[t], dus_candidate[t], u_task[i, t] / rate, u_dus[i, t], assign[i, t])
+                for v in range(n_u):
+                    old[v] = assign[i, t, v]
+                draw_task_uavs(nus_cdf, dus, dus_candidate, t, u_task[i, t] / rate, u_dus, i, assign, taken)
             for v in range(n_u):
                 if not assign[i, t, v]:
                     continue
@@ -185,7 +212,7 @@ def _mutate_kernel(
                     sensor[i, t, v] = -1
         for v in range(n_u):
             if u_gcs[i, v] < rate:
-                gcs[i, v] = draw_weighted(dgs[v], dgs_candidate[v], none_taken, u_gcs[i, v] / rate)
+                gcs[i, v] = draw_weighted(dgs, dgs_candidate, v, none_taken, u_gcs[i, v] / rate)
             if u_return[i, v] < rate:
                 return_profile[i, v] = 1 if u_return[i, v] / rate >= 0.5 else 0
 

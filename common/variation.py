@@ -103,28 +103,30 @@ def _repair_kernel(
     n_s = sensor_ok.shape[2]
     n_g = dgs.shape[1]
     none_uav = np.zeros(n_u, np.bool_)
+    unassigned = np.empty(n_u, np.bool_)
     none_gcs = np.zeros(n_g, np.bool_)
     seen = np.empty(n_t, np.bool_)
     position = np.empty(n_t, np.int64)
     for i in range(n):
         for t in range(n_t):
-            row = assign[i, t]
             count = 0
             for v in range(n_u):
-                if row[v] and has_capable[t] and not capable[t, v]:
-                    row[v] = False
-                if row[v]:
+                if assign[i, t, v] and has_capable[t] and not capable[t, v]:
+                    assign[i, t, v] = False
+                if assign[i, t, v]:
                     count += 1
             if count == 0:
-                pick = draw_weighted(dus[t], dus_candidate[t], none_uav, u_task[i, t])
+                pick = draw_weighted(dus, dus_candidate, t, none_uav, u_task[i, t])
                 if pick >= 0:
-                    row[pick] = True
+                    assign[i, t, pick] = True
             elif count > 1 and not multi_uav[t]:
-                pick = draw_weighted(dus[t], row, none_uav, u_task[i, t])
-                row[:] = False
-                row[pick] = True
+                for v in range(n_u):
+                    unassigned[v] = not assign[i, t, v]
+                pick = draw_weighted(dus, dus_candidate, t, unassigned, u_task[i, t])
+                for v in range(n_u):
+                    assign[i, t, v] = v == pick
             for v in range(n_u):
-                if not row[v]:
+                if not assign[i, t, v]:
                     path_profile[i, t, v] = 0
                     sensor[i, t, v] = -1
                     continue
@@ -135,11 +137,11 @@ def _repair_kernel(
                 if ok and capable[t, v]:
                     ok = sensor_ok[t, v, s]
                 if not ok:
-                    sensor[i, t, v] = draw_sensor(sensor_choices[t, v], n_sensor_choices[t, v], u_sensor[i, t, v])
+                    sensor[i, t, v] = draw_sensor(sensor_choices, n_sensor_choices, t, v, u_sensor[i, t, v])
         for v in range(n_u):
             g = gcs[i, v]
             if g < 0 or g >= n_g or (has_accepting[v] and not gcs_accepts[v, g]):
-                gcs[i, v] = draw_weighted(dgs[v], dgs_candidate[v], none_gcs, u_gcs[i, v])
+                gcs[i, v] = draw_weighted(dgs, dgs_candidate, v, none_gcs, u_gcs[i, v])
             if return_profile[i, v] > 1:
                 return_profile[i, v] = 1
         _fix_order(order[i], seen, position, precedences, max_passes)

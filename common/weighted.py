@@ -188,31 +188,37 @@ def weight_tables(space: SearchSpace, mix: StrategyMix) -> WeightTables:
     return tables
 
 
+# The kernels index 2-D tables by row instead of taking row slices: a numba array view costs
+# tens of nanoseconds (reference counting), which dominated these loops.
+
+
 @numba.njit(cache=True)
-def draw_weighted(weights: np.ndarray, candidate: np.ndarray, taken: np.ndarray, u: float) -> int:
-    """Algorithm 3 over the candidates (K,) bool not yet taken (K,) bool, with weights (K,) and
-    one uniform u in [0, 1); -1 if no candidate is left. Zero total weight: uniform."""
+def draw_weighted(weights: np.ndarray, candidate: np.ndarray, row: int, taken: np.ndarray, u: float) -> int:
+    """Algorithm 3 over row `row` of weights (R, K) float64 and candidate (R, K) bool, skipping
+    the entries taken (K,) bool, with one uniform u in [0, 1); -1 if no candidate is left.
+    Zero total weight among the free candidates: uniform among them."""
+    n_k = weights.shape[1]
     total = 0.0
     n_free = 0
-    for j in range(weights.shape[0]):
-        if candidate[j] and not taken[j]:
+    for j in range(n_k):
+        if candidate[row, j] and not taken[j]:
             n_free += 1
-            total += weights[j]
+            total += weights[row, j]
     if n_free == 0:
         return -1
     if total > 0.0:
         remaining = u * total
         last = -1
-        for j in range(weights.shape[0]):
-            if candidate[j] and not taken[j] and weights[j] > 0.0:
+        for j in range(n_k):
+            if candidate[row, j] and not taken[j] and weights[row, j] > 0.0:
                 last = j
-                remaining -= weights[j]
+                remaining -= weights[row, j]
                 if remaining < 0.0:
                     return j
         return last  # rounding: u * total at the very top
     pick = min(int(u * n_free), n_free - 1)
-    for j in range(weights.shape[0]):
-        if candidate[j] and not taken[j]:
+    for j in range(n_k):
+        if candidate[row, j] and not taken[j]:
             if pick == 0:
                 return j
             pick -= 1
@@ -220,40 +226,52 @@ def draw_weighted(weights: np.ndarray, candidate: np.ndarray, taken: np.ndarray,
 
 
 @numba.njit(cache=True)
-def draw_uav_count(nus_cdf_row: np.ndarray, u: float) -> int:
-    """NUS (Algorithm 1 lines 4-8): the number k >= 1 of UAVs, the first k with u < cdf[k - 1]."""
-    for j in range(nus_cdf_row.shape[0]):
-        if u < nus_cdf_row[j]:
+def draw_uav_count(nus_cdf: np.ndarray, t: int, u: float) -> int:
+    """NUS (Algorithm 1 lines 4-8): the number k >= 1 of UAVs for task t, the first k with
+    u < nus_cdf[t, k - 1], nus_cdf (T, U)."""
+    n_u = nus_cdf.shape[1]
+    for j in range(n_u):
+        if u < nus_cdf[t, j]:
             return j + 1
-    return max(nus_cdf_row.shape[0], 1)
+    return max(n_u, 1)
 
 
 @numba.njit(cache=True)
 def draw_task_uavs(
-    nus_cdf_row: np.ndarray,
-    dus_row: np.ndarray,
-    candidate_row: np.ndarray,
+    nus_cdf: np.ndarray,
+    dus: np.ndarray,
+    dus_candidate: np.ndarray,
+    t: int,
     u_count: float,
     u_uavs: np.ndarray,
-    out_row: np.ndarray,
+    i: int,
+    assign: np.ndarray,
+    taken: np.ndarray,
 ) -> None:
-    """One task's UAV set (Algorithm 1 lines 3-15) into out_row (U,) bool: k by NUS from u_count,
-    then k distinct UAVs by DUS without replacement, the j-th drawn with u_uavs[j] (U,)."""
-    out_row[:] = False
-    k = draw_uav_count(nus_cdf_row, u_count)
+    """Task t's UAV set in individual i (Algorithm 1 lines 3-15) into assign[i, t, :] of assign
+    (N, T, U) bool: k by NUS from u_count, then k distinct UAVs by DUS without replacement, the
+    j-th drawn with u_uavs[i, t, j] of u_uavs (N, T, U); taken (U,) bool is scratch."""
+    n_u = assign.shape[2]
+    for v in range(n_u):
+        taken[v] = False
+    k = draw_uav_count(nus_cdf, t, u_count)
     for j in range(k):
-        pick = draw_weighted(dus_row, candidate_row, out_row, u_uavs[j])
+        pick = draw_weighted(dus, dus_candidate, t, taken, u_uavs[i, t, j])
         if pick < 0:
             break
-        out_row[pick] = True
+        taken[pick] = True
+    for v in range(n_u):
+        assign[i, t, v] = taken[v]
 
 
 @numba.njit(cache=True)
-def draw_sensor(choices_row: np.ndarray, n_choices: int, u: float) -> int:
-    """A sensor drawn uniformly among the first n_choices of choices_row (S',); -1 if none."""
-    if n_choices <= 0:
+def draw_sensor(sensor_choices: np.ndarray, n_sensor_choices: np.ndarray, t: int, v: int, u: float) -> int:
+    """A sensor for (task t, UAV v) drawn uniformly among the first n_sensor_choices[t, v]
+    entries of sensor_choices[t, v, :], tables (T, U, S') and (T, U); -1 if none."""
+    n = n_sensor_choices[t, v]
+    if n <= 0:
         return -1
-    return int(choices_row[min(int(u * n_choices), n_choices - 1)])
+    return int(sensor_choices[t, v, min(int(u * n), n - 1)])
 
 
 @numba.njit(cache=True)
@@ -267,17 +285,17 @@ def draw_assignments(
 ) -> None:
     """Allele 1 of N individuals (Algorithm 1 lines 2-16) into out (N, T, U) bool, from the
     uniforms u_count (N, T) (NUS) and u_uavs (N, T, U) (DUS)."""
+    taken = np.zeros(out.shape[2], np.bool_)
     for i in range(out.shape[0]):
         for t in range(out.shape[1]):
-            draw_task_uavs(nus_cdf[t], dus[t], dus_candidate[t], u_count[i, t], u_uavs[i, t], out[i, t])
+            draw_task_uavs(nus_cdf, dus, dus_candidate, t, u_count[i, t], u_uavs, i, out, taken)
 
 
 @numba.njit(cache=True)
 def draw_gcs(dgs: np.ndarray, dgs_candidate: np.ndarray, u: np.ndarray, out: np.ndarray) -> None:
     """Allele 5 of N individuals (Algorithm 1 lines 20-23) by DGS into out (N, U) int16 from the
     uniforms u (N, U)."""
-    n_g = dgs.shape[1]
-    none_taken = np.zeros(n_g, np.bool_)
+    none_taken = np.zeros(dgs.shape[1], np.bool_)
     for i in range(out.shape[0]):
         for v in range(out.shape[1]):
-            out[i, v] = draw_weighted(dgs[v], dgs_candidate[v], none_taken, u[i, v])
+            out[i, v] = draw_weighted(dgs, dgs_candidate, v, none_taken, u[i, v])

@@ -8,6 +8,8 @@ import pytest
 from scipy.stats import chisquare
 from spaces import make_space, tiny_space
 
+from common.encoding import Genomes
+from common.operators import mutate
 from common.space import SearchSpace
 from common.strategies import StrategyKind, StrategyMix, strategy_weights
 from common.variation import random_population
@@ -98,20 +100,20 @@ def test_cyclic_precedences_are_detected() -> None:
 def test_draw_weighted_by_hand() -> None:
     """Algorithm 3 with one uniform u: the first candidate whose cumulative weight exceeds
     u * total; zero-weight and taken candidates skipped; zero total uniform over the free ones;
-    -1 when none is free."""
-    weights = np.array([0.0, 0.5, 0.5, 1.0])
-    every = np.ones(4, bool)
+    -1 when none is free; rows of the tables picked by index."""
+    weights = np.array([[9.0, 9.0, 9.0, 9.0], [0.0, 0.5, 0.5, 1.0]])
+    every = np.ones((2, 4), bool)
     none = np.zeros(4, bool)
-    assert draw_weighted(weights, every, none, 0.0) == 1
-    assert draw_weighted(weights, every, none, 0.24) == 1
-    assert draw_weighted(weights, every, none, 0.26) == 2
-    assert draw_weighted(weights, every, none, 0.99) == 3
-    assert draw_weighted(weights, every, np.array([False, True, False, False]), 0.0) == 2
-    assert draw_weighted(weights, np.array([True, True, False, False]), none, 0.9) == 1
-    zeros = np.zeros(4)
-    assert [draw_weighted(zeros, every, none, u) for u in (0.0, 0.3, 0.6, 0.99)] == [0, 1, 2, 3]
-    assert draw_weighted(weights, every, np.array([False, True, True, True]), 0.5) == 0  # only zero weight left
-    assert draw_weighted(weights, every, every, 0.5) == -1
+    assert draw_weighted(weights, every, 1, none, 0.0) == 1
+    assert draw_weighted(weights, every, 1, none, 0.24) == 1
+    assert draw_weighted(weights, every, 1, none, 0.26) == 2
+    assert draw_weighted(weights, every, 1, none, 0.99) == 3
+    assert draw_weighted(weights, every, 1, np.array([False, True, False, False]), 0.0) == 2
+    assert draw_weighted(weights, np.array([[True] * 4, [True, True, False, False]]), 1, none, 0.9) == 1
+    zeros = np.zeros((1, 4))
+    assert [draw_weighted(zeros, every, 0, none, u) for u in (0.0, 0.3, 0.6, 0.99)] == [0, 1, 2, 3]
+    assert draw_weighted(weights, every, 1, np.array([False, True, True, True]), 0.5) == 0  # only zero weight left
+    assert draw_weighted(weights, every, 1, np.ones(4, bool), 0.5) == -1
 
 
 # ---- frequencies through random_population -------------------------------------------------
@@ -224,3 +226,38 @@ def test_uniform_genes_are_uniform(chi_space: SearchSpace) -> None:
     free = make_space(5, 3, 2, 2, seed=0, precedences="none")
     orders = random_population(free, StrategyMix.paper_best(), N_DRAWS, np.random.default_rng(6)).order
     _fits(np.bincount(orders[:, 0], minlength=5), np.full(5, 0.2))
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_mutation_redraws_with_the_weighted_generator(chi_space: SearchSpace, kind: StrategyKind) -> None:
+    """The same generator serves mutation (MODEL.md): at rate 1 every task's UAV set is redrawn
+    by NUS + DUS, every GCS by DGS, and profiles uniformly, so starting from a population with
+    every UAV on every task, GCS 0 everywhere and profiles all 0, the mutated arrays have the
+    initial population's distributions."""
+    mix = StrategyMix(kind, kind, kind)
+    start = random_population(chi_space, mix, N_DRAWS, np.random.default_rng(7))
+    arrays = start.as_arrays()
+    arrays["assign"][:] = True
+    arrays["path_profile"][:] = 0
+    arrays["sensor"][:] = 0
+    arrays["gcs"][:] = 0
+    arrays["return_profile"][:] = 0
+    mutated = mutate(chi_space, mix, Genomes.from_arrays(arrays), 1.0, np.random.default_rng(8))
+    counts = mutated.assign.sum(axis=2)
+    for t in range(chi_space.n_tasks):
+        capable = chi_space.capable[t]
+        n_able = int(capable.sum())
+        if chi_space.multi_uav[t] and n_able > 1:
+            observed = np.bincount(counts[:, t], minlength=n_able + 1)
+            _fits(observed[1:], strategy_weights(np.arange(1, n_able + 1, dtype=float), kind))
+        elif not chi_space.multi_uav[t] and n_able > 1:
+            probs = np.zeros(chi_space.n_uavs)
+            probs[capable] = strategy_weights(chi_space.task_distance[t, capable], kind)
+            _fits(mutated.assign[:, t, :].sum(axis=0), probs)
+    for u in range(chi_space.n_uavs):
+        accepts = chi_space.gcs_accepts[u] if chi_space.gcs_accepts[u].any() else np.ones(chi_space.n_gcs, bool)
+        probs = np.zeros(chi_space.n_gcs)
+        probs[accepts] = strategy_weights(chi_space.gcs_distance[u, accepts], kind)
+        _fits(np.bincount(mutated.gcs[:, u], minlength=chi_space.n_gcs), probs)
+    _fits(np.bincount(mutated.path_profile[mutated.assign], minlength=2), np.array([0.5, 0.5]))
+    _fits(np.bincount(mutated.return_profile.ravel(), minlength=2), np.array([0.5, 0.5]))
