@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .encoding import PlanBatch
-from .hypervolume import Normalisation, hypervolume, shared_bounds
+from .hypervolume import Normalisation, hv_approx, hypervolume, shared_bounds
 from .planfile import plan_to_dict
 
 if TYPE_CHECKING:
@@ -42,6 +42,7 @@ __all__ = [
     "objectives_dict",
     "front_document",
     "front_csv",
+    "EXACT_HV_MAX_POINTS",
     "hypervolume_summary",
     "write_run",
 ]
@@ -136,19 +137,38 @@ def front_csv(front: PlanBatch) -> str:
     return buffer.getvalue()
 
 
-def hypervolume_summary(front: PlanBatch, bounds: Normalisation | None = None) -> dict[str, object]:
-    """The `hypervolume` entry of summary.json: the exact normalised hypervolume of the valid
-    plans of `front`, with the bounds used (the front's own ideal and nadir unless `bounds` is
-    given, e.g. shared by runs being compared) and the reference point. No valid plan: 0."""
+EXACT_HV_MAX_POINTS = 500
+"""Exact 7-objective hypervolume grows steeply with the front (about 5 s for 500 points, 28 s
+for 800, 75 s for 1000 on one core): larger fronts get the quasi-Monte-Carlo estimate unless
+the caller asks for exact (`exact_max_points=None`). The entry always says which it is."""
+
+APPROX_HV_SAMPLES = 2**18
+
+
+def hypervolume_summary(
+    front: PlanBatch, bounds: Normalisation | None = None, exact_max_points: int | None = EXACT_HV_MAX_POINTS
+) -> dict[str, object]:
+    """The `hypervolume` entry of summary.json: the normalised hypervolume of the valid plans
+    of `front`, with the bounds used (the front's own ideal and nadir unless `bounds` is given,
+    e.g. shared by runs being compared) and the reference point. No valid plan: 0. Exact
+    (`moocore.hypervolume`) up to `exact_max_points` plans (None: always), else the
+    deterministic estimate `hv_approx` with 2^18 directions, marked `"exact": false`."""
     names = _objective_names()
     valid = front.objectives[front.violations == 0]
     own = bounds is None
     if own:
         bounds = shared_bounds([valid])
-    value = hypervolume(valid, bounds)
+    exact = exact_max_points is None or len(valid) <= exact_max_points
+    if exact:
+        value = hypervolume(valid, bounds)
+        method = "moocore.hypervolume (exact)"
+    else:
+        value = hv_approx(valid, bounds, n_samples=APPROX_HV_SAMPLES)
+        method = f"moocore.hv_approx Rphi-FWE+ with {APPROX_HV_SAMPLES} directions (estimate; front of {len(valid)} plans)"
     entry: dict[str, object] = {
         "value": value,
-        "exact": True,
+        "exact": exact,
+        "method": method,
         "bounds_from": "this run's front" if own else "given",
         "normalisation": (
             "(f - ideal) / (nadir - ideal); an objective with ideal == nadir maps to 0; "

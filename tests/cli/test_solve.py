@@ -12,6 +12,7 @@ import pytest
 from typer.testing import CliRunner
 
 from common.fitness import FAMILIES, OBJECTIVES
+from common.output import EXACT_HV_MAX_POINTS
 from wrnsga.cli import app
 
 DATA = Path(__file__).resolve().parents[1] / "data"
@@ -49,6 +50,7 @@ def test_solve_finds_valid_plans_and_writes_the_files(tmp_path: Path) -> None:
     assert summary["settings"]["population_size"] == 30 and summary["settings"]["offspring_size"] == 300
     hv = summary["hypervolume"]
     assert 0.0 <= hv["value"] <= 1.0
+    assert hv["exact"] == (summary["valid_plans"] <= EXACT_HV_MAX_POINTS) and hv["method"]
     assert set(hv["ideal"]) == set(OBJECTIVES) and set(hv["reference_point"].values()) == {1.0}
     front = json.loads((out / "front.json").read_text())
     assert len(front["plans"]) == summary["valid_plans"] == summary["front_size"]

@@ -18,7 +18,7 @@ import typer
 
 from common.encoding import PlanBatch
 from common.errors import MissionError
-from common.output import OutputPaths, hypervolume_summary, write_run
+from common.output import EXACT_HV_MAX_POINTS, OutputPaths, hypervolume_summary, write_run
 from common.strategies import StrategyKind, StrategyMix
 from island.engine import Engine, EngineReport, EngineSettings
 from wrnsga.cli import app
@@ -52,6 +52,7 @@ def solve_single_island(
     settings: EngineSettings,
     seed: int,
     on_generation: Callable[[Engine, EngineReport], None] | None = None,
+    exact_hv_max_points: int | None = EXACT_HV_MAX_POINTS,
 ) -> SolveResult:
     """Load the mission, run one engine until it converges or reaches max_generations (or the
     user interrupts it), write front.json, front.csv and summary.json to `out_dir`.
@@ -97,7 +98,7 @@ def solve_single_island(
         "stopped_by": "interrupt" if interrupted else ("stall" if report.converged else "max_generations"),
         "valid_plans": int((front.violations == 0).sum()),
         "first_valid_generation": report.first_valid_generation,
-        "hypervolume": hypervolume_summary(front),
+        "hypervolume": hypervolume_summary(front, exact_max_points=exact_hv_max_points),
     }
     paths = write_run(out_dir, fitness, front, summary)
     logger.info(
@@ -169,6 +170,10 @@ def solve(
     population_size: Annotated[int, typer.Option(min=1, help="mu: plans kept per generation.")] = 30,
     offspring_size: Annotated[int, typer.Option(min=1, help="lambda: children per generation.")] = 300,
     mutation_rate: Annotated[float, typer.Option(min=0.0, max=1.0, help="Per-gene mutation probability.")] = 0.1,
+    exact_hypervolume: Annotated[
+        bool,
+        typer.Option(help=f"Exact hypervolume even for fronts over {EXACT_HV_MAX_POINTS} plans (can take minutes)."),
+    ] = False,
 ) -> None:
     """Search MISSION for non-dominated plans with WRNSGA-II and write them to --out."""
     mix = StrategyMix(nus, dus, dgs)
@@ -199,7 +204,9 @@ def solve(
     if sys.stderr.isatty():
         callback, stop = _progress_callback(settings)
     try:
-        result = solve_single_island(mission, out, mix, settings, seed, callback)
+        result = solve_single_island(
+            mission, out, mix, settings, seed, callback, None if exact_hypervolume else EXACT_HV_MAX_POINTS
+        )
     except MissionError as error:
         stop()
         typer.echo(str(error), err=True)
@@ -213,7 +220,8 @@ def solve(
             f"{summary['valid_plans']} non-dominated valid plans after {summary['generations']} generations "
             f"({summary['evaluations']} evaluations, {summary['wall_time_s']:.1f} s, "
             f"{'converged' if summary['converged'] else 'stopped by ' + str(summary['stopped_by'])}); "
-            f"hypervolume {hv['value']:.4f} on the front's own bounds; written to {out}"
+            f"hypervolume {hv['value']:.4f}{'' if hv['exact'] else ' (estimate)'} on the front's own bounds, "
+            f"reference point 1; written to {out}"
         )
     else:
         fewest = int(result.front.violations.min()) if len(result.front) else 0
