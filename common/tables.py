@@ -234,11 +234,14 @@ def build_tables(mission: Mission, space: SearchSpace, geometry: MissionGeometry
     gcs_ground = terrain.elevation_ft(np.array([g.position for g in mission.ground_stations]).reshape(-1, 2))
     settings = mission.settings
     gcs_antenna = gcs_ground + np.array([g.antenna_ft for g in mission.ground_stations], dtype=float)
+    # One range for every GCS so the viewsheds stack; beyond a GCS's own range a UAV breaks
+    # the range constraint anyway, and risk is only computed for valid plans.
+    horizon_range = max((g.range_nm for g in mission.ground_stations), default=0.0) + HORIZON_DR_NM
     horizons = np.stack([
         gcs_horizons(terrain.grid_ft, terrain.x0, terrain.y0, terrain.dx, terrain.dy,
                      float(geometry.gcs_xy[g, 0]), float(geometry.gcs_xy[g, 1]), float(gcs_antenna[g]),
-                     float(station.range_nm) + HORIZON_DR_NM, HORIZON_AZIMUTHS, HORIZON_DR_NM)
-        for g, station in enumerate(mission.ground_stations)
+                     horizon_range, HORIZON_AZIMUTHS, HORIZON_DR_NM)
+        for g in range(n_g)
     ]) if n_g else np.zeros((0, HORIZON_AZIMUTHS, 1))
     tables = KernelTables(
         n_tasks=n_t,
