@@ -28,7 +28,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from common.hypervolume import hypervolume, shared_bounds  # noqa: E402
+from common.hypervolume import hv_approx, hypervolume, shared_bounds  # noqa: E402
 from common.strategies import StrategyMix  # noqa: E402
 from island.engine import Engine, EngineSettings  # noqa: E402
 
@@ -47,6 +47,7 @@ class Run:
     wall_time_s: float
     front: list[list[float]]
     hypervolume: float = 0.0
+    hv_exact: bool = True
 
 
 def _one_run(job: tuple[Path, int, str, int, int]) -> Run:
@@ -100,6 +101,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--max-generations", type=int, default=1000)
     parser.add_argument("--missions-dir", type=Path, default=Path(__file__).resolve().parents[1] / "missions")
     parser.add_argument("--jobs", type=int, default=1, help="runs in parallel (processes)")
+    parser.add_argument("--exact-hv-max-points", type=int, default=500,
+                        help="exact HV up to this front size, the hv_approx estimate (2^18 directions) beyond")
     parser.add_argument("--json", type=Path, default=None, help="write the figures here")
     args = parser.parse_args(argv)
 
@@ -126,7 +129,12 @@ def main(argv: list[str] | None = None) -> int:
         mine = [r for r in runs if r.dataset == dataset]
         bounds = shared_bounds([np.asarray(r.front).reshape(-1, 7) for r in mine])
         for r in mine:
-            r.hypervolume = hypervolume(np.asarray(r.front).reshape(-1, 7), bounds)
+            points = np.asarray(r.front).reshape(-1, 7)
+            if len(points) <= args.exact_hv_max_points:
+                r.hypervolume = hypervolume(points, bounds)
+            else:
+                r.hypervolume = hv_approx(points, bounds, n_samples=2**18)
+                r.hv_exact = False
         by_mix = {name: [r for r in mine if r.mix == name] for name in MIXES}
         for name, rs in by_mix.items():
             found = [float(r.first_valid_generation) for r in rs if r.first_valid_generation is not None]
@@ -140,6 +148,7 @@ def main(argv: list[str] | None = None) -> int:
                 "generations": _mean_sd([float(r.generations) for r in rs]),
                 "converged_runs": sum(r.converged for r in rs),
                 "hypervolume": _mean_sd([r.hypervolume for r in rs]),
+                "hypervolume_estimated_runs": sum(not r.hv_exact for r in rs),
                 "wall_time_s": _mean_sd([r.wall_time_s for r in rs]),
             }
             rows.append(row)
@@ -148,7 +157,8 @@ def main(argv: list[str] | None = None) -> int:
         rows[-1]["kruskal_p_hypervolume"] = _kruskal([r.hypervolume for r in a], [r.hypervolume for r in b])
         rows[-1]["bounds"] = None if bounds is None else bounds.as_dict()
 
-    print(f"{args.seeds} seeds, max {args.max_generations} generations; HV: union bounds per dataset, reference point 1")
+    print(f"{args.seeds} seeds, max {args.max_generations} generations; HV: union bounds per dataset, reference point 1, "
+          f"exact up to {args.exact_hv_max_points} plans, estimated beyond")
     header = f"{'ds':>3} {'mix':<11} {'valid runs':>10} {'first valid gen':>16} {'generations':>14} {'conv':>5} {'hypervolume':>16} {'p(gen)':>7} {'p(HV)':>7}"
     print(header)
     for row in rows:
