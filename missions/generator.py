@@ -9,7 +9,6 @@ from (dataset id, seed, attempt) in turn until one verifies, so the output is a 
 """
 from __future__ import annotations
 
-import json
 import logging
 import math
 from dataclasses import dataclass
@@ -30,9 +29,18 @@ from .catalog import (
     RESTRICTED_AREAS,
     UAV_TYPES,
     Site,
-    UavType,
     elevation_at_ft,
     region_elevation_ft,
+)
+from .documents import (
+    DesignTask,
+    DesignUav,
+    Json,
+    closed_ring,
+    lonlat_list,
+    task_document,
+    to_json,
+    uav_document,
 )
 from .flight import Leg, PlannedTask, PlannedUav, RouteFinder, Schedule, leg_of, schedule
 
@@ -56,7 +64,6 @@ MAX_ATTEMPTS = 400
 NFZ_MARGIN_NM = 0.5
 PLAN_FORMAT = "wrnsga-plan/1"
 
-Json = dict[str, object]
 
 
 @dataclass(frozen=True, slots=True)
@@ -129,46 +136,6 @@ _RELATIONS_MID = (Relation.BEFORE, Relation.MEETS, Relation.STARTS, Relation.DUR
 _RELATIONS_ALL = tuple(Relation)
 
 
-@dataclass(slots=True)
-class _Task:
-    id: str
-    kind: str
-    zone_type: str
-    coords_lonlat: np.ndarray  # (k, 2)
-    sensors: tuple[str, ...]
-    duration_s: float
-    multi: bool
-    altitude_ft: float | None = None
-    window: tuple[float, float] | None = None
-
-    @property
-    def entry(self) -> np.ndarray:
-        if self.zone_type == "Polygon":
-            point = shapely.Polygon(self.coords_lonlat).representative_point()
-            return np.array([point.x, point.y])
-        return self.coords_lonlat[0]
-
-    @property
-    def exit(self) -> np.ndarray:
-        return self.coords_lonlat[-1] if self.zone_type == "LineString" else self.entry
-
-
-@dataclass(slots=True)
-class _Uav:
-    id: str
-    kind: UavType
-    base: Site
-    sensors: tuple[str, ...]
-
-
-def _round(value: float, digits: int = 5) -> float:
-    return float(round(float(value), digits))
-
-
-def _lonlat_list(point: np.ndarray) -> list[float]:
-    return [_round(point[0]), _round(point[1])]
-
-
 def _slug(name: str) -> str:
     return "".join(c if c.isalnum() else "-" for c in name.lower().replace("ñ", "n")).strip("-")
 
@@ -208,7 +175,7 @@ class _Designer:
         return [sites[i] for i in order if dist[i] <= radius_nm]
 
     # -- vehicles, stations, tasks
-    def uavs(self) -> list[_Uav]:
+    def uavs(self) -> list[DesignUav]:
         n = self.row.uavs
         types = list(_TYPE_PATTERN[:n])
         self.rng.shuffle(types)
@@ -220,7 +187,7 @@ class _Designer:
         for i, (kind_name, pick) in enumerate(zip(types, picks)):
             kind = UAV_TYPES[kind_name]
             sensors = [kind.sensors[0].type] + [s.type for s in kind.sensors[1:] if self.rng.random() < 0.5]
-            result.append(_Uav(f"u{i + 1:02d}", kind, candidates[int(pick)], tuple(sensors)))
+            result.append(DesignUav(f"u{i + 1:02d}", kind, candidates[int(pick)], tuple(sensors)))
         return result
 
     def gcs_sites(self) -> list[Site]:
@@ -230,9 +197,9 @@ class _Designer:
         picks = self.rng.choice(len(candidates), size=self.row.gcs, replace=False)
         return [candidates[int(p)] for p in sorted(picks)]
 
-    def tasks(self, avoid_xy: np.ndarray) -> list[_Task] | None:
+    def tasks(self, avoid_xy: np.ndarray) -> list[DesignTask] | None:
         row = self.row
-        tasks: list[_Task] = []
+        tasks: list[DesignTask] = []
         taken = [p for p in avoid_xy]
         west, south, east, north = REGION_BOUNDS
         for i in range(row.tasks):
@@ -271,7 +238,7 @@ class _Designer:
                 break
             else:
                 return None
-            task = _Task(f"t{i + 1:02d}", kind, zone_type, lonlat, tuple(sensors), duration, multi)
+            task = DesignTask(f"t{i + 1:02d}", kind, zone_type, lonlat, tuple(sensors), duration, multi)
             if kind == "mapping" and sensors == ("SAR",) and self.rng.random() < 0.5:
                 task.altitude_ft = 25000.0  # wide-area SAR mapping from high altitude
             elif kind == "photograph" and self.rng.random() < 0.35:
@@ -280,7 +247,7 @@ class _Designer:
             tasks.append(task)
         return tasks
 
-    def _task_geoms(self, tasks: list[_Task]) -> list[shapely.Geometry]:
+    def _task_geoms(self, tasks: list[DesignTask]) -> list[shapely.Geometry]:
         out: list[shapely.Geometry] = []
         for t in tasks:
             xy = self.xy(t.coords_lonlat)
@@ -289,15 +256,15 @@ class _Designer:
         return out
 
 
-def _task_altitude(task: _Task, uav: _Uav) -> float:
+def _task_altitude(task: DesignTask, uav: DesignUav) -> float:
     return task.altitude_ft if task.altitude_ft is not None else uav.kind.min_consumption.altitude_ft
 
 
-def _capable(task: _Task, uav: _Uav) -> bool:
+def _capable(task: DesignTask, uav: DesignUav) -> bool:
     return any(s in uav.sensors for s in task.sensors) and _task_altitude(task, uav) <= uav.kind.max_altitude_ft
 
 
-def _sensor_choice(task: _Task, uav: _Uav) -> str:
+def _sensor_choice(task: DesignTask, uav: DesignUav) -> str:
     specs = {s.type: s for s in uav.kind.sensors}
     usable = [s for s in task.sensors if s in uav.sensors]
     return min(usable, key=lambda s: (specs[s].fuel_kg_h, s))
@@ -325,6 +292,116 @@ class _Design:
 
     mission: Json
     plan: Json
+
+
+def _place_no_fly_zones(d: _Designer, legs_straight: list[shapely.LineString],
+                        protected: list[shapely.Geometry]) -> list[tuple[str, np.ndarray]] | None:
+    """Restricted areas of the catalog that lie across a leg of the plan, then temporary reserved
+    areas across random legs, all clear of `protected` by the margin + 1.5 NM; (id, ring NM)."""
+    nfz_rings: list[tuple[str, np.ndarray]] = []
+    catalog = [s for s in RESTRICTED_AREAS if float(geodesic_nm(np.array(s.lonlat), d.centre)) < d.radius_nm + 10]
+    d.rng.shuffle(catalog)  # type: ignore[arg-type]
+
+    def fits(ring: np.ndarray) -> bool:
+        polygon = shapely.Polygon(ring)
+        if not polygon.is_valid:
+            return False
+        grown = polygon.buffer(NFZ_MARGIN_NM + 1.5)
+        if any(grown.intersects(p) for p in protected):
+            return False
+        return all(not polygon.buffer(1.5).intersects(shapely.Polygon(other)) for _, other in nfz_rings)
+
+    for site in catalog:
+        if len(nfz_rings) >= d.row.nfz:
+            break
+        ring = _irregular_ring(d.rng, d.xy(np.array(site.lonlat)), site.radius_nm, 8)
+        polygon = shapely.Polygon(ring)
+        if any(polygon.intersects(leg) for leg in legs_straight) and fits(ring):
+            nfz_rings.append((f"nfz-{_slug(site.name)}", ring))
+    tries = 0
+    while len(nfz_rings) < d.row.nfz and tries < 300:
+        tries += 1
+        if not legs_straight:
+            return None
+        leg = legs_straight[int(d.rng.integers(len(legs_straight)))]
+        centre = np.asarray(leg.interpolate(d.rng.uniform(0.3, 0.7), normalized=True).coords[0])
+        centre = centre + d.rng.normal(0.0, 1.0, 2)
+        ring = _irregular_ring(d.rng, centre, d.rng.uniform(2.5, 3.5 + 3.0 * d.level), int(d.rng.integers(6, 9)))
+        if shapely.Polygon(ring).intersects(leg) and fits(ring):
+            nfz_rings.append((f"nfz-tra-{len(nfz_rings) + 1}", ring))
+    return nfz_rings if len(nfz_rings) == d.row.nfz else None
+
+
+def _ground_stations(d: _Designer, uavs: list[DesignUav], sites: list[Site], used: list[int],
+                     trajectories: dict[int, list[np.ndarray]]) -> tuple[list[Json], dict[int, int]]:
+    """Each used UAV under the station that covers its whole trajectory best; each station's
+    types, capacity and range fitted to what it was given. Returns the documents and UAV -> station."""
+    n_u = len(uavs)
+    required = np.zeros((n_u, len(sites)))
+    for u in range(n_u):
+        pts = np.array(trajectories[u])
+        for g, site in enumerate(sites):
+            gxy = d.xy(np.array(site.lonlat))
+            required[u, g] = float(np.hypot(*(pts - gxy).T).max())
+    cap_limit = math.ceil(len(used) / len(sites)) + 1
+    gcs_of: dict[int, int] = {}
+    counts = np.zeros(len(sites), dtype=int)
+    for u in sorted(used, key=lambda u: (-required[u].min(), u)):
+        choices = sorted((required[u, g] + d.rng.uniform(0, 8.0), g) for g in range(len(sites)) if counts[g] < cap_limit)
+        g = choices[0][1]
+        gcs_of[u] = g
+        counts[g] += 1
+    stations: list[Json] = []
+    type_names = list(UAV_TYPES)
+    for g, site in enumerate(sites):
+        mine = [u for u in used if gcs_of[u] == g]
+        types = {uavs[u].kind.name for u in mine}
+        if not mine:
+            types = {type_names[int(i)] for i in d.rng.choice(len(type_names), size=2, replace=False)}
+            range_nm = float(d.rng.integers(12, 19) * 5)
+            capacity = 1 + int(d.rng.integers(0, 2))
+        else:
+            if d.rng.random() < 0.6 - 0.4 * d.level:
+                extra = type_names[int(d.rng.integers(len(type_names)))]
+                types.add(extra)
+            need = max(required[u, g] for u in mine)
+            range_nm = float(math.ceil((need + 12.0 + 10.0 * (1 - d.level)) / 5.0) * 5.0)
+            capacity = len(mine) + (1 if d.rng.random() < 0.7 - 0.6 * d.level else 0)
+        stations.append({
+            "id": f"gcs-{_slug(site.name)}",
+            "position": lonlat_list(np.array(site.lonlat)),
+            "max_uavs": int(capacity),
+            "uav_types": sorted(types),
+            "range_nm": range_nm,
+            "antenna_ft": float(d.rng.integers(3, 11) * 10),
+        })
+
+    return stations, gcs_of
+
+
+def _vehicle_dependencies(d: _Designer, tasks: list[DesignTask], assigned: list[list[int]]) -> list[Json]:
+    """`different` between tasks of disjoint UAVs and `same` between single-UAV tasks of one UAV,
+    alternately, from dataset 4 on."""
+    n_t = len(tasks)
+    n_vehicle = 0 if d.dataset_id < 4 else 1 + (d.dataset_id - 4) // 4
+    vehicle: list[Json] = []
+    seen_pairs: set[tuple[int, int]] = set()
+    for i in range(n_vehicle):
+        want_same = i % 2 == 1
+        pairs = [(a, b) for a in range(n_t) for b in range(a + 1, n_t) if (a, b) not in seen_pairs]
+        d.rng.shuffle(pairs)  # type: ignore[arg-type]
+        for a, b in pairs:
+            if want_same and len(assigned[a]) == 1 and assigned[a] == assigned[b]:
+                relation = "same"
+            elif not want_same and not set(assigned[a]) & set(assigned[b]):
+                relation = "different"
+            else:
+                continue
+            vehicle.append({"a": tasks[a].id, "b": tasks[b].id, "relation": relation})
+            seen_pairs.add((a, b))
+            break
+
+    return vehicle
 
 
 def design_attempt(dataset_id: int, seed: int, attempt: int) -> _Design | None:
@@ -401,38 +478,8 @@ def design_attempt(dataset_id: int, seed: int, attempt: int) -> _Design | None:
             if float(np.hypot(*(b - a))) > 12.0:
                 legs_straight.append(shapely.LineString([a, b]))
     protected = [shapely.Point(p) for p in np.vstack([avoid, entry_xy, exit_xy])] + d._task_geoms(tasks)
-    nfz_rings: list[tuple[str, np.ndarray]] = []
-    catalog = [s for s in RESTRICTED_AREAS if float(geodesic_nm(np.array(s.lonlat), d.centre)) < d.radius_nm + 10]
-    rng.shuffle(catalog)  # type: ignore[arg-type]
-
-    def fits(ring: np.ndarray) -> bool:
-        polygon = shapely.Polygon(ring)
-        if not polygon.is_valid:
-            return False
-        grown = polygon.buffer(NFZ_MARGIN_NM + 1.5)
-        if any(grown.intersects(p) for p in protected):
-            return False
-        return all(not polygon.buffer(1.5).intersects(shapely.Polygon(other)) for _, other in nfz_rings)
-
-    for site in catalog:
-        if len(nfz_rings) >= row.nfz:
-            break
-        ring = _irregular_ring(rng, d.xy(np.array(site.lonlat)), site.radius_nm, 8)
-        polygon = shapely.Polygon(ring)
-        if any(polygon.intersects(leg) for leg in legs_straight) and fits(ring):
-            nfz_rings.append((f"nfz-{_slug(site.name)}", ring))
-    tries = 0
-    while len(nfz_rings) < row.nfz and tries < 300:
-        tries += 1
-        if not legs_straight:
-            return None
-        leg = legs_straight[int(rng.integers(len(legs_straight)))]
-        centre = np.asarray(leg.interpolate(rng.uniform(0.3, 0.7), normalized=True).coords[0])
-        centre = centre + rng.normal(0.0, 1.0, 2)
-        ring = _irregular_ring(rng, centre, rng.uniform(2.5, 3.5 + 3.0 * d.level), int(rng.integers(6, 9)))
-        if shapely.Polygon(ring).intersects(leg) and fits(ring):
-            nfz_rings.append((f"nfz-tra-{len(nfz_rings) + 1}", ring))
-    if len(nfz_rings) < row.nfz:
+    nfz_rings = _place_no_fly_zones(d, legs_straight, protected)
+    if nfz_rings is None:
         return None
     finder = RouteFinder([shapely.Polygon(r).buffer(NFZ_MARGIN_NM + 0.35, quad_segs=4) for _, r in nfz_rings])
 
@@ -558,63 +605,10 @@ def design_attempt(dataset_id: int, seed: int, attempt: int) -> _Design | None:
             planned_tasks[t].window_s = None
 
     # ---- ground stations: each used UAV under the station that covers it best
-    required = np.zeros((n_u, len(sites)))
-    for u in range(n_u):
-        pts = np.array(trajectories[u])
-        for g, site in enumerate(sites):
-            gxy = d.xy(np.array(site.lonlat))
-            required[u, g] = float(np.hypot(*(pts - gxy).T).max())
-    cap_limit = math.ceil(len(used) / len(sites)) + 1
-    gcs_of: dict[int, int] = {}
-    counts = np.zeros(len(sites), dtype=int)
-    for u in sorted(used, key=lambda u: (-required[u].min(), u)):
-        choices = sorted((required[u, g] + rng.uniform(0, 8.0), g) for g in range(len(sites)) if counts[g] < cap_limit)
-        g = choices[0][1]
-        gcs_of[u] = g
-        counts[g] += 1
-    stations: list[Json] = []
-    type_names = list(UAV_TYPES)
-    for g, site in enumerate(sites):
-        mine = [u for u in used if gcs_of[u] == g]
-        types = {uavs[u].kind.name for u in mine}
-        if not mine:
-            types = {type_names[int(i)] for i in rng.choice(len(type_names), size=2, replace=False)}
-            range_nm = float(rng.integers(12, 19) * 5)
-            capacity = 1 + int(rng.integers(0, 2))
-        else:
-            if rng.random() < 0.6 - 0.4 * d.level:
-                extra = type_names[int(rng.integers(len(type_names)))]
-                types.add(extra)
-            need = max(required[u, g] for u in mine)
-            range_nm = float(math.ceil((need + 12.0 + 10.0 * (1 - d.level)) / 5.0) * 5.0)
-            capacity = len(mine) + (1 if rng.random() < 0.7 - 0.6 * d.level else 0)
-        stations.append({
-            "id": f"gcs-{_slug(site.name)}",
-            "position": _lonlat_list(np.array(site.lonlat)),
-            "max_uavs": int(capacity),
-            "uav_types": sorted(types),
-            "range_nm": range_nm,
-            "antenna_ft": float(rng.integers(3, 11) * 10),
-        })
+    stations, gcs_of = _ground_stations(d, uavs, sites, used, trajectories)
 
     # ---- vehicle dependencies (from dataset 4 on)
-    n_vehicle = 0 if dataset_id < 4 else 1 + (dataset_id - 4) // 4
-    vehicle: list[Json] = []
-    seen_pairs: set[tuple[int, int]] = set()
-    for i in range(n_vehicle):
-        want_same = i % 2 == 1
-        pairs = [(a, b) for a in range(n_t) for b in range(a + 1, n_t) if (a, b) not in seen_pairs]
-        rng.shuffle(pairs)  # type: ignore[arg-type]
-        for a, b in pairs:
-            if want_same and len(assigned[a]) == 1 and assigned[a] == assigned[b]:
-                relation = "same"
-            elif not want_same and not set(assigned[a]) & set(assigned[b]):
-                relation = "different"
-            else:
-                continue
-            vehicle.append({"a": tasks[a].id, "b": tasks[b].id, "relation": relation})
-            seen_pairs.add((a, b))
-            break
+    vehicle = _vehicle_dependencies(d, tasks, assigned)
 
     # ---- the documents
     points_lonlat = np.vstack([np.array([u.base.lonlat for u in uavs]), np.array([s.lonlat for s in sites])]
@@ -625,11 +619,11 @@ def design_attempt(dataset_id: int, seed: int, attempt: int) -> _Design | None:
     mission: Json = {
         "format": MISSION_FORMAT,
         "name": f"dataset-{dataset_id:02d} (Table 1 of the paper): {REGION_NAME}",
-        "uavs": [_uav_json(u) for u in uavs],
+        "uavs": [uav_document(u) for u in uavs],
         "ground_stations": stations,
-        "tasks": [_task_json(t) for t in tasks],
+        "tasks": [task_document(t) for t in tasks],
         "no_fly_zones": [
-            {"id": name, "polygon": {"type": "Polygon", "coordinates": [[_lonlat_list(p) for p in _closed(d.lonlat(ring))]]}}
+            {"id": name, "polygon": {"type": "Polygon", "coordinates": [[lonlat_list(p) for p in closed_ring(d.lonlat(ring))]]}}
             for name, ring in nfz_rings
         ],
         "time_dependencies": [{"a": tasks[a].id, "relation": r.value, "b": tasks[b].id} for a, r, b in dependencies],
@@ -645,7 +639,7 @@ def design_attempt(dataset_id: int, seed: int, attempt: int) -> _Design | None:
         earliest = delayed.get(t, max(0.0, math.floor((sched.start_s[t] - slack) / 60.0) * 60.0))
         latest = math.ceil((sched.end_s[t] + slack) / 60.0) * 60.0
         tasks[t].window = (float(earliest), float(latest))
-    mission["tasks"] = [_task_json(t) for t in tasks]
+    mission["tasks"] = [task_document(t) for t in tasks]
 
     order = sorted(range(n_t), key=lambda t: (float(sched.start_s[t]), t))
     type_of = {u: uavs[u].kind.name for u in range(n_u)}
@@ -672,57 +666,6 @@ def design_attempt(dataset_id: int, seed: int, attempt: int) -> _Design | None:
         "return_profiles": {uavs[u].id: names[return_profile.get(u, 0)] for u in range(n_u)},
     }
     return _Design(mission, plan)
-
-
-def _closed(ring: np.ndarray) -> np.ndarray:
-    ring = np.asarray(ring)
-    return ring if np.allclose(ring[0], ring[-1]) else np.vstack([ring, ring[:1]])
-
-
-def _uav_json(uav: _Uav) -> Json:
-    kind = uav.kind
-    return {
-        "id": uav.id,
-        "type": kind.name,
-        "base": [uav.base.lon, uav.base.lat],
-        "fuel_kg": kind.fuel_kg,
-        "cost_per_h": kind.cost_per_h,
-        "max_flight_time_h": kind.max_flight_time_h,
-        "range_nm": kind.range_nm,
-        "max_altitude_ft": kind.max_altitude_ft,
-        "sensors": [{"type": s.type, "fuel_kg_h": s.fuel_kg_h, "cost_per_h": s.cost_per_h}
-                    for s in kind.sensors if s.type in uav.sensors],
-        "profiles": {
-            "climb": {"speed_kn": kind.climb.speed_kn, "rate_ft_min": kind.climb.rate_ft_min, "fuel_kg_h": kind.climb.fuel_kg_h},
-            "descent": {"speed_kn": kind.descent.speed_kn, "rate_ft_min": kind.descent.rate_ft_min, "fuel_kg_h": kind.descent.fuel_kg_h},
-            "min_consumption": {"speed_kn": kind.min_consumption.speed_kn, "altitude_ft": kind.min_consumption.altitude_ft,
-                                "fuel_kg_h": kind.min_consumption.fuel_kg_h},
-            "max_speed": {"speed_kn": kind.max_speed.speed_kn, "altitude_ft": kind.max_speed.altitude_ft,
-                          "fuel_kg_h": kind.max_speed.fuel_kg_h},
-        },
-    }
-
-
-def _task_json(task: _Task) -> Json:
-    if task.zone_type == "Point":
-        coordinates: object = _lonlat_list(task.coords_lonlat[0])
-    elif task.zone_type == "LineString":
-        coordinates = [_lonlat_list(p) for p in task.coords_lonlat]
-    else:
-        coordinates = [[_lonlat_list(p) for p in _closed(task.coords_lonlat)]]
-    out: Json = {
-        "id": task.id,
-        "kind": task.kind,
-        "zone": {"type": task.zone_type, "coordinates": coordinates},
-        "sensors": list(task.sensors),
-        "duration_s": float(task.duration_s),
-        "multi_uav": task.multi,
-    }
-    if task.altitude_ft is not None:
-        out["altitude_ft"] = float(task.altitude_ft)
-    if task.window is not None:
-        out["window_s"] = [float(task.window[0]), float(task.window[1])]
-    return out
 
 
 # ----------------------------------------------------------------------------- calibration
@@ -769,36 +712,6 @@ def generate_dataset(dataset_id: int, seed: int = DEFAULT_SEED, max_attempts: in
 
 
 # ----------------------------------------------------------------------------- files
-
-
-def _is_scalar(value: object) -> bool:
-    return not isinstance(value, (dict, list))
-
-
-def _dump(value: object, indent: int) -> str:
-    """Compact lists of scalars (coordinates, grid rows) on one line; objects one key a line."""
-    pad = "  " * indent
-    inner = "  " * (indent + 1)
-    if isinstance(value, dict):
-        if not value:
-            return "{}"
-        items = [f"{inner}{json.dumps(k, ensure_ascii=False)}: {_dump(v, indent + 1)}" for k, v in value.items()]
-        return "{\n" + ",\n".join(items) + "\n" + pad + "}"
-    if isinstance(value, list):
-        if not value:
-            return "[]"
-        if all(_is_scalar(v) for v in value) or all(
-            isinstance(v, list) and len(v) <= 2 and all(_is_scalar(w) for w in v) for v in value
-        ):
-            return json.dumps(value, ensure_ascii=False, separators=(", ", ": "))
-        items = [f"{inner}{_dump(v, indent + 1)}" for v in value]
-        return "[\n" + ",\n".join(items) + "\n" + pad + "]"
-    return json.dumps(value, ensure_ascii=False)
-
-
-def to_json(document: Json) -> str:
-    """Deterministic text of a document (same document, same bytes), newline-terminated."""
-    return _dump(document, 0) + "\n"
 
 
 def dataset_paths(out_dir: Path, dataset_id: int) -> tuple[Path, Path]:
