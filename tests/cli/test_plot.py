@@ -1,0 +1,83 @@
+"""Tests of `wrnsga plot` and `wrnsga.plots`: every figure is written and is not blank."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import matplotlib.image as mpimg
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from common.strategies import StrategyMix
+from island.engine import EngineSettings
+from wrnsga import plots
+from wrnsga.cli import app
+from wrnsga.commands.solve import solve_single_island
+
+DATA = Path(__file__).resolve().parents[1] / "data"
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("run")
+    solve_single_island(DATA / "tiny.json", out, StrategyMix(), EngineSettings(max_generations=40), seed=1)
+    return out
+
+
+def _assert_not_blank(path: Path) -> None:
+    """The PNG has real content: pixel variance well above zero, over 1 % of its pixels differ
+    from the white background and over 0.3 % are coloured (data, not just black axes and text)."""
+    image = mpimg.imread(path)[..., :3]
+    assert image.shape[0] > 100 and image.shape[1] > 100
+    assert float(image.var()) > 1e-3
+    non_background = np.any(np.abs(image - 1.0) > 0.05, axis=-1).mean()
+    assert non_background > 0.01, f"{path.name}: only {non_background:.1%} non-white"
+    coloured = ((image.max(axis=-1) - image.min(axis=-1)) > 0.2).mean()
+    assert coloured > 0.003, f"{path.name}: only {coloured:.2%} coloured"
+
+
+def test_plot_writes_every_figure(run_dir: Path, tmp_path: Path) -> None:
+    """Without a history: parallel coordinates, RadViz, map and Gantt as PNG and SVG, none
+    blank, and a note that convergence curves were skipped."""
+    out = tmp_path / "fig"
+    result = CliRunner().invoke(app, ["plot", str(run_dir), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    for stem in ("front_parallel", "front_radviz", "map", "gantt"):
+        assert (out / f"{stem}.svg").stat().st_size > 1000
+        _assert_not_blank(out / f"{stem}.png")
+    assert not (out / "convergence.png").exists()
+    assert "convergence curves skipped" in result.output
+
+
+def test_plot_draws_convergence_when_history_exists(run_dir: Path, tmp_path: Path) -> None:
+    """A history.json with two islands gives a non-blank convergence figure."""
+    run = tmp_path / "run"
+    run.mkdir()
+    for name in ("front.json", "summary.json", "front.csv"):
+        (run / name).write_text((run_dir / name).read_text())
+    rows = [{"generation": g, "island": f"i{k}", "front_size": g * (k + 1), "hypervolume": 1 - 0.9 ** g}
+            for g in range(30) for k in range(2)]
+    (run / "history.json").write_text(json.dumps({"generations": rows}))
+    out = tmp_path / "fig"
+    result = CliRunner().invoke(app, ["plot", str(run), "--out", str(out), "--plan", "0"])
+    assert result.exit_code == 0, result.output
+    _assert_not_blank(out / "convergence.png")
+
+
+def test_clusters_are_deterministic_and_numbered_by_size() -> None:
+    """Same z-scores, same labels; cluster 0 is the largest; z-scores have mean 0, std 1."""
+    rng = np.random.default_rng(0)
+    points = np.vstack([rng.normal(0, 1, (40, 7)), rng.normal(8, 1, (20, 7))])
+    z = plots.zscores(points)
+    assert np.allclose(z.mean(axis=0), 0) and np.allclose(z.std(axis=0), 1)
+    a, b = plots.cluster_labels(z, 2), plots.cluster_labels(z, 2)
+    assert (a == b).all()
+    assert np.bincount(a).tolist() == [40, 20]
+
+
+def test_radviz_positions_by_hand() -> None:
+    """A plan worst in one objective and best in the rest sits on that objective's anchor."""
+    points = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+    positions, anchors = plots.radviz_positions(points)
+    assert np.allclose(positions, anchors)

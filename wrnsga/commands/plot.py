@@ -1,0 +1,85 @@
+"""`wrnsga plot RUN_DIR --out DIR`: the figures of a solved run (PNG and SVG)."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from common.errors import MissionError, PlanError
+from wrnsga.cli import app
+
+__all__ = ["plot", "plot_run"]
+
+EXIT_INVALID_INPUT = 2
+
+
+def plot_run(run_dir: Path, out_dir: Path, plan: int | None = None, mission: Path | None = None,
+             clusters: int | None = None) -> tuple[list[Path], list[str]]:
+    """Draw every figure a run allows into `out_dir`; returns (files written, notes on figures
+    skipped). `plan` (index in front.json) defaults to the balanced pick (`common.choice`)."""
+    from common.choice import ChoiceProfile, pick_plans, profile_weights, read_front
+    from common.fitness import Fitness
+    from common.loading import load_mission
+    from common.planfile import plan_from_dict
+    from common.trajectory import plan_trajectories
+    from wrnsga import plots
+    from wrnsga.commands.export import front_mission_path
+
+    front_path = run_dir / "front.json"
+    front = read_front(front_path)
+    loaded = load_mission(front_mission_path(front_path, mission))
+    name = plots.short_name(loaded.name)
+    written: list[Path] = []
+    notes: list[str] = []
+    if len(front) >= 2:
+        labels = plots.cluster_labels(plots.zscores(front.objectives), clusters)
+        written += plots.save_figure(plots.parallel_coordinates_figure(
+            front.objectives, labels, f"{name}: {len(front)} non-dominated plans (z-scores)"), out_dir, "front_parallel")
+        written += plots.save_figure(plots.radviz_figure(
+            front.objectives, labels, f"{name}: RadViz of the front"), out_dir, "front_radviz")
+    else:
+        notes.append(f"parallel coordinates and RadViz skipped: the front has {len(front)} valid plan(s), need 2")
+    document = json.loads(front_path.read_text(encoding="utf-8"))
+    entries = {int(p["index"]): p for p in document["plans"]}
+    if plan is None:
+        if len(front):
+            plan = pick_plans(front.objectives, profile_weights(ChoiceProfile.BALANCED), 1, indices=front.indices)[0].index
+        else:
+            plan = min(entries) if entries else None
+    if plan is not None:
+        if plan not in entries:
+            raise PlanError(str(front_path), [])
+        fitness = Fitness.of(loaded)
+        genomes = plan_from_dict(loaded, entries[plan]["plan"], f"{front_path}:plans[{plan}]")
+        flights = plan_trajectories(fitness, genomes, 0)
+        state = "valid" if entries[plan].get("valid") else "INVALID"
+        written += plots.save_figure(plots.map_figure(fitness, flights, f"{name}: plan {plan} ({state})"), out_dir, "map")
+        written += plots.save_figure(plots.gantt_figure(flights, f"{name}: plan {plan} timeline"), out_dir, "gantt")
+    history = plots.read_history(run_dir)
+    if history is None:
+        notes.append("convergence curves skipped: the run has no per-generation history "
+                     "(neither history.json nor a 'history' list in summary.json)")
+    else:
+        written += plots.save_figure(plots.convergence_figure(history, f"{name}: convergence"), out_dir, "convergence")
+    return written, notes
+
+
+@app.command()
+def plot(
+    run_dir: Annotated[Path, typer.Argument(help="A run's directory (front.json, summary.json).")],
+    out: Annotated[Path, typer.Option("--out", help="Directory for the PNG and SVG figures.")],
+    plan: Annotated[int | None, typer.Option(min=0, help="Plan for the map and Gantt chart (default: balanced pick).")] = None,
+    mission: Annotated[Path | None, typer.Option(help="Mission file (default: the run's summary.json).")] = None,
+    clusters: Annotated[int | None, typer.Option(min=1, help="Number of k-means clusters (default from the front size).")] = None,
+) -> None:
+    """Parallel coordinates, RadViz, map, Gantt chart and convergence curves of a run."""
+    try:
+        written, notes = plot_run(run_dir, out, plan, mission, clusters)
+    except (MissionError, PlanError) as error:
+        typer.echo(str(error) or f"error: {run_dir}: plan {plan} is not in front.json", err=True)
+        raise typer.Exit(EXIT_INVALID_INPUT) from None
+    for note in notes:
+        typer.echo(f"note: {note}", err=True)
+    typer.echo(f"{len(written)} files written to {out}: " + ", ".join(p.name for p in written))

@@ -1,0 +1,268 @@
+"""Figures of a run (paper section 4, Figures 7-9): parallel coordinates of the front on
+z-scores coloured by clusters, RadViz with the same colours, a map of the mission with a plan's
+routes, a Gantt chart of that plan, and convergence curves when the run kept a history.
+
+matplotlib with the Agg backend; every figure is written as PNG and SVG. Clusters are k-means
+(`scipy.cluster.vq.kmeans2`, k-means++ seeding from a fixed seed) on the z-scores, so the same
+front always gets the same colours.
+"""
+from __future__ import annotations
+
+import json
+import logging
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.axes import Axes  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.patches import Circle, Patch, Polygon as PolygonPatch  # noqa: E402
+from scipy.cluster.vq import kmeans2  # noqa: E402
+
+from common.fitness import OBJECTIVES, Fitness  # noqa: E402
+from common.trajectory import UavTrajectory  # noqa: E402
+
+__all__ = [
+    "OBJECTIVE_LABELS",
+    "zscores",
+    "cluster_labels",
+    "short_name",
+    "save_figure",
+    "parallel_coordinates_figure",
+    "radviz_figure",
+    "map_figure",
+    "gantt_figure",
+    "convergence_figure",
+    "read_history",
+]
+
+logger = logging.getLogger(__name__)
+
+OBJECTIVE_LABELS = ("cost", "makespan", "risk", "UAVs", "fuel", "flight time", "distance")
+CLUSTER_SEED = 12345
+PALETTE = plt.get_cmap("tab10").colors
+
+
+def zscores(objectives: np.ndarray) -> np.ndarray:
+    """(N, M) -> (N, M) (f - mean) / std per objective; a constant objective -> 0."""
+    points = np.asarray(objectives, dtype=np.float64)
+    std = points.std(axis=0)
+    return np.where(std > 0, (points - points.mean(axis=0)) / np.where(std > 0, std, 1.0), 0.0)
+
+
+def cluster_labels(z: np.ndarray, n_clusters: int | None = None, seed: int = CLUSTER_SEED) -> np.ndarray:
+    """(N,) cluster ids 0..k-1 of z-scored plans (N, M), k-means with a fixed seed; k defaults
+    to round(sqrt(N / 2)) clamped to [1, 7]. Clusters are numbered by size, largest first."""
+    n = z.shape[0]
+    if n == 0:
+        return np.zeros(0, dtype=np.int64)
+    k = n_clusters or int(np.clip(round(np.sqrt(n / 2)), 1, 7))
+    k = min(k, len(np.unique(z, axis=0)))
+    if k <= 1:
+        return np.zeros(n, dtype=np.int64)
+    _, labels = kmeans2(z, k, minit="++", seed=np.random.default_rng(seed))
+    sizes = np.bincount(labels, minlength=k)
+    renumber = np.empty(k, dtype=np.int64)
+    renumber[np.argsort(-sizes, kind="stable")] = np.arange(k)
+    return renumber[labels]
+
+
+def short_name(mission_name: str) -> str:
+    """A mission's name cut for a figure title: before any ':' or ' (', at most 40 characters."""
+    head = mission_name.split(":")[0].split(" (")[0].strip() or mission_name
+    return head if len(head) <= 40 else head[:39] + "…"
+
+
+def save_figure(figure: Figure, out_dir: Path, stem: str) -> list[Path]:
+    """Write `figure` as DIR/stem.png (150 dpi) and DIR/stem.svg and close it."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = [out_dir / f"{stem}.png", out_dir / f"{stem}.svg"]
+    figure.savefig(paths[0], dpi=150, bbox_inches="tight", facecolor="white")
+    figure.savefig(paths[1], bbox_inches="tight", facecolor="white")
+    plt.close(figure)
+    return paths
+
+
+def _colour(label: int) -> tuple[float, float, float]:
+    return PALETTE[int(label) % len(PALETTE)]
+
+
+def _cluster_legend(ax: Axes, labels: np.ndarray) -> None:
+    for label in np.unique(labels):
+        ax.plot([], [], color=_colour(label), lw=3, label=f"cluster {label + 1} ({int((labels == label).sum())})")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False, fontsize=8)
+
+
+def parallel_coordinates_figure(objectives: np.ndarray, labels: np.ndarray, title: str) -> Figure:
+    """Parallel coordinates of plans (N, 7) on z-scores, one line per plan coloured by cluster."""
+    z = zscores(objectives)
+    figure, ax = plt.subplots(figsize=(9, 4.5))
+    x = np.arange(z.shape[1])
+    alpha = float(np.clip(15.0 / np.sqrt(max(len(z), 1)), 0.15, 0.8))
+    for row, label in zip(z, labels):
+        ax.plot(x, row, color=_colour(label), alpha=alpha, lw=1.0)
+    for xi in x:
+        ax.axvline(xi, color="0.75", lw=0.8, zorder=0)
+    ax.set_xticks(x, OBJECTIVE_LABELS)
+    ax.set_ylabel("z-score (lower is better)")
+    ax.set_xlim(-0.2, z.shape[1] - 0.8)
+    ax.set_title(title)
+    ax.grid(axis="y", color="0.9")
+    _cluster_legend(ax, labels)
+    return figure
+
+
+def radviz_positions(objectives: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """RadViz (Hoffman et al.; the paper's Figure 9): objectives min-max scaled to [0, 1] pull
+    each plan toward their anchors on the unit circle; returns positions (N, 2), anchors (M, 2)."""
+    points = np.asarray(objectives, dtype=np.float64)
+    low, high = points.min(axis=0), points.max(axis=0)
+    scaled = np.where(high > low, (points - low) / np.where(high > low, high - low, 1.0), 0.0)
+    angles = 2 * np.pi * np.arange(points.shape[1]) / points.shape[1] + np.pi / 2
+    anchors = np.column_stack([np.cos(angles), np.sin(angles)])
+    weight = scaled.sum(axis=1, keepdims=True)
+    positions = np.where(weight > 0, scaled @ anchors / np.where(weight > 0, weight, 1.0), 0.0)
+    return positions, anchors
+
+
+def radviz_figure(objectives: np.ndarray, labels: np.ndarray, title: str) -> Figure:
+    """RadViz of plans (N, 7) with the parallel-coordinates colours."""
+    positions, anchors = radviz_positions(objectives)
+    figure, ax = plt.subplots(figsize=(6.5, 6))
+    ax.add_patch(Circle((0, 0), 1.0, fill=False, color="0.6"))
+    for (ax_x, ax_y), name in zip(anchors, OBJECTIVE_LABELS):
+        ax.plot(ax_x, ax_y, "s", color="0.3")
+        ax.annotate(name, (ax_x * 1.08, ax_y * 1.08), ha="center", va="center", fontsize=9)
+    size = float(np.clip(3000.0 / max(len(positions), 1), 20.0, 90.0))
+    ax.scatter(positions[:, 0], positions[:, 1], c=[_colour(label) for label in labels], s=size,
+               edgecolors="0.2", linewidths=0.4, zorder=3)
+    ax.set_xlim(-1.25, 1.25)
+    ax.set_ylim(-1.25, 1.25)
+    ax.set_aspect("equal")
+    ax.axis("off")
+    ax.set_title(title)
+    _cluster_legend(ax, labels)
+    return figure
+
+
+def map_figure(fitness: Fitness, flights: Sequence[UavTrajectory], title: str) -> Figure:
+    """The mission in its local plane (NM east/north of the centre): terrain shading, no-fly
+    zones (and their grown margin), GCS ranges, bases, tasks and the plan's routes per UAV."""
+    geometry, mission, terrain = fitness.geometry, fitness.mission, fitness.terrain
+    figure, ax = plt.subplots(figsize=(8, 7))
+    if terrain.terrain is not None:
+        ny, nx = terrain.grid_ft.shape
+        extent = (terrain.x0, terrain.x0 + (nx - 1) * terrain.dx, terrain.y0, terrain.y0 + (ny - 1) * terrain.dy)
+        shade = ax.imshow(terrain.grid_ft, origin="lower", extent=extent, cmap="terrain", alpha=0.55, zorder=0)
+        figure.colorbar(shade, ax=ax, shrink=0.6, label="terrain (ft)")
+    for ring, grown in zip(geometry.nfz_xy, geometry.grown_nfz):
+        ax.add_patch(PolygonPatch(np.asarray(grown.exterior.coords), closed=True, fc="none", ec="red", ls="--", lw=0.8))
+        ax.add_patch(PolygonPatch(ring, closed=True, fc=(1, 0, 0, 0.3), ec="red", lw=1.2))
+    for station, xy in zip(mission.ground_stations, geometry.gcs_xy):
+        ax.add_patch(Circle(xy, station.range_nm, fill=False, ec="purple", ls=":", lw=1))
+        ax.plot(*xy, "^", color="purple", ms=9)
+        ax.annotate(station.id, xy, xytext=(4, 4), textcoords="offset points", color="purple", fontsize=8)
+    for task, path in zip(mission.tasks, geometry.task_paths):
+        if task.zone.type == "Polygon":
+            ring = geometry.projection.to_local(np.array(task.zone.coordinates))
+            ax.add_patch(PolygonPatch(ring, closed=True, fc=(0, 0.6, 0, 0.25), ec="green"))
+        elif len(path) > 1:
+            ax.plot(path[:, 0], path[:, 1], color="green", lw=3, alpha=0.6)
+        ax.plot(*path[0], "s", color="green", ms=7)
+        ax.annotate(task.id, path[0], xytext=(4, -10), textcoords="offset points", color="darkgreen", fontsize=8)
+    for uav, xy in zip(mission.uavs, geometry.base_xy):
+        ax.plot(*xy, "o", color="black", ms=7)
+        ax.annotate(uav.id, xy, xytext=(-12, 6), textcoords="offset points", fontsize=8)
+    for k, flight in enumerate(flights):
+        points = flight.points
+        ax.plot(points[:, 1], points[:, 2], color=_colour(k), lw=1.8, label=f"{flight.uav} (GCS {flight.gcs})")
+    everything = [geometry.base_xy, geometry.gcs_xy, *geometry.task_paths, *geometry.nfz_xy,
+                  *(f.points[:, 1:3] for f in flights)]
+    allxy = np.concatenate([np.asarray(a).reshape(-1, 2) for a in everything if len(a)])
+    pad = max(5.0, 0.08 * float(np.ptp(allxy, axis=0).max()))
+    ax.set_xlim(allxy[:, 0].min() - pad, allxy[:, 0].max() + pad)
+    ax.set_ylim(allxy[:, 1].min() - pad, allxy[:, 1].max() + pad)
+    ax.set_aspect("equal")
+    ax.set_xlabel("east (NM)")
+    ax.set_ylabel("north (NM)")
+    ax.set_title(title)
+    if flights:
+        ax.legend(loc="upper left", bbox_to_anchor=(1.18, 1.0), frameon=False, fontsize=8)
+    return figure
+
+
+def gantt_figure(flights: Sequence[UavTrajectory], title: str) -> Figure:
+    """A plan's timeline: one row per UAV; legs (light: min-consumption profile, dark: max
+    speed), tasks (green, labelled) and airborne waits (hatched), in minutes."""
+    figure, ax = plt.subplots(figsize=(9, 0.7 * max(len(flights), 1) + 1.5))
+    styles = {"min": ("#9ecae1", None), "max": ("#3182bd", None)}
+    for row, flight in enumerate(flights):
+        for segment in flight.segments:
+            start, end = segment.points[0, 0] / 60, segment.points[-1, 0] / 60
+            if segment.kind == "leg":
+                colour, hatch = styles.get(segment.profile or "min", styles["min"])
+                ax.barh(row, end - start, left=start, height=0.5, color=colour, hatch=hatch, ec="white")
+            elif segment.kind == "task":
+                ax.barh(row, end - start, left=start, height=0.7, color="#31a354", ec="black", lw=0.5)
+                ax.text((start + end) / 2, row, segment.task or "", ha="center", va="center", fontsize=7, color="white")
+            else:
+                ax.barh(row, end - start, left=start, height=0.5, color="white", hatch="///", ec="0.5")
+    ax.set_yticks(range(len(flights)), [f.uav for f in flights])
+    ax.invert_yaxis()
+    ax.set_xlabel("minutes since mission start")
+    handles = [
+        Patch(color=styles["min"][0], label="leg, min consumption"),
+        Patch(color=styles["max"][0], label="leg, max speed"),
+        Patch(color="#31a354", label="task"),
+        Patch(fc="white", hatch="///", ec="0.5", label="waiting"),
+    ]
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False, fontsize=8)
+    ax.set_axisbelow(True)
+    ax.grid(axis="x", color="0.9")
+    ax.set_title(title)
+    return figure
+
+
+def read_history(run_dir: Path) -> list[Mapping[str, object]] | None:
+    """The per-generation history of a run, if it kept one: `history.json`
+    ({"generations": [{"generation", "front_size", "hypervolume"?, "island"?}, ...]}) or a
+    `history` list inside summary.json. None when neither exists."""
+    for path, key in ((run_dir / "history.json", "generations"), (run_dir / "summary.json", "history")):
+        if not path.exists():
+            continue
+        try:
+            data = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, json.JSONDecodeError) as error:
+            logger.warning("history unreadable path=%s error=%s", path, error)
+            continue
+        rows = data.get(key) if isinstance(data, dict) else None
+        if isinstance(rows, list) and rows:
+            return rows
+    return None
+
+
+def convergence_figure(history: Sequence[Mapping[str, object]], title: str) -> Figure:
+    """Front size (and hypervolume, when recorded) over generations, one line per island
+    (`island` key; absent: one global line)."""
+    has_hv = any(row.get("hypervolume") is not None for row in history)
+    figure, axes = plt.subplots(1, 2 if has_hv else 1, figsize=(10 if has_hv else 6, 4), squeeze=False)
+    islands = sorted({str(row.get("island", "global")) for row in history})
+    for k, island in enumerate(islands):
+        rows = [row for row in history if str(row.get("island", "global")) == island]
+        generations = [float(row["generation"]) for row in rows]  # type: ignore[arg-type]
+        axes[0, 0].plot(generations, [float(row["front_size"]) for row in rows], color=_colour(k), label=island)  # type: ignore[arg-type]
+        if has_hv:
+            axes[0, 1].plot(generations, [float(row.get("hypervolume") or 0.0) for row in rows], color=_colour(k), label=island)  # type: ignore[arg-type]
+    axes[0, 0].set_xlabel("generation")
+    axes[0, 0].set_ylabel("non-dominated valid plans")
+    if has_hv:
+        axes[0, 1].set_xlabel("generation")
+        axes[0, 1].set_ylabel("hypervolume (approx., own bounds)")
+    axes[0, 0].legend(frameon=False, fontsize=8)
+    figure.suptitle(title)
+    return figure
