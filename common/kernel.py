@@ -162,6 +162,8 @@ def schedule(tb, assign, prof, order, start, end, seq, seq_len):
 
 @numba.njit(cache=True)
 def _append_leg(tb, u, a, b, p, t0, wt, wx, wy, wz, wk, wtask, n):
+    if n > 0 and t0 < wt[n - 1]:
+        t0 = wt[n - 1]  # keeps the trajectory's clock monotone in inconsistent schedules
     first = tb.leg_wp_start[u, a, b, p]
     count = tb.leg_wp_count[u, a, b, p]
     for i in range(count):
@@ -177,6 +179,8 @@ def _append_leg(tb, u, a, b, p, t0, wt, wx, wy, wz, wk, wtask, n):
 
 @numba.njit(cache=True)
 def _append_point(wt, wx, wy, wz, wk, wtask, n, t, x, y, z, kind, task):
+    if n > 0 and t < wt[n - 1]:
+        t = wt[n - 1]
     wt[n] = t
     wx[n] = x
     wy[n] = y
@@ -363,17 +367,175 @@ def evaluate_plan(tb, assign, prof, sensor, order, gcs, ret, objectives, violati
 
 
 @numba.njit(cache=True)
+def _airborne_samples(takeoff, landing, dt):
+    """First and last sample index strictly between take-off and landing."""
+    return int(math.floor(takeoff / dt)) + 1, int(math.ceil(landing / dt)) - 1
+
+
+@numba.njit(cache=True)
+def _locate(wt_u, n_wp, ptr, tau):
+    """Advance `ptr` to the segment [wt[ptr], wt[ptr + 1]) that holds instant tau."""
+    while ptr < n_wp - 2 and wt_u[ptr + 1] <= tau:
+        ptr += 1
+    return ptr
+
+
+@numba.njit(cache=True)
+def _state(wt_u, wx_u, wy_u, wz_u, wk_u, wtask_u, ptr, tau):
+    """(x, y, z, activity, task) at instant tau on segment ptr.
+
+    At the instant a task or a wait ends the UAV still counts as doing it."""
+    span = wt_u[ptr + 1] - wt_u[ptr]
+    f = 0.0
+    if span > 0.0:
+        f = min(1.0, max(0.0, (tau - wt_u[ptr]) / span))
+    x = wx_u[ptr] + f * (wx_u[ptr + 1] - wx_u[ptr])
+    y = wy_u[ptr] + f * (wy_u[ptr + 1] - wy_u[ptr])
+    z = wz_u[ptr] + f * (wz_u[ptr + 1] - wz_u[ptr])
+    label = ptr
+    if tau == wt_u[ptr] and ptr > 0 and wk_u[ptr - 1] != FLYING:
+        label = ptr - 1
+    return x, y, z, wk_u[label], wtask_u[label]
+
+
+@numba.njit(cache=True)
+def _below_terrain(tb, x, y, z):
+    if z >= tb.terrain_max_ft:
+        return False
+    return z < grid_elevation_ft(tb.terrain_grid_ft, tb.terrain_x0, tb.terrain_y0, tb.terrain_dx,
+                                 tb.terrain_dy, x, y) - 1e-6
+
+
+@numba.njit(cache=True)
+def _uav_sample_checks(tb, g, wt_u, wx_u, wy_u, wz_u, wk_u, wtask_u, n_wp, k0, k1, dt):
+    """(GCS range broken, ground broken) over the airborne samples k0..k1 of one UAV.
+
+    Works segment by segment: the distance to the GCS along a straight segment is convex, so
+    its largest value over the segment's samples is at the first or the last of them; a
+    horizontally still segment needs one terrain look-up; a segment above the highest
+    terrain needs none.
+    """
+    range_broken = False
+    ground_broken = False
+    gx = tb.gcs_x[g]
+    gy = tb.gcs_y[g]
+    reach = tb.gcs_range_nm[g]
+    for i in range(n_wp - 1):
+        if range_broken and ground_broken:
+            break
+        t0 = wt_u[i]
+        t1 = wt_u[i + 1]
+        if t1 <= t0:
+            continue
+        ka = max(k0, int(math.ceil(t0 / dt)))
+        if i == n_wp - 2:
+            kb = min(k1, int(math.floor(t1 / dt)))
+        else:
+            kb = min(k1, int(math.ceil(t1 / dt)) - 1)
+        if ka > kb:
+            continue
+        if not range_broken:
+            for k in (ka, kb):
+                x, y, z, _, _ = _state(wt_u, wx_u, wy_u, wz_u, wk_u, wtask_u, i, k * dt)
+                if math.hypot(x - gx, y - gy) > reach:
+                    range_broken = True
+        if not ground_broken and min(wz_u[i], wz_u[i + 1]) < tb.terrain_max_ft:
+            still = wx_u[i] == wx_u[i + 1] and wy_u[i] == wy_u[i + 1] and wz_u[i] == wz_u[i + 1]
+            last = ka if still else kb
+            for k in range(ka, last + 1):
+                x, y, z, _, _ = _state(wt_u, wx_u, wy_u, wz_u, wk_u, wtask_u, i, k * dt)
+                if _below_terrain(tb, x, y, z):
+                    ground_broken = True
+                    break
+    return range_broken, ground_broken
+
+
+@numba.njit(cache=True)
+def _position(wt_u, wx_u, wy_u, wz_u, seg, tau):
+    span = wt_u[seg + 1] - wt_u[seg]
+    f = 0.0
+    if span > 0.0:
+        f = min(1.0, max(0.0, (tau - wt_u[seg]) / span))
+    return (wx_u[seg] + f * (wx_u[seg + 1] - wx_u[seg]), wy_u[seg] + f * (wy_u[seg + 1] - wy_u[seg]),
+            wz_u[seg] + f * (wz_u[seg + 1] - wz_u[seg]))
+
+
+@numba.njit(cache=True)
+def _pair_too_close(threshold_nm, dt, k_start, k_end, wt_i, wx_i, wy_i, wz_i, wk_i, wtask_i, n_i,
+                    wt_j, wx_j, wy_j, wz_j, wk_j, wtask_j, n_j):
+    """Whether two UAVs come closer than `threshold_nm` (3-D) at a common airborne sample in
+    k_start..k_end, except when both perform, or both wait after, the same task.
+
+    The two trajectories are walked segment against segment: on a time window where both move
+    along straight segments their horizontal offset moves along a straight line, so its
+    smallest length over the window's samples is found exactly; only windows where that
+    length is under the threshold have their samples checked one by one.
+    """
+    t_lo = k_start * dt
+    t_hi = k_end * dt
+    a = _locate(wt_i, n_i, 0, t_lo)
+    b = _locate(wt_j, n_j, 0, t_lo)
+    p_i = a
+    p_j = b
+    while True:
+        s0 = max(max(wt_i[a], wt_j[b]), t_lo)
+        s1 = min(min(wt_i[a + 1], wt_j[b + 1]), t_hi)
+        if s0 > t_hi:
+            return False
+        ka = int(math.ceil(s0 / dt))
+        kb = int(math.floor(s1 / dt))
+        if ka <= kb:
+            # Both doing the same task (or waiting after it) all along: exempt, but for an
+            # instant at a segment's very start, which may still belong to the previous one.
+            exempt = wk_i[a] != FLYING and wk_i[a] == wk_j[b] and wtask_i[a] == wtask_j[b]
+            if exempt:
+                if ka * dt != wt_i[a] and ka * dt != wt_j[b]:
+                    ka = kb + 1
+                else:
+                    kb = ka
+        if ka <= kb:
+            # The 3-D offset moves along a straight line over the window: its smallest length
+            # over the window's samples lies on that line between the first and last sample.
+            xa_i, ya_i, za_i = _position(wt_i, wx_i, wy_i, wz_i, a, ka * dt)
+            xa_j, ya_j, za_j = _position(wt_j, wx_j, wy_j, wz_j, b, ka * dt)
+            xb_i, yb_i, zb_i = _position(wt_i, wx_i, wy_i, wz_i, a, kb * dt)
+            xb_j, yb_j, zb_j = _position(wt_j, wx_j, wy_j, wz_j, b, kb * dt)
+            r0x, r0y, r0z = xa_i - xa_j, ya_i - ya_j, (za_i - za_j) / FEET_PER_NM
+            dx, dy = (xb_i - xb_j) - r0x, (yb_i - yb_j) - r0y
+            dz = (zb_i - zb_j) / FEET_PER_NM - r0z
+            length2 = dx * dx + dy * dy + dz * dz
+            f = 0.0
+            if length2 > 0.0:
+                f = min(1.0, max(0.0, -(r0x * dx + r0y * dy + r0z * dz) / length2))
+            gx, gy, gz = r0x + f * dx, r0y + f * dy, r0z + f * dz
+            if math.sqrt(gx * gx + gy * gy + gz * gz) < threshold_nm:
+                for k in range(ka, kb + 1):
+                    tau = k * dt
+                    p_i = _locate(wt_i, n_i, p_i, tau)
+                    p_j = _locate(wt_j, n_j, p_j, tau)
+                    xi, yi, zi, kind_i, task_i = _state(wt_i, wx_i, wy_i, wz_i, wk_i, wtask_i, p_i, tau)
+                    xj, yj, zj, kind_j, task_j = _state(wt_j, wx_j, wy_j, wz_j, wk_j, wtask_j, p_j, tau)
+                    dh = math.hypot(xi - xj, yi - yj)
+                    vz = (zi - zj) / FEET_PER_NM
+                    if math.sqrt(dh * dh + vz * vz) < threshold_nm:
+                        if not (kind_i != FLYING and kind_i == kind_j and task_i == task_j):
+                            return True
+        last_i = a >= n_i - 2
+        last_j = b >= n_j - 2
+        if last_i and last_j:
+            return False
+        if last_j or (not last_i and wt_i[a + 1] <= wt_j[b + 1]):
+            a += 1
+        else:
+            b += 1
+
+
+@numba.njit(cache=True)
 def _sampled_checks(tb, gcs, seq_len, n_wp, wt, wx, wy, wz, wk, wtask, takeoff, landing,
                     climb_end, descent_start, fuel_used, makespan, violations, objectives, risk_factors):
     """GCS range, ground and separation on the airborne samples; the risk of valid plans."""
     n_u = tb.n_uavs
     dt = tb.sample_s
-    n_samples = int(makespan // dt) + 2
-    px = np.zeros((n_u, n_samples))
-    py = np.zeros((n_u, n_samples))
-    pz = np.zeros((n_u, n_samples))
-    kind = np.zeros((n_u, n_samples), np.int64)
-    task = np.zeros((n_u, n_samples), np.int64)
     k_first = np.zeros(n_u, np.int64)
     k_last = np.full(n_u, -1, np.int64)
     v_max = np.zeros(n_u)
@@ -387,56 +549,22 @@ def _sampled_checks(tb, gcs, seq_len, n_wp, wt, wx, wy, wz, wk, wtask, takeoff, 
                 speed = math.hypot(wx[u, i + 1] - wx[u, i], wy[u, i + 1] - wy[u, i]) / span * 3600.0
                 if speed > v_max[u]:
                     v_max[u] = speed
-        # Airborne samples lie strictly between take-off and landing.
-        k0 = int(math.floor(takeoff[u] / dt)) + 1
-        k1 = int(math.ceil(landing[u] / dt)) - 1
-        if k1 >= n_samples:
-            k1 = n_samples - 1
-        k_first[u] = k0
-        k_last[u] = k1
-        g = gcs[u]
-        range_broken = False
-        ground_broken = False
-        ptr = 0
-        for k in range(k0, k1 + 1):
-            tau = k * dt
-            while ptr < nw - 2 and wt[u, ptr + 1] <= tau:
-                ptr += 1
-            span = wt[u, ptr + 1] - wt[u, ptr]
-            f = 0.0
-            if span > 0.0:
-                f = min(1.0, max(0.0, (tau - wt[u, ptr]) / span))
-            x = wx[u, ptr] + f * (wx[u, ptr + 1] - wx[u, ptr])
-            y = wy[u, ptr] + f * (wy[u, ptr + 1] - wy[u, ptr])
-            z = wz[u, ptr] + f * (wz[u, ptr + 1] - wz[u, ptr])
-            label = ptr
-            # At the instant a task or a wait ends the UAV still counts as doing it.
-            if tau == wt[u, ptr] and ptr > 0 and wk[u, ptr - 1] != FLYING:
-                label = ptr - 1
-            px[u, k] = x
-            py[u, k] = y
-            pz[u, k] = z
-            kind[u, k] = wk[u, label]
-            task[u, k] = wtask[u, label]
-            if not range_broken and math.hypot(x - tb.gcs_x[g], y - tb.gcs_y[g]) > tb.gcs_range_nm[g]:
-                range_broken = True
-            if not ground_broken and z < tb.terrain_max_ft:
-                terrain = grid_elevation_ft(tb.terrain_grid_ft, tb.terrain_x0, tb.terrain_y0,
-                                            tb.terrain_dx, tb.terrain_dy, x, y)
-                if z < terrain - 1e-6:
-                    ground_broken = True
+        k_first[u], k_last[u] = _airborne_samples(takeoff[u], landing[u], dt)
+        range_broken, ground_broken = _uav_sample_checks(
+            tb, gcs[u], wt[u], wx[u], wy[u], wz[u], wk[u], wtask[u], nw, k_first[u], k_last[u], dt)
         if range_broken:
             violations[GCS_RANGE] += 1
         if ground_broken:
             violations[GROUND] += 1
-
-    close = np.zeros((n_u, n_samples), np.bool_)
     for i in range(n_u):
         for j in range(i + 1, n_u):
-            if k_last[i] < k_first[i] or k_last[j] < k_first[j]:
+            k_start = max(k_first[i], k_first[j])
+            k_end = min(k_last[i], k_last[j])
+            if seq_len[i] == 0 or seq_len[j] == 0 or k_start > k_end:
                 continue
-            if _pair_close(tb.min_separation_nm, dt, i, j, k_first, k_last, v_max, px, py, pz,
-                           kind, task, close, False):
+            if _pair_too_close(tb.min_separation_nm, dt, k_start, k_end,
+                               wt[i], wx[i], wy[i], wz[i], wk[i], wtask[i], n_wp[i],
+                               wt[j], wx[j], wy[j], wz[j], wk[j], wtask[j], n_wp[j]):
                 violations[SEPARATION] += 1
 
     for f in range(4):
@@ -446,13 +574,37 @@ def _sampled_checks(tb, gcs, seq_len, n_wp, wt, wx, wy, wz, wk, wtask, takeoff, 
         total += violations[f]
     if total > 0:
         return
+    _risk(tb, gcs, seq_len, n_wp, wt, wx, wy, wz, wk, wtask, k_first, k_last, v_max, climb_end,
+          descent_start, fuel_used, makespan, objectives, risk_factors)
 
-    # Risk (valid plans only): four factors, each the mean over used UAVs of a percentage.
+
+@numba.njit(cache=True)
+def _risk(tb, gcs, seq_len, n_wp, wt, wx, wy, wz, wk, wtask, k_first, k_last, v_max, climb_end,
+          descent_start, fuel_used, makespan, objectives, risk_factors):
+    """The four risk factors of a valid plan, each the mean over used UAVs of a percentage."""
+    n_u = tb.n_uavs
+    dt = tb.sample_s
+    n_samples = int(makespan // dt) + 2
+    px = np.zeros((n_u, n_samples))
+    py = np.zeros((n_u, n_samples))
+    pz = np.zeros((n_u, n_samples))
+    kind = np.zeros((n_u, n_samples), np.int64)
+    task = np.zeros((n_u, n_samples), np.int64)
+    for u in range(n_u):
+        if seq_len[u] == 0:
+            continue
+        ptr = 0
+        for k in range(k_first[u], min(k_last[u], n_samples - 1) + 1):
+            tau = k * dt
+            ptr = _locate(wt[u], n_wp[u], ptr, tau)
+            px[u, k], py[u, k], pz[u, k], kind[u, k], task[u, k] = _state(
+                wt[u], wx[u], wy[u], wz[u], wk[u], wtask[u], ptr, tau)
+    close = np.zeros((n_u, n_samples), np.bool_)
     for i in range(n_u):
         for j in range(i + 1, n_u):
-            if k_last[i] >= k_first[i] and k_last[j] >= k_first[j]:
-                _pair_close(tb.risk_separation_nm, dt, i, j, k_first, k_last, v_max, px, py, pz,
-                            kind, task, close, True)
+            if seq_len[i] > 0 and seq_len[j] > 0:
+                _mark_close(tb.risk_separation_nm, dt, i, j, k_first, k_last, v_max, px, py, pz,
+                            kind, task, close)
     low_fuel = 0.0
     near_ground = 0.0
     out_of_sight = 0.0
@@ -503,19 +655,12 @@ def _sampled_checks(tb, gcs, seq_len, n_wp, wt, wx, wy, wz, wk, wtask, takeoff, 
 
 
 @numba.njit(cache=True)
-def _pair_close(threshold_nm, dt, i, j, k_first, k_last, v_max, px, py, pz, kind, task, close, mark):
-    """Whether UAVs i and j come closer than `threshold_nm` (3-D) at a common airborne sample,
-    except when both perform, or both wait after, the same task. With `mark`, every such
-    sample is flagged in `close` for both; otherwise the search stops at the first.
-
-    Samples where the horizontal distance rules out closeness for a while are skipped: the
-    distance changes by at most (v_i + v_j) * dt per sample, v being each UAV's fastest
-    segment, so the skip is exact with respect to the sampled instants.
-    """
+def _mark_close(threshold_nm, dt, i, j, k_first, k_last, v_max, px, py, pz, kind, task, close):
+    """Flag in `close` every common airborne sample at which UAVs i and j are closer than
+    `threshold_nm` (3-D), with the exemption and the exact skips of `_pair_too_close`."""
     step = (v_max[i] + v_max[j]) * dt / 3600.0 + 1e-9
     k = max(k_first[i], k_first[j])
-    k_end = min(k_last[i], k_last[j])
-    found = False
+    k_end = min(k_last[i], k_last[j], px.shape[1] - 1)
     while k <= k_end:
         dh = math.hypot(px[i, k] - px[j, k], py[i, k] - py[j, k])
         if dh >= threshold_nm:
@@ -526,13 +671,9 @@ def _pair_close(threshold_nm, dt, i, j, k_first, k_last, v_max, px, py, pz, kind
         if math.sqrt(dh * dh + dz * dz) < threshold_nm:
             exempt = (kind[i, k] != FLYING and kind[i, k] == kind[j, k] and task[i, k] == task[j, k])
             if not exempt:
-                found = True
-                if not mark:
-                    return True
                 close[i, k] = True
                 close[j, k] = True
         k += 1
-    return found
 
 
 @numba.njit(cache=True)
