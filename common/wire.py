@@ -542,7 +542,9 @@ class MigrantsMessage:
 
 @dataclass(frozen=True, slots=True)
 class IslandProgress:
-    """An island's counters as of one report; `generation` doubles as the heartbeat."""
+    """An island's counters as of one report; `generation` doubles as the heartbeat. busy_s and
+    messaging_s: wall time of the loop and of its messaging part (everything but `step()`);
+    the `_cpu_s` twins count the loop thread's CPU time (not inflated by preemption)."""
 
     generation: int = 0
     evaluations: int = 0
@@ -557,6 +559,8 @@ class IslandProgress:
     bytes_sent: int = 0
     busy_s: float = 0.0
     messaging_s: float = 0.0
+    busy_cpu_s: float = 0.0
+    messaging_cpu_s: float = 0.0
     dropped: dict[str, int] = field(default_factory=dict)
 
     def to_wire(self) -> dict[str, object]:
@@ -574,6 +578,8 @@ class IslandProgress:
             "bytes_sent": self.bytes_sent,
             "busy_s": self.busy_s,
             "messaging_s": self.messaging_s,
+            "busy_cpu_s": self.busy_cpu_s,
+            "messaging_cpu_s": self.messaging_cpu_s,
             "dropped": dict(self.dropped),
         }
 
@@ -593,14 +599,18 @@ class IslandProgress:
             bytes_sent=fields.integer("bytes_sent"),
             busy_s=fields.number("busy_s"),
             messaging_s=fields.number("messaging_s"),
+            busy_cpu_s=fields.number("busy_cpu_s"),
+            messaging_cpu_s=fields.number("messaging_cpu_s"),
             dropped=fields.counts("dropped"),
         )
 
 
 @dataclass(frozen=True, slots=True)
 class FrontMessage:
-    """An island's report: its status and progress, and its whole non-dominated set when that
-    changed (or is resent), else no plans (`front` None): a heartbeat. `seq` counts reports."""
+    """An island's report: its status and progress, and plans of its non-dominated set: the
+    whole set when `complete` (every `resend_every` reports and in the last report), else the
+    plans that entered it since the previous report; `front` None when nothing entered (a
+    heartbeat). `seq` counts reports."""
 
     kind: ClassVar[Kind] = Kind.FRONT
     run: str
@@ -610,6 +620,7 @@ class FrontMessage:
     mix: StrategyMix
     progress: IslandProgress
     front: PlanBatch | None = None
+    complete: bool = False
 
     def encode(self) -> bytes:
         body = {
@@ -618,6 +629,7 @@ class FrontMessage:
             "mix": str(self.mix),
             "progress": self.progress.to_wire(),
             "front": _pack_plans(self.front) if self.front is not None else None,
+            "complete": self.complete,
         }
         return _seal(self.run, self.sender, self.kind, body)
 
@@ -638,6 +650,7 @@ class FrontMessage:
             mix,
             IslandProgress.from_wire(body.sub("progress")),
             front,
+            body.flag("complete"),
         )
 
 

@@ -208,7 +208,7 @@ class Coordinator:
             message = FrontMessage.decode(payload, run=self.keys.run, dims=self.dims)
             if island is None or island != message.sender:
                 raise ProtocolError(DropReason.KEY.value, f"a front from {message.sender} on {key}")
-            front = self._verify(message.front) if message.front is not None else None
+            front = self._verify(self.state.entering(message.front)) if message.front is not None else None
         except ProtocolError as error:
             self.drops.record(error, key=key)
             return

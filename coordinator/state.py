@@ -13,6 +13,8 @@ import logging
 from dataclasses import dataclass, field
 from enum import Enum
 
+import numpy as np
+
 from common.encoding import PlanBatch
 from common.pareto import merge_fronts, plan_keys
 from common.strategies import StrategyMix
@@ -87,6 +89,9 @@ class IslandRecord:
             "busy_s": p.busy_s,
             "messaging_s": p.messaging_s,
             "messaging_share": p.messaging_s / p.busy_s if p.busy_s > 0 else 0.0,
+            "busy_cpu_s": p.busy_cpu_s,
+            "messaging_cpu_s": p.messaging_cpu_s,
+            "messaging_cpu_share": p.messaging_cpu_s / p.busy_cpu_s if p.busy_cpu_s > 0 else 0.0,
             "dropped_messages": dict(p.dropped),
         }
 
@@ -199,8 +204,26 @@ class RunState:
         self._check_round(now)
         return changed
 
+    def entering(self, batch: PlanBatch) -> PlanBatch:
+        """The plans of `batch` that would enter the global front by their (claimed) figures:
+        keys not in it, and not weakly dominated by it (an equal objective vector counts once)."""
+        current = self.front
+        if current is None or len(current) == 0 or len(batch) == 0:
+            return batch
+        fresh = np.asarray([i for i, k in enumerate(plan_keys(batch.genomes)) if bytes(k) not in self._front_keys], dtype=np.int64)
+        candidates = batch.take(fresh)
+        if len(candidates) == 0:
+            return candidates
+        if self.front_is_valid:
+            candidates = candidates.take(np.flatnonzero(candidates.violations == 0))
+            covered = np.all(current.objectives[None, :, :] <= candidates.objectives[:, None, :], axis=2).any(axis=1)
+            return candidates.take(np.flatnonzero(~covered))
+        return candidates.take(np.flatnonzero(candidates.violations <= current.violations.min()))
+
     def merge(self, batch: PlanBatch) -> bool:
         """Merge plans into the global non-dominated set; whether any plan entered it."""
+        if len(batch) == 0:
+            return False
         base = self.front if self.front is not None else batch.take(slice(0, 0))
         merged = merge_fronts(base, batch, one_per_objective_vector=True)
         keys = _key_set(merged)

@@ -15,13 +15,15 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields, replace
+from typing import Literal
 
 import numpy as np
 import zenoh
 
-from common.encoding import Genomes
+from common.encoding import Genomes, PlanBatch
 from common.errors import MissionError, ProtocolError, WrnsgaError
 from common.mission import Mission
+from common.pareto import plan_keys
 from common.keys import ANY_RUN_COORDINATORS, RunKeys, check_id, new_island_id, run_of_key
 from common.strategies import StrategyMix
 from common.wire import (
@@ -155,6 +157,8 @@ class _Counters:
     bytes_sent: int = 0
     busy_s: float = 0.0
     messaging_s: float = 0.0
+    busy_cpu_s: float = 0.0
+    messaging_cpu_s: float = 0.0
     reports: int = 0
 
 
@@ -192,6 +196,7 @@ class IslandWorker:
         self._migrants = _Inbox(options.migrant_inbox, self.drops)
         self._control = _Inbox(options.control_inbox, self.drops)
         self._publishers: dict[str, zenoh.Publisher] = {}
+        self._sent_keys: frozenset[bytes] = frozenset()
         self._last_progress = IslandProgress()
 
     # -- control from outside ------------------------------------------------------------------
@@ -235,7 +240,7 @@ class IslandWorker:
             self.joined.set()
             try:
                 status, reason = self._loop(session, keys, engine, settings, welcome.dims, rng)
-                self._report(session, keys, engine, status, with_front=True)
+                self._report(session, keys, engine, status, plans="all")
             finally:
                 token.undeclare()
             log.info(
@@ -303,9 +308,9 @@ class IslandWorker:
         dirty = False
         since_full = 0
         while not self._stop.is_set():
-            began = time.perf_counter()
+            began, began_cpu = time.perf_counter(), time.thread_time()
             report = engine.step()
-            stepped = time.perf_counter()
+            stepped, stepped_cpu = time.perf_counter(), time.thread_time()
             dirty = dirty or report.front_changed
             self._handle_control(keys)
             self._handle_migrants(keys, engine, dims)
@@ -315,13 +320,17 @@ class IslandWorker:
             finished = generation >= settings.max_generations
             if generation % settings.report_interval == 0 and not finished:
                 since_full += 1
-                full = dirty or since_full >= self.options.resend_every
-                self._report(session, keys, engine, IslandStatus.RUNNING, with_front=full)
-                if full:
+                if since_full >= self.options.resend_every:
+                    self._report(session, keys, engine, IslandStatus.RUNNING, plans="all")
                     dirty, since_full = False, 0
-            ended = time.perf_counter()
+                else:
+                    self._report(session, keys, engine, IslandStatus.RUNNING, plans="new" if dirty else "none")
+                    dirty = False
+            ended, ended_cpu = time.perf_counter(), time.thread_time()
             counters.busy_s += ended - began
             counters.messaging_s += ended - stepped
+            counters.busy_cpu_s += ended_cpu - began_cpu
+            counters.messaging_cpu_s += ended_cpu - stepped_cpu
             if finished:
                 return IslandStatus.FINISHED, "generation limit"
             view = self._view
@@ -401,7 +410,11 @@ class IslandWorker:
             self._counters.messages_sent += 1
             self._counters.bytes_sent += len(payload)
 
-    def _report(self, session: zenoh.Session, keys: RunKeys, engine: Engine, status: IslandStatus, *, with_front: bool) -> None:
+    def _report(
+        self, session: zenoh.Session, keys: RunKeys, engine: Engine, status: IslandStatus, *, plans: Literal["none", "new", "all"]
+    ) -> None:
+        """Send progress and, per `plans`, no plans, the plans new to the front since the last
+        report, or the whole front (`complete`)."""
         report = engine.report()
         counters = self._counters
         counters.reports += 1
@@ -419,11 +432,22 @@ class IslandWorker:
             bytes_sent=counters.bytes_sent,
             busy_s=counters.busy_s,
             messaging_s=counters.messaging_s,
+            busy_cpu_s=counters.busy_cpu_s,
+            messaging_cpu_s=counters.messaging_cpu_s,
             dropped=self.drops.as_dict(),
         )
         assert self.mix is not None
-        message = FrontMessage(keys.run, self.island_id, counters.reports, status, self.mix, progress,
-                               engine.front() if with_front else None)
+        batch: PlanBatch | None = None
+        if plans != "none":
+            front = engine.front()
+            front_keys = [bytes(k) for k in plan_keys(front.genomes)]
+            if plans == "all":
+                batch = front
+            else:
+                new = [i for i, k in enumerate(front_keys) if k not in self._sent_keys]
+                batch = front.take(np.asarray(new, dtype=np.int64)) if new else None
+            self._sent_keys = frozenset(front_keys)
+        message = FrontMessage(keys.run, self.island_id, counters.reports, status, self.mix, progress, batch, plans == "all")
         payload = message.encode()
         self._publisher(session, keys.front(self.island_id)).put(payload)
         counters.messages_sent += 1

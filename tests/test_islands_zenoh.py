@@ -10,7 +10,8 @@ from collections.abc import Callable
 
 import pytest
 
-from common.keys import RunKeys
+from common.keys import RunKeys, new_run_id
+from common.strategies import all_mixes
 from common.wire import ENCODING, MigrantsMessage
 from samples import DIMS, assert_same_plans, random_plans
 
@@ -50,3 +51,258 @@ def test_two_sessions_move_a_migrants_message(zenoh_session: Callable[..., objec
     got = MigrantsMessage.decode(inbox.get(timeout=10.0), run=run_id, dims=DIMS)
     assert (got.sender, got.to, got.generation) == ("a", "b", 3)
     assert_same_plans(plans, got.plans)
+
+
+# --- the island model end to end ---------------------------------------------------------------
+
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from common.encoding import PlanBatch
+from common.fitness import Fitness
+from common.loading import load_mission
+from common.mission import Mission
+from common.pareto import front_of
+from common.wire import Dims, FrontMessage, RunSettings, StopMessage
+from common.zenoh_config import ZenohSettings
+from coordinator.service import Coordinator, CoordinatorOptions, RunResult
+from coordinator.state import StopRule
+from island.worker import IslandError, IslandOptions, IslandWorker
+
+ROOT = Path(__file__).resolve().parents[1]
+TINY = ROOT / "tests" / "data" / "tiny.json"
+DATASET_1 = ROOT / "missions" / "dataset-01.json"
+SMALL = RunSettings(population_size=12, offspring_size=40, max_generations=25, migration_interval=2, migrants=2)
+LOOPBACK_ANY = "tcp/127.0.0.1:0"
+
+
+@pytest.fixture(scope="module")
+def tiny() -> tuple[Mission, Fitness]:
+    mission = load_mission(TINY)
+    return mission, Fitness.of(mission)
+
+
+def wait_for(condition: Callable[[], bool], timeout_s: float) -> bool:
+    """Poll `condition` on an Event with a timeout (no fixed sleeps)."""
+    tick = threading.Event()
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if condition():
+            return True
+        tick.wait(0.02)
+    return condition()
+
+
+@dataclass
+class Running:
+    coordinator: Coordinator
+    stop: threading.Event
+    thread: threading.Thread
+    result: dict[str, RunResult] = field(default_factory=dict)
+
+    def join(self, timeout_s: float = 60.0) -> RunResult:
+        self.thread.join(timeout_s)
+        assert not self.thread.is_alive(), "the coordinator did not stop"
+        return self.result["result"]
+
+
+@contextmanager
+def coordinator_running(mission: Mission, fitness: Fitness, run_id: str, endpoint: str, *, islands: int = 2,
+                        settings: RunSettings = SMALL, rule: StopRule | None = None,
+                        connect: tuple[str, ...] = ()) -> Iterator[Running]:
+    options = CoordinatorOptions(
+        run_id=run_id,
+        zenoh=ZenohSettings(listen=(endpoint,), connect=connect),
+        settings=settings,
+        seed=1,
+        rule=rule or StopRule(expected_islands=islands, stall_rounds=1000, grace_s=60.0),
+        final_timeout_s=10.0,
+    )
+    with Coordinator(mission, options, fitness) as coordinator:
+        stop = threading.Event()
+        running = Running(coordinator, stop, threading.Thread(target=lambda: None))
+        running.thread = threading.Thread(target=lambda: running.result.setdefault("result", coordinator.run(stop)))
+        running.thread.start()
+        try:
+            yield running
+        finally:
+            stop.set()
+            running.thread.join(60.0)
+
+
+@contextmanager
+def islands_running(endpoint: str, run_id: str | None, ids: list[str]) -> Iterator[list[tuple[IslandWorker, threading.Thread]]]:
+    started: list[tuple[IslandWorker, threading.Thread]] = []
+    errors: list[BaseException] = []
+
+    def start(island_id: str) -> tuple[IslandWorker, threading.Thread]:
+        options = IslandOptions(zenoh=ZenohSettings(listen=(LOOPBACK_ANY,), connect=(endpoint,)), run_id=run_id,
+                                island_id=island_id, join_timeout_s=20.0)
+        worker = IslandWorker(options)
+
+        def body() -> None:
+            try:
+                worker.run()
+            except BaseException as error:  # surfaced by the test below
+                errors.append(error)
+
+        thread = threading.Thread(target=body, name=island_id)
+        thread.start()
+        started.append((worker, thread))
+        return worker, thread
+
+    for island_id in ids:
+        start(island_id)
+    try:
+        yield started
+    finally:
+        for worker, _ in started:
+            worker.stop("test over")
+        for _, thread in started:
+            thread.join(30.0)
+    assert not errors, errors
+
+
+def objective_set(batch: PlanBatch | None) -> list[tuple[float, ...]]:
+    if batch is None:
+        return []
+    valid = batch.take(np.flatnonzero(batch.violations == 0))
+    return sorted(tuple(np.round(row, 9)) for row in valid.objectives)
+
+
+def test_two_islands_solve_dataset_1_migrate_and_the_global_front_is_the_merge(
+    zenoh_session: Callable[..., object], free_port: int, run_id: str
+) -> None:
+    """Two in-process islands and a coordinator solve dataset 1 over loopback Zenoh: both
+    islands send and receive migrants (received never exceeds what the other sent), mixes are
+    distinct (the paper's best first), and the global front equals the non-dominated merge of
+    every front an observer saw the islands send."""
+    mission = load_mission(DATASET_1)
+    fitness = Fitness.of(mission)
+    endpoint = f"tcp/127.0.0.1:{free_port}"
+    keys = RunKeys(run_id)
+    dims = Dims.of_mission(mission)
+    seen: list[FrontMessage] = []
+    lock = threading.Lock()
+    with coordinator_running(mission, fitness, run_id, endpoint) as running:
+        observer = zenoh_session(listen=(LOOPBACK_ANY,), connect=(endpoint,))
+
+        def on_front(sample: object) -> None:
+            message = FrontMessage.decode(sample.payload.to_bytes(), run=run_id, dims=dims)  # type: ignore[attr-defined]
+            with lock:
+                seen.append(message)
+
+        observer.declare_subscriber(keys.fronts, on_front)  # type: ignore[attr-defined]
+        with islands_running(endpoint, run_id, ["isl-a", "isl-b"]) as islands:
+            result = running.join(90.0)
+            workers = {w.island_id: w for w, _ in islands}
+    assert result.reason == "every island reached the generation limit"
+    by_id = {i["id"]: i for i in result.islands}
+    assert set(by_id) == {"isl-a", "isl-b"}
+    assert {i["mix"] for i in result.islands} == {str(m) for m in all_mixes()[:2]}
+    a, b = by_id["isl-a"], by_id["isl-b"]
+    for me, other in ((a, b), (b, a)):
+        assert me["migrants_sent"] > 0 and me["migrants_received"] > 0
+        assert me["migrants_received"] <= other["migrants_sent"]
+        assert me["generations"] == SMALL.max_generations + 1
+    assert workers["isl-a"].progress.migrants_received == a["migrants_received"]
+    with lock:
+        sent = [m.front for m in seen if m.front is not None]
+        finals = {m.sender for m in seen if m.status.value != "running" and m.complete}
+    assert finals == {"isl-a", "isl-b"}, "the observer missed a final report"
+    offline = front_of(PlanBatch.concat(sent), one_per_objective_vector=True)
+    assert objective_set(result.front) == objective_set(offline)
+    assert result.dropped == {}
+
+
+def test_a_late_island_gets_the_mission(tiny: tuple[Mission, Fitness], free_port: int, run_id: str) -> None:
+    """An island that joins while another has been searching for a while gets the mission, the
+    next slot and mix, and takes part until the end."""
+    mission, fitness = tiny
+    endpoint = f"tcp/127.0.0.1:{free_port}"
+    settings = RunSettings(population_size=12, offspring_size=40, max_generations=60, migration_interval=2, migrants=2)
+    with coordinator_running(mission, fitness, run_id, endpoint, settings=settings) as running:
+        with islands_running(endpoint, run_id, ["early"]) as islands:
+            early = islands[0][0]
+            assert wait_for(lambda: early.progress.generation >= 5, 30.0), "the first island never got going"
+            with islands_running(endpoint, None, ["late"]) as late_islands:
+                late = late_islands[0][0]
+                assert wait_for(late.joined.is_set, 30.0), "the late island never joined"
+                assert late.run_id == run_id  # found the one run on the network by itself
+                result = running.join(60.0)
+    by_id = {i["id"]: i for i in result.islands}
+    assert by_id["early"]["slot"] == 0 and by_id["late"]["slot"] == 1
+    assert by_id["late"]["mix"] == str(all_mixes()[1])
+    assert by_id["late"]["generations"] > 0 and by_id["late"]["status"] in ("finished", "stopped")
+
+
+def test_garbage_on_every_topic_is_dropped_and_counted(
+    tiny: tuple[Mission, Fitness], zenoh_session: Callable[..., object], free_port: int, run_id: str
+) -> None:
+    """Garbage, another run's stop, and plans of the wrong sizes put on the mission, migrants,
+    front and control keys (and a join query with a bad id) are dropped and counted by whoever
+    receives them; the run goes on and summary counts include them."""
+    mission, fitness = tiny
+    endpoint = f"tcp/127.0.0.1:{free_port}"
+    keys = RunKeys(run_id)
+    settings = RunSettings(population_size=12, offspring_size=40, max_generations=100_000)
+    with coordinator_running(mission, fitness, run_id, endpoint, settings=settings) as running:
+        with islands_running(endpoint, run_id, ["g0", "g1"]) as islands:
+            workers = [w for w, _ in islands]
+            assert wait_for(lambda: all(w.joined.is_set() for w in workers), 30.0)
+            rogue = zenoh_session(listen=(LOOPBACK_ANY,), connect=(endpoint,))
+            wrong_dims = MigrantsMessage(run_id, "g1", "g0", 1, random_plans(2)).encode()
+            other_run = StopMessage("other-run", "coordinator", "go away").encode()
+            puts = [
+                (keys.mission, b"\x00garbage"),
+                (keys.migrants("g0", "g1"), b"\xc1"),
+                (keys.migrants("g0", "g1"), wrong_dims),
+                (keys.front("g0"), b"not msgpack at all"),
+                (keys.ctl_stop, other_run),
+                (keys.ctl_topology, b"\x93\x01\x02"),
+            ]
+            for key, payload in puts:
+                publisher = rogue.declare_publisher(key, congestion_control=zenoh.CongestionControl.BLOCK)  # type: ignore[attr-defined]
+                assert _wait_matching(publisher, 10.0), key
+                publisher.put(payload)
+            replies = list(rogue.get(f"{keys.mission}?island=bad*id", timeout=5.0))  # type: ignore[attr-defined]
+            assert replies and replies[0].err is not None
+            g0, g1 = workers
+            assert wait_for(lambda: g0.drops.total >= 5 and g1.drops.total >= 3 and running.coordinator.drops.total >= 2, 20.0), (
+                g0.drops.as_dict(), g1.drops.as_dict(), running.coordinator.drops.as_dict())
+            assert g0.drops.as_dict().get("shape") == 1 and g0.drops.as_dict().get("run") == 1
+            assert running.coordinator.drops.as_dict() == {"field": 1, "garbage": 1}
+            generation = g0.progress.generation
+            assert wait_for(lambda: g0.progress.generation > generation + 2, 20.0), "the island stopped searching"
+            running.stop.set()
+            result = running.join(30.0)
+    assert result.dropped.get("garbage", 0) >= 2 + 3 + 1  # mission x2, migrants, topology x2, front
+    assert result.dropped.get("run") == 2 and result.dropped.get("shape") == 1 and result.dropped.get("field") == 1
+    assert {i["status"] for i in result.islands} == {"stopped"}
+
+
+def test_two_runs_on_one_network_do_not_see_each_other(tiny: tuple[Mission, Fitness], free_port_factory: Callable[[], int]) -> None:
+    """Two coordinators on one Zenoh network (the second connects to the first) with one island
+    each: each run sees only its own island and drops nothing; an island without a run id is
+    told there are several runs."""
+    mission, fitness = tiny
+    port_a, port_b = free_port_factory(), free_port_factory()
+    endpoint_a, endpoint_b = f"tcp/127.0.0.1:{port_a}", f"tcp/127.0.0.1:{port_b}"
+    run_a, run_b = new_run_id(), new_run_id()
+    one = StopRule(expected_islands=1, stall_rounds=1000)
+    with coordinator_running(mission, fitness, run_a, endpoint_a, islands=1, rule=one) as a:
+        with coordinator_running(mission, fitness, run_b, endpoint_b, islands=1, rule=one, connect=(endpoint_a,)) as b:
+            confused = IslandWorker(IslandOptions(zenoh=ZenohSettings(listen=(LOOPBACK_ANY,), connect=(endpoint_a,)),
+                                                  join_timeout_s=10.0))
+            with pytest.raises(IslandError, match="several runs"):
+                confused.run()
+            with islands_running(endpoint_a, run_a, ["only-a"]), islands_running(endpoint_b, run_b, ["only-b"]):
+                result_a, result_b = a.join(60.0), b.join(60.0)
+    assert [i["id"] for i in result_a.islands] == ["only-a"]
+    assert [i["id"] for i in result_b.islands] == ["only-b"]
+    assert result_a.dropped == {} and result_b.dropped == {}

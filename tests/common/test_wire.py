@@ -98,7 +98,7 @@ def test_migrants_round_trip_keeps_dtypes_and_values() -> None:
 
 def test_front_round_trip_with_and_without_plans() -> None:
     plans = random_plans(3)
-    progress = IslandProgress(12, 3600, 3, 40, 2, 1, False, 6, 9, 20, 12345, 1.5, 0.01, {"run": 1})
+    progress = IslandProgress(12, 3600, 3, 40, 2, 1, False, 6, 9, 20, 12345, 1.5, 0.01, 1.4, 0.009, {"run": 1})
     message = FrontMessage(RUN, "i9", 11, IslandStatus.FINISHED, StrategyMix.paper_best(), progress, plans)
     got = FrontMessage.decode(message.encode(), run=RUN, dims=DIMS)
     assert got.progress == progress and got.status is IslandStatus.FINISHED and got.seq == 11

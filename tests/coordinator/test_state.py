@@ -1,0 +1,112 @@
+"""The coordinator's run state without Zenoh: assignments, rounds, the stopping rule."""
+from __future__ import annotations
+
+import numpy as np
+from samples import DIMS, random_plans
+
+from common.encoding import PlanBatch
+from common.pareto import front_of
+from common.strategies import StrategyMix, all_mixes
+from common.wire import FrontMessage, IslandProgress, IslandStatus
+from coordinator.mixes import MixBook, island_seed
+from coordinator.state import IslandState, RunState, StopRule
+
+
+def report(island: str, seq: int, status: IslandStatus = IslandStatus.RUNNING, front: PlanBatch | None = None,
+           dropped: dict[str, int] | None = None) -> FrontMessage:
+    progress = IslandProgress(generation=seq, evaluations=10 * seq, dropped=dropped or {})
+    return FrontMessage("r", island, seq, status, StrategyMix.paper_best(), progress, front)
+
+
+def valid_plans(n: int, seed: int) -> PlanBatch:
+    plans = random_plans(n, DIMS, seed)
+    return PlanBatch(plans.genomes, plans.objectives, np.zeros(n, np.int32))
+
+
+def test_mixes_are_distinct_in_all_mixes_order_and_rejoin_keeps_the_slot() -> None:
+    book = MixBook(run_seed=7)
+    got = [book.assign(f"i{k}") for k in range(5)]
+    assert [a.slot for a in got] == [0, 1, 2, 3, 4]
+    assert [a.mix for a in got] == all_mixes()[:5] and got[0].mix == StrategyMix.paper_best()
+    assert len({a.seed for a in got}) == 5 and got[2].seed == island_seed(7, 2)
+    assert book.assign("i3") == got[3]
+    book.release("i1")
+    assert book.assign("new").slot == 1
+    one = MixBook(run_seed=7, mix=StrategyMix.constant())
+    assert {one.assign(f"i{k}").mix for k in range(3)} == {StrategyMix.constant()}
+
+
+def started_state(n: int = 2, stall_rounds: int = 3) -> RunState:
+    state = RunState(StopRule(expected_islands=n, stall_rounds=stall_rounds, grace_s=100.0), 1, None, began_at=0.0)
+    for k in range(n):
+        state.assign(f"i{k}", 0.0)
+        state.island_up(f"i{k}", 0.0)
+    assert state.started_at is not None
+    return state
+
+
+def test_stall_counts_rounds_in_which_every_island_reported() -> None:
+    """A round ends only when both islands reported; rounds without a new plan stall; the rule
+    fires after `stall_rounds` such rounds."""
+    state = started_state(stall_rounds=3)
+    plans = valid_plans(4, 0)
+    assert state.accept_report(report("i0", 1, front=plans), None if False else plans, 1.0)
+    assert state.rounds == 0
+    state.accept_report(report("i1", 1), None, 1.0)
+    assert state.rounds == 1 and state.stalled_rounds == 0
+    for seq in range(2, 5):
+        state.accept_report(report("i0", seq), None, 2.0)
+        state.accept_report(report("i0", seq + 10), None, 2.0)
+        assert state.stop_reason(2.0) is None or seq == 4
+        state.accept_report(report("i1", seq), None, 2.0)
+    assert state.stalled_rounds == 3
+    assert state.stop_reason(3.0) == "global front unchanged for 3 rounds"
+
+
+def test_a_lost_island_does_not_hold_rounds_and_all_finished_stops() -> None:
+    state = started_state()
+    state.accept_report(report("i0", 1), None, 1.0)
+    state.island_down("i1", 1.5)
+    assert state.islands["i1"].state is IslandState.LOST and state.rounds == 1
+    state.accept_report(report("i0", 2, IslandStatus.FINISHED), None, 2.0)
+    assert state.stop_reason(2.0) == "no island left running"
+    state2 = started_state()
+    state2.accept_report(report("i0", 1, IslandStatus.FINISHED), None, 1.0)
+    state2.accept_report(report("i1", 1, IslandStatus.FINISHED), None, 1.0)
+    assert state2.stop_reason(1.0) == "every island reached the generation limit"
+
+
+def test_time_limit_grace_and_no_island() -> None:
+    rule = StopRule(expected_islands=3, time_limit_s=50.0, grace_s=10.0, join_timeout_s=20.0)
+    state = RunState(rule, 1, None, began_at=0.0)
+    assert state.stop_reason(5.0) is None
+    assert state.stop_reason(21.0) == "no island joined"
+    state.assign("i0", 21.0)
+    state.island_up("i0", 21.0)
+    assert state.started_at == 21.0  # fewer than expected, after the grace period
+    assert state.stop_reason(50.0) == "time limit"
+
+
+def test_global_front_is_the_non_dominated_merge_and_entering_filters() -> None:
+    """Merging batch after batch gives the front of their union; `entering` keeps only plans
+    that would change it."""
+    state = started_state()
+    batches = [valid_plans(12, seed) for seed in range(4)]
+    for b in batches:
+        state.merge(state.entering(b))
+    offline = front_of(PlanBatch.concat(batches), one_per_objective_vector=True)
+    assert state.front is not None
+    assert sorted(map(tuple, state.front.objectives)) == sorted(map(tuple, offline.objectives))
+    assert len(state.entering(batches[1])) == 0
+    assert not state.merge(state.entering(batches[2]))
+
+
+def test_dropped_totals_add_the_islands_latest_counts() -> None:
+    state = started_state()
+    state.accept_report(report("i0", 1, dropped={"garbage": 2}), None, 1.0)
+    state.accept_report(report("i0", 2, dropped={"garbage": 3, "run": 1}), None, 1.0)
+    state.accept_report(report("i1", 1, dropped={"shape": 1}), None, 1.0)
+    assert state.dropped_totals({"garbage": 1}) == {"garbage": 4, "run": 1, "shape": 1}
+    summary = state.islands_summary()
+    assert [s["id"] for s in summary] == ["i0", "i1"]
+    assert {"id", "mix", "generations", "evaluations", "migrants_sent", "migrants_received", "front_size", "status"} <= summary[0].keys()
