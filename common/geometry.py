@@ -6,6 +6,7 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
+from .arrays import read_only
 from .mission import Mission
 from .projection import LocalProjection
 
@@ -48,9 +49,7 @@ class MissionGeometry:
         to_xy = projection.to_local
 
         def frozen(a: np.ndarray) -> np.ndarray:
-            a = np.ascontiguousarray(a, dtype=float)
-            a.setflags(write=False)
-            return a
+            return read_only(a, float)
 
         task_paths = tuple(
             frozen(to_xy(np.array(t.zone.coordinates)))

@@ -6,6 +6,8 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
+
+from .arrays import read_only
 import shapely
 from scipy.sparse import csr_array
 from scipy.sparse.csgraph import dijkstra
@@ -21,11 +23,6 @@ _TANGENT_RTOL = 1e-9
 
 RouteMethod = Literal["visibility", "theta"]
 
-
-def _frozen(array: np.ndarray) -> np.ndarray:
-    array = np.ascontiguousarray(array)
-    array.setflags(write=False)
-    return array
 
 
 def polyline_length_nm(polyline: np.ndarray) -> float:
@@ -66,7 +63,7 @@ class ObstacleIndex:
         bounds = shapely.bounds(np.asarray(polygons, dtype=object)) if polygons else np.empty((0, 4))
         for polygon in polygons:
             shapely.prepare(polygon)
-        return cls(polygons, _frozen(np.asarray(bounds, dtype=float).reshape(-1, 4)))
+        return cls(polygons, read_only(np.asarray(bounds, dtype=float).reshape(-1, 4)))
 
     def strictly_inside(self, xy: np.ndarray) -> np.ndarray:
         """(N,) bool: which points (N, 2) NM lie in the interior of some obstacle."""
@@ -178,7 +175,7 @@ class Routes:
         for i, j in polylines:
             start, count = path_start[i, j], path_count[i, j]
             length_nm[i, j] = length_nm[j, i] = float(segment_nm[start : start + count - 1].sum())
-        return cls(_frozen(length_nm), _frozen(vertex_xy), _frozen(path_start), _frozen(path_count))
+        return cls(read_only(length_nm), read_only(vertex_xy), read_only(path_start), read_only(path_count))
 
 
 def _obstacle_vertices(index: ObstacleIndex) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

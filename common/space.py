@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .arrays import read_only
+
 from .mission import Mission, Relation
 from .projection import geodesic_nm
 
@@ -14,11 +16,6 @@ __all__ = ["DISTANCE_UNIT_NM", "SearchSpace"]
 # DUS and DGS distances enter the strategies in degrees of latitude (MODEL.md).
 DISTANCE_UNIT_NM = 60.0
 
-
-def _frozen(a: np.ndarray) -> np.ndarray:
-    a = np.ascontiguousarray(a)
-    a.setflags(write=False)
-    return a
 
 
 @dataclass(frozen=True, slots=True)
@@ -72,11 +69,11 @@ class SearchSpace:
             n_uavs=n_u,
             n_gcs=n_g,
             n_sensor_types=n_s,
-            multi_uav=_frozen(np.array([t.multi_uav for t in mission.tasks], bool).reshape(n_t)),
-            sensor_ok=_frozen(sensor_ok),
-            capable=_frozen(sensor_ok.any(axis=2)),
-            task_distance=_frozen(task_distance),
-            gcs_distance=_frozen(gcs_distance),
-            gcs_accepts=_frozen(gcs_accepts),
-            precedences=_frozen(precedences),
+            multi_uav=read_only(np.array([t.multi_uav for t in mission.tasks], bool).reshape(n_t)),
+            sensor_ok=read_only(sensor_ok),
+            capable=read_only(sensor_ok.any(axis=2)),
+            task_distance=read_only(task_distance),
+            gcs_distance=read_only(gcs_distance),
+            gcs_accepts=read_only(gcs_accepts),
+            precedences=read_only(precedences),
         )

@@ -7,6 +7,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from .arrays import read_only
+
 from .mission import Terrain
 from .projection import LocalProjection
 
@@ -27,11 +29,6 @@ _EDGE_SAMPLES = 65
 
 _NM_PER_DEG_LAT = 60.0
 
-
-def _frozen(array: np.ndarray) -> np.ndarray:
-    array = np.ascontiguousarray(array, dtype=float)
-    array.setflags(write=False)
-    return array
 
 
 def _source_grid(terrain: Terrain) -> np.ndarray:
@@ -159,7 +156,7 @@ class TerrainModel:
     def of(cls, terrain: Terrain | None, projection: LocalProjection) -> "TerrainModel":
         """Build the model of `terrain` in `projection`'s plane, resampling it once."""
         if terrain is None:
-            return cls(None, projection, _frozen(np.zeros((2, 2))), 0.0, 0.0, 1.0, 1.0)
+            return cls(None, projection, read_only(np.zeros((2, 2))), 0.0, 0.0, 1.0, 1.0)
         grid = _source_grid(terrain)
         rows, cols = grid.shape
         # The rectangle's image in the plane: extremes of x and y lie on its boundary.
@@ -192,7 +189,7 @@ class TerrainModel:
         gx, gy = np.meshgrid(lo[0] + step_nm * np.arange(nx), lo[1] + step_nm * np.arange(ny))
         node_lonlat = projection.to_lonlat(np.stack([gx.ravel(), gy.ravel()], axis=1))
         values = _bilinear_lonlat(terrain, grid, node_lonlat).reshape(ny, nx)
-        return cls(terrain, projection, _frozen(values), float(lo[0]), float(lo[1]), float(step_nm), float(step_nm))
+        return cls(terrain, projection, read_only(values, float), float(lo[0]), float(lo[1]), float(step_nm), float(step_nm))
 
     def elevation_ft(self, lonlat: np.ndarray) -> np.ndarray:
         """(N,) ft: exact bilinear elevation at (N, 2) [lon, lat] deg; 0 outside the grid or without terrain."""

@@ -20,6 +20,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from .arrays import read_only
+
 from .space import SearchSpace
 from .strategies import StrategyMix, strategy_weights
 
@@ -35,11 +37,6 @@ __all__ = [
     "draw_gcs",
 ]
 
-
-def _frozen(a: np.ndarray) -> np.ndarray:
-    a = np.ascontiguousarray(a)
-    a.setflags(write=False)
-    return a
 
 
 @dataclass(frozen=True, slots=True)
@@ -150,21 +147,21 @@ def build_weight_tables(space: SearchSpace, mix: StrategyMix) -> WeightTables:
     reach = _reachability(n_t, precedences)
     on_cycle = reach[precedences[:, 1], precedences[:, 0]]  # b reaches a again (a == b included)
     return WeightTables(
-        multi_uav=_frozen(multi),
-        capable=_frozen(capable),
-        has_capable=_frozen(has_capable),
-        nus_cdf=_frozen(nus_cdf),
-        dus=_frozen(dus),
-        dus_candidate=_frozen(dus_candidate),
-        dgs=_frozen(dgs),
-        dgs_candidate=_frozen(dgs_candidate),
-        has_accepting=_frozen(has_accepting),
-        gcs_accepts=_frozen(accepts),
-        sensor_ok=_frozen(sensor_ok),
-        sensor_choices=_frozen(sensor_choices),
-        n_sensor_choices=_frozen(n_choices),
-        precedences=_frozen(precedences),
-        repairable_precedences=_frozen(precedences[~on_cycle]),
+        multi_uav=read_only(multi),
+        capable=read_only(capable),
+        has_capable=read_only(has_capable),
+        nus_cdf=read_only(nus_cdf),
+        dus=read_only(dus),
+        dus_candidate=read_only(dus_candidate),
+        dgs=read_only(dgs),
+        dgs_candidate=read_only(dgs_candidate),
+        has_accepting=read_only(has_accepting),
+        gcs_accepts=read_only(accepts),
+        sensor_ok=read_only(sensor_ok),
+        sensor_choices=read_only(sensor_choices),
+        n_sensor_choices=read_only(n_choices),
+        precedences=read_only(precedences),
+        repairable_precedences=read_only(precedences[~on_cycle]),
         precedences_acyclic=not bool(on_cycle.any()),
     )
 
