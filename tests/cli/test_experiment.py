@@ -1,0 +1,54 @@
+"""Tests of `wrnsga experiment` on the tiny mission: files written, runs resumed, tables laid out."""
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+from typer.testing import CliRunner
+
+from wrnsga.cli import app
+from wrnsga.experiment import study_configurations, unique_mixes
+
+DATA = Path(__file__).resolve().parents[1] / "data"
+
+
+def test_study_has_the_papers_configurations() -> None:
+    """Tables 2-4: four strategies for one function, the others constant; Table 5: the best
+    combination and constant; 11 distinct mixes in all."""
+    configurations = study_configurations()
+    assert len(configurations) == 14
+    nus = [str(c.mix) for c in configurations if c.study == "NUS"]
+    assert nus == ["constant,constant,constant", "arithmetic,constant,constant",
+                   "harmonic,constant,constant", "geometric,constant,constant"]
+    assert [str(c.mix) for c in configurations if c.study == "combination"] == [
+        "constant,constant,constant", "geometric,harmonic,harmonic"]
+    assert len(unique_mixes()) == 11
+
+
+def test_tiny_experiment_writes_files_and_resumes(tmp_path: Path) -> None:
+    """2 runs x 11 mixes on tiny.json write tables.md, runs.csv (22 rows) and runs.json; a
+    second invocation keeps every finished run; a different engine setting is refused."""
+    out = tmp_path / "study"
+    args = ["experiment", "--datasets", str(DATA / "tiny.json"), "--runs", "2", "--max-generations", "4",
+            "--out", str(out), "--workers", "2"]
+    first = CliRunner().invoke(app, args, catch_exceptions=False)
+    assert first.exit_code == 0, first.output
+    assert "(0 kept from earlier)" in first.output
+    rows = list(csv.DictReader((out / "runs.csv").open()))
+    assert len(rows) == 22
+    assert all(0.0 <= float(r["hypervolume"]) <= 1.0 and int(r["generations"]) <= 4 for r in rows)
+    data = json.loads((out / "runs.json").read_text())
+    assert data["bounds"]["tiny"] is not None and len(data["runs"]) == 22
+    tables = (out / "tables.md").read_text()
+    for heading in ("Table 2 (NUS)", "Table 3 (DUS)", "Table 4 (DGS)", "Table 5"):
+        assert heading in tables
+    assert "| tiny |" in tables
+    stamps = {p: p.stat().st_mtime_ns for p in (out / "runs").rglob("run-*.json")}
+    assert len(stamps) == 22
+    second = CliRunner().invoke(app, args, catch_exceptions=False)
+    assert second.exit_code == 0, second.output
+    assert "(22 kept from earlier)" in second.output
+    assert {p: p.stat().st_mtime_ns for p in (out / "runs").rglob("run-*.json")} == stamps
+    other = CliRunner().invoke(app, [*args[:-4], "--max-generations", "5", "--out", str(out)])
+    assert other.exit_code == 2 and "other" in other.output

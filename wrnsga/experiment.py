@@ -1,0 +1,435 @@
+"""The paper's study (section 4, Tables 2-5): NUS, DUS and DGS each with the four strategies
+(the other two constant), then the best combination (geometric NUS, harmonic DUS and DGS)
+against plain NSGA-II (all constant); R runs per dataset and configuration.
+
+Every run is kept as `DIR/runs/<dataset>/<nus>-<dus>-<dgs>/run-RR.json` (its figures, its
+per-generation front size and its valid front's objectives); an invocation skips the runs
+already there, so an interrupted study resumes. Runs execute in worker processes (spawn).
+Afterwards, per dataset, the hypervolume of every run is computed on objectives normalised
+with bounds shared by all of that dataset's runs (MODEL.md), and `DIR/tables.md`,
+`DIR/runs.csv` and `DIR/runs.json` are written.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import json
+import logging
+import multiprocessing
+import os
+import platform
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from common.fitness import OBJECTIVES
+from common.hypervolume import Normalisation, hv_approx, hypervolume, shared_bounds
+from common.output import write_json_atomic, write_text_atomic
+from common.statistics import ALPHA, kruskal_p, pairwise_holm, summarise
+from common.strategies import StrategyKind, StrategyMix
+from island.engine import EngineSettings
+
+__all__ = [
+    "EXPERIMENT_FORMAT",
+    "STUDIES",
+    "Configuration",
+    "ExperimentSettings",
+    "RunTask",
+    "study_configurations",
+    "dataset_path",
+    "run_one",
+    "run_experiment",
+    "ExperimentMismatch",
+]
+
+logger = logging.getLogger(__name__)
+
+EXPERIMENT_FORMAT = "wrnsga-experiment/1"
+RUN_FORMAT = "wrnsga-experiment-run/1"
+STUDIES = ("NUS", "DUS", "DGS")
+KINDS = (StrategyKind.CONSTANT, StrategyKind.ARITHMETIC, StrategyKind.HARMONIC, StrategyKind.GEOMETRIC)
+EXACT_HV_MAX_POINTS = 150  # beyond this, 7-D exact hypervolume takes seconds to minutes
+HV_SAMPLES = 1 << 16
+REPO = Path(__file__).resolve().parents[1]
+
+
+class ExperimentMismatch(ValueError):
+    """The output directory holds runs made with other settings."""
+
+
+@dataclass(frozen=True, slots=True)
+class Configuration:
+    """One column of the paper's tables: a study (NUS, DUS, DGS or combination), the strategy
+    it varies (for the combination: `combination` or `constant`) and the mix it runs."""
+
+    study: str
+    label: str
+    mix: StrategyMix
+
+
+def study_configurations() -> list[Configuration]:
+    """Tables 2-4 (each function with the four strategies, others constant) and Table 5."""
+    constant = StrategyKind.CONSTANT
+    configurations = []
+    for position, study in enumerate(STUDIES):
+        for kind in KINDS:
+            kinds = [constant, constant, constant]
+            kinds[position] = kind
+            configurations.append(Configuration(study, kind.value, StrategyMix(*kinds)))
+    configurations.append(Configuration("combination", "constant", StrategyMix.constant()))
+    configurations.append(Configuration("combination", "combination", StrategyMix.paper_best()))
+    return configurations
+
+
+def unique_mixes() -> list[StrategyMix]:
+    """The 11 distinct mixes the study runs (all-constant is shared by every table)."""
+    seen: dict[str, StrategyMix] = {}
+    for configuration in study_configurations():
+        seen.setdefault(str(configuration.mix), configuration.mix)
+    return list(seen.values())
+
+
+def dataset_path(spec: str) -> tuple[str, Path]:
+    """A dataset id (`4` -> missions/dataset-04.json) or a mission file path -> (id, path)."""
+    if spec.strip().isdigit():
+        number = int(spec)
+        return str(number), REPO / "missions" / f"dataset-{number:02d}.json"
+    path = Path(spec)
+    return path.stem, path
+
+
+@dataclass(frozen=True, slots=True)
+class ExperimentSettings:
+    """datasets: ids or mission paths; runs per configuration; the engine's settings; the
+    hypervolume reference point (normalised units); worker processes."""
+
+    datasets: tuple[str, ...]
+    runs: int = 10
+    engine: EngineSettings = field(default_factory=EngineSettings)
+    reference: float = 1.0
+    workers: int = 0
+
+    def signature(self) -> dict[str, object]:
+        """What must match for runs in one directory to be comparable."""
+        return {"engine": self.engine.as_dict()}
+
+
+@dataclass(frozen=True, slots=True)
+class RunTask:
+    """One run: dataset id and mission file, mix, run index, seed, engine settings."""
+
+    dataset: str
+    mission_path: str
+    mix: str
+    run: int
+    seed: int
+    engine: Mapping[str, int | float]
+
+
+def _run_file(out_dir: Path, dataset: str, mix: str, run: int) -> Path:
+    return out_dir / "runs" / f"dataset-{dataset}" / mix.replace(",", "-") / f"run-{run:02d}.json"
+
+
+_FITNESS_CACHE: dict[str, object] = {}
+
+
+def run_one(task: RunTask) -> dict[str, object]:
+    """Run one engine to its stopping rule; returns the run's record (front objectives (N, 7)
+    as lists, the valid non-dominated plans only). Executed in worker processes."""
+    from common.fitness import Fitness
+    from common.loading import load_mission
+    from island.engine import Engine
+
+    fitness = _FITNESS_CACHE.get(task.mission_path)
+    if fitness is None:
+        fitness = Fitness.of(load_mission(Path(task.mission_path)))
+        _FITNESS_CACHE[task.mission_path] = fitness
+    assert isinstance(fitness, Fitness)
+    began = time.perf_counter()
+    engine = Engine(fitness, StrategyMix.parse(task.mix), EngineSettings(**task.engine), task.seed)
+    front_sizes: list[int] = []
+    report = engine.step()
+    front_sizes.append(report.front_size if report.first_valid_generation is not None else 0)
+    while not engine.finished:
+        report = engine.step()
+        front_sizes.append(report.front_size if report.first_valid_generation is not None else 0)
+    wall_time_s = time.perf_counter() - began
+    front = engine.front()
+    valid = front.objectives[front.violations == 0]
+    return {
+        "format": RUN_FORMAT,
+        "dataset": task.dataset,
+        "mission_file": task.mission_path,
+        "mix": task.mix,
+        "run": task.run,
+        "seed": task.seed,
+        "engine": dict(task.engine),
+        "generations": report.generation,
+        "converged": report.converged,
+        "first_valid_generation": report.first_valid_generation,
+        "valid": bool(len(valid)),
+        "front_size": int(len(valid)),
+        "fewest_violations": int(front.violations.min()) if len(front) else None,
+        "evaluations": report.evaluations,
+        "wall_time_s": wall_time_s,
+        "front_sizes": front_sizes,
+        "front": [[float(v) for v in row] for row in valid],
+    }
+
+
+def _run_tasks(settings: ExperimentSettings) -> list[RunTask]:
+    tasks = []
+    for spec in settings.datasets:
+        dataset, path = dataset_path(spec)
+        number = int(dataset) if dataset.isdigit() else 0
+        for mix in unique_mixes():
+            for run in range(settings.runs):
+                tasks.append(RunTask(dataset, str(path), str(mix), run, 1000 * number + run, settings.engine.as_dict()))
+    return tasks
+
+
+def _hv_of(args: tuple[list[list[float]], Normalisation | None]) -> tuple[float, str]:
+    front, bounds = args
+    points = np.asarray(front, dtype=np.float64).reshape(-1, len(OBJECTIVES))
+    if len(points) <= EXACT_HV_MAX_POINTS:
+        return hypervolume(points, bounds), "exact"
+    return hv_approx(points, bounds, n_samples=HV_SAMPLES), f"approx{HV_SAMPLES}"
+
+
+def _check_directory(out_dir: Path, settings: ExperimentSettings) -> None:
+    marker = out_dir / "experiment.json"
+    signature = settings.signature()
+    if marker.exists():
+        recorded = json.loads(marker.read_text(encoding="utf-8"))
+        if recorded.get("signature") != signature:
+            raise ExperimentMismatch(
+                f"{out_dir} holds runs made with {recorded.get('signature')}, not {signature}: use another --out"
+            )
+    else:
+        write_json_atomic(marker, {"format": EXPERIMENT_FORMAT, "signature": signature})
+
+
+def run_experiment(
+    out_dir: Path,
+    settings: ExperimentSettings,
+    on_progress: Callable[[int, int, int], None] | None = None,
+) -> dict[str, object]:
+    """Run every missing run (skipping those kept in `out_dir`), then write tables.md,
+    runs.csv and runs.json. `on_progress(done, total, skipped)` is called after each run.
+    Returns runs.json's content."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    _check_directory(out_dir, settings)
+    tasks = _run_tasks(settings)
+    pending = [t for t in tasks if not _run_file(out_dir, t.dataset, t.mix, t.run).exists()]
+    skipped = len(tasks) - len(pending)
+    logger.info("experiment start runs=%d skipped=%d pending=%d", len(tasks), skipped, len(pending))
+    done = skipped
+    if on_progress is not None:
+        on_progress(done, len(tasks), skipped)
+    began = time.perf_counter()
+    workers = settings.workers or os.cpu_count() or 1
+    if pending:
+        context = multiprocessing.get_context("spawn")
+        with context.Pool(min(workers, len(pending))) as pool:
+            for record in pool.imap_unordered(run_one, pending):
+                write_json_atomic(_run_file(out_dir, str(record["dataset"]), str(record["mix"]), int(record["run"])), record)  # type: ignore[call-overload]
+                done += 1
+                if on_progress is not None:
+                    on_progress(done, len(tasks), skipped)
+    records = [json.loads(_run_file(out_dir, t.dataset, t.mix, t.run).read_text(encoding="utf-8")) for t in tasks]
+    result = _aggregate(records, settings, workers)
+    result["wall_time_s"] = time.perf_counter() - began
+    result["skipped_runs"] = skipped
+    write_json_atomic(out_dir / "runs.json", result)
+    write_text_atomic(out_dir / "runs.csv", _runs_csv(result["runs"]))  # type: ignore[arg-type]
+    write_text_atomic(out_dir / "tables.md", tables_markdown(result))
+    return result
+
+
+def _aggregate(records: list[dict[str, object]], settings: ExperimentSettings, workers: int) -> dict[str, object]:
+    by_dataset: dict[str, list[dict[str, object]]] = {}
+    for record in records:
+        by_dataset.setdefault(str(record["dataset"]), []).append(record)
+    bounds: dict[str, Normalisation | None] = {
+        dataset: shared_bounds([np.asarray(r["front"], dtype=np.float64).reshape(-1, len(OBJECTIVES)) for r in runs],
+                               reference=settings.reference)
+        for dataset, runs in by_dataset.items()
+    }
+    jobs = [(r["front"], bounds[str(r["dataset"])]) for r in records]
+    if sum(len(j[0]) > EXACT_HV_MAX_POINTS // 2 for j in jobs) > 4 and workers > 1:  # type: ignore[arg-type]
+        with multiprocessing.get_context("spawn").Pool(workers) as pool:
+            values = pool.map(_hv_of, jobs)  # type: ignore[arg-type]
+    else:
+        values = [_hv_of(j) for j in jobs]  # type: ignore[arg-type]
+    rows = []
+    for record, (value, method) in zip(records, values):
+        row = {k: v for k, v in record.items() if k not in ("front", "front_sizes", "format", "engine")}
+        row["hypervolume"] = value
+        row["hypervolume_method"] = method
+        rows.append(row)
+    return {
+        "format": EXPERIMENT_FORMAT,
+        "settings": {
+            "datasets": list(settings.datasets),
+            "runs": settings.runs,
+            "engine": settings.engine.as_dict(),
+            "hypervolume": {
+                "normalisation": "per dataset, ideal and nadir of the union of every run's valid front",
+                "reference_point": settings.reference,
+                "exact_up_to_points": EXACT_HV_MAX_POINTS,
+                "approximation": f"moocore.hv_approx, {HV_SAMPLES} samples",
+            },
+        },
+        "machine": {"platform": platform.platform(), "processor": platform.processor(),
+                    "cpus": os.cpu_count(), "workers": workers, "python": platform.python_version()},
+        "bounds": {d: (b.as_dict(OBJECTIVES) if b is not None else None) for d, b in bounds.items()},
+        "runs": rows,
+    }
+
+
+CSV_COLUMNS = ("dataset", "mix", "run", "seed", "hypervolume", "hypervolume_method", "generations", "converged",
+               "first_valid_generation", "valid", "front_size", "fewest_violations", "evaluations", "wall_time_s",
+               "mission_file")
+
+
+def _runs_csv(rows: Sequence[Mapping[str, object]]) -> str:
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=CSV_COLUMNS, lineterminator="\n", extrasaction="ignore")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: ("" if row.get(k) is None else row.get(k)) for k in CSV_COLUMNS})
+    return buffer.getvalue()
+
+
+# -- tables -------------------------------------------------------------------------------------
+def _number(value: float) -> str:
+    """The paper's style: two decimals, small values as 1e-3."""
+    if not np.isfinite(value):
+        return "–"
+    if value == 0:
+        return "0"
+    if abs(value) >= 100:
+        return f"{value:.0f}"
+    if abs(value) >= 0.01:
+        return f"{value:.2f}"
+    return f"{value:.0e}".replace("e-0", "e-")
+
+
+def _p(value: float) -> str:
+    if not np.isfinite(value):
+        return "–"
+    text = _number(value)
+    return f"**{text}**" if value < ALPHA else text
+
+
+def _samples(rows: Sequence[Mapping[str, object]], dataset: str, mix: str, key: str) -> list[float]:
+    values = []
+    for row in rows:
+        if row["dataset"] == dataset and row["mix"] == mix and row.get(key) is not None:
+            values.append(float(row[key]))  # type: ignore[arg-type]
+    return values
+
+
+def _mean_std(samples: Sequence[float], bold: bool = False, whole: bool = False) -> str:
+    """`mean ± std` (whole: rounded to integers, for generations and sizes), bold if asked."""
+    summary = summarise(samples)
+    if summary.n == 0:
+        return "–"
+    if whole:
+        text = f"{summary.mean:.0f} ± {summary.std:.0f}"
+    else:
+        text = f"{_number(summary.mean)} ± {_number(summary.std)}"
+    return f"**{text}**" if bold else text
+
+
+def tables_markdown(result: Mapping[str, object]) -> str:
+    """Tables 2-5 of the paper from runs.json's content, plus p-values, post-hoc tests and
+    the other figures (first valid generation, share of runs with a valid plan, wall time)."""
+    rows: list[Mapping[str, object]] = result["runs"]  # type: ignore[assignment]
+    settings: Mapping[str, object] = result["settings"]  # type: ignore[assignment]
+    datasets = list(dict.fromkeys(str(r["dataset"]) for r in rows))
+    configurations = study_configurations()
+    engine = settings["engine"]
+    hv = settings["hypervolume"]
+    lines = [
+        "# Strategy study (paper section 4)",
+        "",
+        f"{settings['runs']} runs per dataset and configuration; engine {json.dumps(engine)}; "
+        f"hypervolume on objectives normalised per dataset with bounds shared by all its runs, "
+        f"reference point {hv['reference_point']} in every objective (a run without a valid plan scores 0; "  # type: ignore[index]
+        f"exact up to {hv['exact_up_to_points']} points, else {hv['approximation']}). "  # type: ignore[index]
+        f"Mean ± sample standard deviation; best mean per dataset in bold (largest hypervolume, fewest generations). "
+        f"p-values: Kruskal-Wallis, bold when < {ALPHA}.",
+        "",
+    ]
+    titles = {"NUS": "Table 2 (NUS)", "DUS": "Table 3 (DUS)", "DGS": "Table 4 (DGS)"}
+    for study in STUDIES:
+        columns = [c for c in configurations if c.study == study]
+        lines += [f"## {titles[study]}: strategies for {study}, the other functions constant", ""]
+        header = "| Id. | " + " | ".join(f"{c.label.capitalize()} HV | {c.label.capitalize()} gen." for c in columns) + " |"
+        lines += [header, "|" + "---|" * (1 + 2 * len(columns))]
+        for dataset in datasets:
+            hvs = [_samples(rows, dataset, str(c.mix), "hypervolume") for c in columns]
+            gens = [_samples(rows, dataset, str(c.mix), "generations") for c in columns]
+            best_hv = int(np.argmax([summarise(s).mean for s in hvs]))
+            best_gen = int(np.argmin([summarise(s).mean for s in gens]))
+            cells = []
+            for k in range(len(columns)):
+                cells += [_mean_std(hvs[k], k == best_hv), _mean_std(gens[k], k == best_gen, whole=True)]
+            lines.append(f"| {dataset} | " + " | ".join(cells) + " |")
+        lines += ["", f"Kruskal-Wallis p-values ({study}): all four strategies, and each against constant.", ""]
+        others = columns[1:]
+        lines += ["| Id. | all HV | all gen. | " + " | ".join(f"{c.label} vs const. HV | gen." for c in others) + " |",
+                  "|" + "---|" * (3 + 2 * len(others))]
+        posthoc_lines = []
+        for dataset in datasets:
+            hvs = {c.label: _samples(rows, dataset, str(c.mix), "hypervolume") for c in columns}
+            gens = {c.label: _samples(rows, dataset, str(c.mix), "generations") for c in columns}
+            cells = [_p(kruskal_p(*hvs.values())), _p(kruskal_p(*gens.values()))]
+            for c in others:
+                cells += [_p(kruskal_p(hvs["constant"], hvs[c.label])), _p(kruskal_p(gens["constant"], gens[c.label]))]
+            lines.append(f"| {dataset} | " + " | ".join(cells) + " |")
+            for metric, groups in (("HV", hvs), ("gen.", gens)):
+                significant = [f"{a}–{b} {_number(p)}" for (a, b), p in pairwise_holm(groups).items() if p < ALPHA]
+                if significant:
+                    posthoc_lines.append(f"- dataset {dataset}, {metric}: " + ", ".join(significant))
+        lines += ["", f"Post-hoc pairwise Mann-Whitney U, Holm-corrected over the 6 pairs, pairs with p < {ALPHA}:", ""]
+        lines += posthoc_lines or ["- none"]
+        lines.append("")
+    combination = [c for c in configurations if c.study == "combination"]
+    constant_mix, best_mix = str(combination[0].mix), str(combination[1].mix)
+    lines += [f"## Table 5: the combination ({best_mix}) against constant", "",
+              "Mean / std / Kruskal-Wallis p-value against all-constant.", "",
+              "| Id. | Hypervolume | No. generations | constant HV | constant gen. |", "|---|---|---|---|---|"]
+    for dataset in datasets:
+        cells = []
+        for key in ("hypervolume", "generations"):
+            best = _samples(rows, dataset, best_mix, key)
+            base = _samples(rows, dataset, constant_mix, key)
+            s = summarise(best)
+            mean, std = (f"{s.mean:.0f}", f"{s.std:.0f}") if key == "generations" else (_number(s.mean), _number(s.std))
+            cells.append(f"{mean} / {std} / {_p(kruskal_p(best, base))}")
+        cells += [_mean_std(_samples(rows, dataset, constant_mix, "hypervolume")),
+                  _mean_std(_samples(rows, dataset, constant_mix, "generations"), whole=True)]
+        lines.append(f"| {dataset} | " + " | ".join(cells) + " |")
+    lines += ["", "## Other figures per configuration", "",
+              "First valid generation (mean ± std over runs that found one), share of runs with a valid plan, "
+              "front size and wall time per run (s).", "",
+              "| Id. | mix (nus,dus,dgs) | first valid gen. | valid runs | front size | wall time (s) |",
+              "|---|---|---|---|---|---|"]
+    for dataset in datasets:
+        for mix in unique_mixes():
+            valid = _samples(rows, dataset, str(mix), "valid")
+            share = f"{sum(valid):.0f}/{len(valid)}"
+            lines.append(
+                f"| {dataset} | {mix} | {_mean_std(_samples(rows, dataset, str(mix), 'first_valid_generation'), whole=True)} | "
+                f"{share} | {_mean_std(_samples(rows, dataset, str(mix), 'front_size'), whole=True)} | "
+                f"{_mean_std(_samples(rows, dataset, str(mix), 'wall_time_s'))} |"
+            )
+    machine = result.get("machine", {})
+    lines += ["", f"Machine: {json.dumps(machine)}.", ""]
+    return "\n".join(lines)
