@@ -161,7 +161,7 @@ def schedule(tb, assign, prof, order, start, end, seq, seq_len):
 
 
 @numba.njit(cache=True)
-def _append_leg(tb, u, a, b, p, t0, wt, wx, wy, wz, wk, wtask, n):
+def _append_leg(tb, u, a, b, p, t0, wt, wx, wy, wz, wk, wtask, wg, n):
     if n > 0 and t0 < wt[n - 1]:
         t0 = wt[n - 1]  # keeps the trajectory's clock monotone in inconsistent schedules
     first = tb.leg_wp_start[u, a, b, p]
@@ -173,12 +173,13 @@ def _append_leg(tb, u, a, b, p, t0, wt, wx, wy, wz, wk, wtask, n):
         wz[n] = tb.wp_z[first + i]
         wk[n] = FLYING
         wtask[n] = -1
+        wg[n] = not tb.leg_clear[u, a, b, p]
         n += 1
     return n
 
 
 @numba.njit(cache=True)
-def _append_point(wt, wx, wy, wz, wk, wtask, n, t, x, y, z, kind, task):
+def _append_point(wt, wx, wy, wz, wk, wtask, wg, n, t, x, y, z, kind, task, check_ground):
     if n > 0 and t < wt[n - 1]:
         t = wt[n - 1]
     wt[n] = t
@@ -187,6 +188,7 @@ def _append_point(wt, wx, wy, wz, wk, wtask, n, t, x, y, z, kind, task):
     wz[n] = z
     wk[n] = kind
     wtask[n] = task
+    wg[n] = check_ground
     return n + 1
 
 
@@ -258,6 +260,7 @@ def evaluate_plan(tb, assign, prof, sensor, order, gcs, ret, objectives, violati
     wz = np.empty((n_u, width))
     wk = np.empty((n_u, width), np.int64)
     wtask = np.empty((n_u, width), np.int64)
+    wg = np.zeros((n_u, width), np.bool_)  # the segment from this waypoint may dip under the terrain
     n_wp = np.zeros(n_u, np.int64)
     climb_end = np.zeros(n_u)
     descent_start = np.zeros(n_u)
@@ -284,7 +287,7 @@ def evaluate_plan(tb, assign, prof, sensor, order, gcs, ret, objectives, violati
         if not tb.leg_ok[u, base, first, p]:
             violations[PATH] += 1
         climb_end[u] = t_off + tb.leg_climb_end_s[u, base, first, p]
-        n = _append_leg(tb, u, base, first, p, t_off, wt[u], wx[u], wy[u], wz[u], wk[u], wtask[u], 0)
+        n = _append_leg(tb, u, base, first, p, t_off, wt[u], wx[u], wy[u], wz[u], wk[u], wtask[u], wg[u], 0)
         sensor_cost = 0.0
         for i in range(seq_len[u]):
             t = seq[u, i]
@@ -300,15 +303,15 @@ def evaluate_plan(tb, assign, prof, sensor, order, gcs, ret, objectives, violati
             p0 = tb.task_path_start[t]
             pc = tb.task_path_count[t]
             if pc == 1:
-                n = _append_point(wt[u], wx[u], wy[u], wz[u], wk[u], wtask[u], n,
-                                  start[t], tb.tp_x[p0], tb.tp_y[p0], z_task, PERFORMING, t)
-                n = _append_point(wt[u], wx[u], wy[u], wz[u], wk[u], wtask[u], n,
-                                  end[t], tb.tp_x[p0], tb.tp_y[p0], z_task, PERFORMING, t)
+                n = _append_point(wt[u], wx[u], wy[u], wz[u], wk[u], wtask[u], wg[u], n,
+                                  start[t], tb.tp_x[p0], tb.tp_y[p0], z_task, PERFORMING, t, not tb.task_clear[t, u])
+                n = _append_point(wt[u], wx[u], wy[u], wz[u], wk[u], wtask[u], wg[u], n,
+                                  end[t], tb.tp_x[p0], tb.tp_y[p0], z_task, PERFORMING, t, not tb.task_clear[t, u])
             else:
                 for j in range(pc):
-                    n = _append_point(wt[u], wx[u], wy[u], wz[u], wk[u], wtask[u], n,
+                    n = _append_point(wt[u], wx[u], wy[u], wz[u], wk[u], wtask[u], wg[u], n,
                                       start[t] + tb.tp_frac[p0 + j] * d_t, tb.tp_x[p0 + j],
-                                      tb.tp_y[p0 + j], z_task, PERFORMING, t)
+                                      tb.tp_y[p0 + j], z_task, PERFORMING, t, not tb.task_clear[t, u])
             x_exit = tb.tp_x[p0 + pc - 1]
             y_exit = tb.tp_y[p0 + pc - 1]
             if i + 1 < seq_len[u]:
@@ -322,13 +325,13 @@ def evaluate_plan(tb, assign, prof, sensor, order, gcs, ret, objectives, violati
                 wait = dep - end[t]
                 if wait > 0.0:
                     fuel += tb.task_fuel_kg_h[u] * wait / 3600.0
-                    n = _append_point(wt[u], wx[u], wy[u], wz[u], wk[u], wtask[u], n,
-                                      end[t], x_exit, y_exit, z_task, WAITING, t)
+                    n = _append_point(wt[u], wx[u], wy[u], wz[u], wk[u], wtask[u], wg[u], n,
+                                      end[t], x_exit, y_exit, z_task, WAITING, t, True)
                 fuel += tb.leg_fuel_kg[u, t, nxt, p]
                 dist += tb.leg_dist_nm[u, t, nxt, p]
                 if not tb.leg_ok[u, t, nxt, p]:
                     violations[PATH] += 1
-                n = _append_leg(tb, u, t, nxt, p, dep, wt[u], wx[u], wy[u], wz[u], wk[u], wtask[u], n)
+                n = _append_leg(tb, u, t, nxt, p, dep, wt[u], wx[u], wy[u], wz[u], wk[u], wtask[u], wg[u], n)
             else:
                 p = ret[u]
                 fuel += tb.leg_fuel_kg[u, t, base, p]
@@ -337,7 +340,7 @@ def evaluate_plan(tb, assign, prof, sensor, order, gcs, ret, objectives, violati
                     violations[PATH] += 1
                 descent_start[u] = end[t] + tb.leg_descent_start_s[u, t, base, p]
                 landing[u] = end[t] + tb.leg_time_s[u, t, base, p]
-                n = _append_leg(tb, u, t, base, p, end[t], wt[u], wx[u], wy[u], wz[u], wk[u], wtask[u], n)
+                n = _append_leg(tb, u, t, base, p, end[t], wt[u], wx[u], wy[u], wz[u], wk[u], wtask[u], wg[u], n)
         n_wp[u] = n
         takeoff[u] = t_off
         fuel_used[u] = fuel
@@ -362,7 +365,7 @@ def evaluate_plan(tb, assign, prof, sensor, order, gcs, ret, objectives, violati
     objectives[FLIGHT_TIME_S] = total_time
     objectives[DISTANCE] = total_dist
     objectives[RISK] = np.nan
-    _sampled_checks(tb, gcs, seq_len, n_wp, wt, wx, wy, wz, wk, wtask, takeoff, landing,
+    _sampled_checks(tb, gcs, seq_len, n_wp, wt, wx, wy, wz, wk, wtask, wg, takeoff, landing,
                     climb_end, descent_start, fuel_used, makespan, violations, objectives, risk_factors)
 
 
@@ -407,13 +410,14 @@ def _below_terrain(tb, x, y, z):
 
 
 @numba.njit(cache=True)
-def _uav_sample_checks(tb, g, wt_u, wx_u, wy_u, wz_u, wk_u, wtask_u, n_wp, k0, k1, dt):
+def _uav_sample_checks(tb, g, wt_u, wx_u, wy_u, wz_u, wk_u, wtask_u, wg_u, n_wp, k0, k1, dt):
     """(GCS range broken, ground broken) over the airborne samples k0..k1 of one UAV.
 
     Works segment by segment: the distance to the GCS along a straight segment is convex, so
     its largest value over the segment's samples is at the first or the last of them; a
-    horizontally still segment needs one terrain look-up; a segment above the highest
-    terrain needs none.
+    horizontally still segment needs one terrain look-up; a segment that the tables proved
+    clear of the terrain (`leg_clear`, `task_clear`) or that lies above the highest terrain
+    needs none.
     """
     range_broken = False
     ground_broken = False
@@ -439,7 +443,7 @@ def _uav_sample_checks(tb, g, wt_u, wx_u, wy_u, wz_u, wk_u, wtask_u, n_wp, k0, k
                 x, y, z, _, _ = _state(wt_u, wx_u, wy_u, wz_u, wk_u, wtask_u, i, k * dt)
                 if math.hypot(x - gx, y - gy) > reach:
                     range_broken = True
-        if not ground_broken and min(wz_u[i], wz_u[i + 1]) < tb.terrain_max_ft:
+        if not ground_broken and wg_u[i] and min(wz_u[i], wz_u[i + 1]) < tb.terrain_max_ft:
             still = wx_u[i] == wx_u[i + 1] and wy_u[i] == wy_u[i + 1] and wz_u[i] == wz_u[i + 1]
             last = ka if still else kb
             for k in range(ka, last + 1):
@@ -531,7 +535,7 @@ def _pair_too_close(threshold_nm, dt, k_start, k_end, wt_i, wx_i, wy_i, wz_i, wk
 
 
 @numba.njit(cache=True)
-def _sampled_checks(tb, gcs, seq_len, n_wp, wt, wx, wy, wz, wk, wtask, takeoff, landing,
+def _sampled_checks(tb, gcs, seq_len, n_wp, wt, wx, wy, wz, wk, wtask, wg, takeoff, landing,
                     climb_end, descent_start, fuel_used, makespan, violations, objectives, risk_factors):
     """GCS range, ground and separation on the airborne samples; the risk of valid plans."""
     n_u = tb.n_uavs
@@ -551,7 +555,7 @@ def _sampled_checks(tb, gcs, seq_len, n_wp, wt, wx, wy, wz, wk, wtask, takeoff, 
                     v_max[u] = speed
         k_first[u], k_last[u] = _airborne_samples(takeoff[u], landing[u], dt)
         range_broken, ground_broken = _uav_sample_checks(
-            tb, gcs[u], wt[u], wx[u], wy[u], wz[u], wk[u], wtask[u], nw, k_first[u], k_last[u], dt)
+            tb, gcs[u], wt[u], wx[u], wy[u], wz[u], wk[u], wtask[u], wg[u], nw, k_first[u], k_last[u], dt)
         if range_broken:
             violations[GCS_RANGE] += 1
         if ground_broken:

@@ -12,6 +12,7 @@ import numpy as np
 
 from .arrays import read_only
 
+from .clearance import path_clear
 from .geometry import MissionGeometry
 from .horizon import HORIZON_AZIMUTHS, HORIZON_DR_NM, gcs_horizons
 from .mission import Mission, Relation, Uav, VehicleRelation
@@ -29,10 +30,12 @@ VEHICLE_CODES = {VehicleRelation.SAME: 0, VehicleRelation.DIFFERENT: 1}
 class KernelTables(NamedTuple):
     """Read-only arrays for `common.kernel`. T tasks, U UAVs, G GCSs, S sensor types, N = T + 1.
 
-    Legs (U, N, N, 2): time_s, fuel_kg, dist_nm, ok (a route exists), climb_end_s (end of the
+    Legs (U, N, N, 2): time_s, fuel_kg, dist_nm, ok (a route exists), clear (proved never under
+    the terrain, `common.clearance`), climb_end_s (end of the
     first altitude change), descent_start_s (start of the last one), wp_start/wp_count into the
     flat leg waypoints wp_t (s since departure), wp_x, wp_y (NM), wp_z (ft MSL).
     Tasks: duration_s (T,), window_lo/hi_s (T,) (0 / inf when absent), altitude_ft (T, U),
+    clear (T, U) (performing the task at that UAV's altitude never goes under the terrain),
     path_start/count (T,) into tp_frac (share of the task's duration), tp_x, tp_y.
     horizon_slope (G, A, R): per GCS, azimuth bin and range bin, the steepest terrain slope
     (ft per NM) seen from the antenna up to that range: a UAV is in line of sight when its own
@@ -46,6 +49,7 @@ class KernelTables(NamedTuple):
     leg_fuel_kg: np.ndarray
     leg_dist_nm: np.ndarray
     leg_ok: np.ndarray
+    leg_clear: np.ndarray
     leg_climb_end_s: np.ndarray
     leg_descent_start_s: np.ndarray
     leg_wp_start: np.ndarray
@@ -58,6 +62,7 @@ class KernelTables(NamedTuple):
     task_window_lo_s: np.ndarray
     task_window_hi_s: np.ndarray
     task_altitude_ft: np.ndarray
+    task_clear: np.ndarray
     task_path_start: np.ndarray
     task_path_count: np.ndarray
     tp_frac: np.ndarray
@@ -183,6 +188,8 @@ def build_tables(mission: Mission, space: SearchSpace, geometry: MissionGeometry
     time_s, fuel_kg, dist_nm = np.zeros(shape), np.zeros(shape), np.zeros(shape)
     climb_end, descent_start = np.zeros(shape), np.zeros(shape)
     ok = np.zeros(shape, dtype=np.bool_)
+    clear = np.zeros(shape, dtype=np.bool_)
+    grid = (terrain.grid_ft, terrain.x0, terrain.y0, terrain.dx, terrain.dy)
     wp_start, wp_count = np.zeros(shape, np.int64), np.zeros(shape, np.int64)
     waypoints: list[np.ndarray] = []
     offset = 0
@@ -204,6 +211,7 @@ def build_tables(mission: Mission, space: SearchSpace, geometry: MissionGeometry
                     time_s[idx], fuel_kg[idx], dist_nm[idx] = t, f, d
                     climb_end[idx], descent_start[idx] = c_end, d_start
                     ok[idx] = reachable
+                    clear[idx] = path_clear(wps[:, 1], wps[:, 2], wps[:, 3], *grid)
                     wp_start[idx], wp_count[idx] = offset, len(wps)
                     waypoints.append(wps)
                     offset += len(wps)
@@ -248,6 +256,7 @@ def build_tables(mission: Mission, space: SearchSpace, geometry: MissionGeometry
         leg_fuel_kg=read_only(fuel_kg),
         leg_dist_nm=read_only(dist_nm),
         leg_ok=read_only(ok),
+        leg_clear=read_only(clear),
         leg_climb_end_s=read_only(climb_end),
         leg_descent_start_s=read_only(descent_start),
         leg_wp_start=read_only(wp_start),
@@ -260,6 +269,9 @@ def build_tables(mission: Mission, space: SearchSpace, geometry: MissionGeometry
         task_window_lo_s=read_only([t.window_s[0] if t.window_s else 0.0 for t in mission.tasks], float),
         task_window_hi_s=read_only([t.window_s[1] if t.window_s else np.inf for t in mission.tasks], float),
         task_altitude_ft=read_only(task_alt),
+        task_clear=read_only(np.array(
+            [[path_clear(path[:, 0], path[:, 1], np.full(len(path), task_alt[t, u]), *grid)
+              for u in range(n_u)] for t, path in enumerate(task_paths)], dtype=np.bool_).reshape(n_t, n_u)),
         task_path_start=read_only(tp_start, np.int64),
         task_path_count=read_only([len(p) for p in task_paths], np.int64),
         tp_frac=read_only(np.concatenate(tp_frac_parts) if n_t else np.zeros(0), float),
