@@ -500,7 +500,9 @@ class MissionMessage:
 @dataclass(frozen=True, slots=True)
 class TopologyMessage:
     """The islands of the run in slot order (the ring's order) and the topology kind; `epoch`
-    grows with every membership change, so an island keeps the newest it has seen."""
+    grows with every membership change, so an island keeps the newest it has seen. `started`:
+    the run has begun (the expected islands joined, or the grace period passed); islands wait
+    for it before their first generation."""
 
     kind: ClassVar[Kind] = Kind.TOPOLOGY
     run: str
@@ -508,15 +510,17 @@ class TopologyMessage:
     epoch: int
     topology: TopologyKind
     islands: tuple[str, ...]
+    started: bool = True
 
     def encode(self) -> bytes:
-        body = {"epoch": self.epoch, "topology": self.topology.value, "islands": list(self.islands)}
+        body = {"epoch": self.epoch, "topology": self.topology.value, "islands": list(self.islands), "started": self.started}
         return _seal(self.run, self.sender, self.kind, body)
 
     @classmethod
     def decode(cls, payload: bytes, *, run: str, max_bytes: int = MAX_MESSAGE_BYTES) -> Self:
         sender, body = _open(payload, run, cls.kind, max_bytes)
-        return cls(run, sender, body.integer("epoch"), body.enum("topology", TopologyKind), body.ids("islands"))  # type: ignore[arg-type]
+        return cls(run, sender, body.integer("epoch"), body.enum("topology", TopologyKind), body.ids("islands"),  # type: ignore[arg-type]
+                   body.flag("started"))
 
 
 @dataclass(frozen=True, slots=True)

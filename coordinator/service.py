@@ -172,12 +172,13 @@ class Coordinator:
 
     def _publish_topology(self) -> None:
         message = TopologyMessage(self.keys.run, COORDINATOR_ID, self.state.topology_epoch,
-                                  self.options.settings.topology, self.state.topology())
+                                  self.options.settings.topology, self.state.topology(), self.state.started_at is not None)
         self._put(self.keys.ctl_topology, message.encode())
 
     def _answer(self, query: zenoh.Query) -> None:
         with query:
             island = query.parameters.get("island")
+            log.debug("event=join_query island=%s", island)
             if island is not None and not is_valid_id(island):
                 self.drops.record(ProtocolError(DropReason.FIELD.value, f"join query with island id {island[:80]!r}"),
                                   key=self.keys.mission)
@@ -264,6 +265,7 @@ class Coordinator:
         began = time.monotonic()
         last_topology = 0.0
         last_epoch = -1
+        was_started = False
         reason: str | None = None
         while reason is None:
             now = time.monotonic()
@@ -277,9 +279,10 @@ class Coordinator:
             reason = state.stop_reason(now)
             if reason is not None:
                 break
-            if state.topology_epoch != last_epoch or now - last_topology >= options.topology_every_s:
+            started = state.started_at is not None
+            if state.topology_epoch != last_epoch or started != was_started or now - last_topology >= options.topology_every_s:
                 self._publish_topology()
-                last_topology, last_epoch = now, state.topology_epoch
+                last_topology, last_epoch, was_started = now, state.topology_epoch, started
             self._pump(now + options.tick_s)
         log.info("event=run_stopping run=%s reason=%r rounds=%d stalled_rounds=%d", self.keys.run, reason,
                  state.rounds, state.stalled_rounds)

@@ -169,6 +169,7 @@ class _View:
     topology: TopologyKind = TopologyKind.RING
     islands: tuple[str, ...] = ()
     epoch: int = -1
+    started: bool = False
     coordinator_alive: bool = True
     coordinator_lost_at: float | None = None
     stop_reason: str | None = None
@@ -239,6 +240,10 @@ class IslandWorker:
             token = session.liveliness().declare_token(keys.alive_island(me))
             self.joined.set()
             try:
+                waited = self._wait_for_start(keys, settings)
+                if waited is not None:
+                    status, reason = waited
+                    return IslandResult(run, me, status, reason, self.mix, self._last_progress)
                 status, reason = self._loop(session, keys, engine, settings, welcome.dims, rng)
                 self._report(session, keys, engine, status, plans="all")
             finally:
@@ -251,7 +256,10 @@ class IslandWorker:
 
     # -- joining -------------------------------------------------------------------------------
     def _discover_run(self, session: zenoh.Session, deadline: float) -> str:
-        """The run id of the one coordinator on the network (retrying until `deadline`)."""
+        """The run id of the one coordinator on the network (retrying until `deadline`). One
+        answer counts only when the next query, 0.3 s later, gives the same: peers met through
+        gossip take a moment to appear, and a second run must not go unseen."""
+        previous: set[str] | None = None
         while not self._stop.is_set() and time.monotonic() < deadline:
             runs: set[str] = set()
             for reply in session.liveliness().get(ANY_RUN_COORDINATORS, timeout=self.options.query_timeout_s):
@@ -259,11 +267,12 @@ class IslandWorker:
                     run = run_of_key(str(reply.ok.key_expr))
                     if run is not None:
                         runs.add(run)
-            if len(runs) == 1:
-                return runs.pop()
             if len(runs) > 1:
                 raise IslandError(f"several runs on the network ({', '.join(sorted(runs))}): pass --run-id")
-            self._stop.wait(0.2)
+            if len(runs) == 1 and runs == previous:
+                return runs.pop()
+            previous = runs
+            self._stop.wait(0.3)
         raise IslandError(f"no coordinator found within {self.options.join_timeout_s:g} s (is it running, is --connect right?)")
 
     def _join(self, session: zenoh.Session, keys: RunKeys, deadline: float) -> tuple[MissionMessage, Mission]:
@@ -293,6 +302,22 @@ class IslandWorker:
 
     def _on_coordinator(self, sample: zenoh.Sample) -> None:
         self._control.put("coordinator", str(sample.key_expr), b"1" if sample.kind == zenoh.SampleKind.PUT else b"0")
+
+    def _wait_for_start(self, keys: RunKeys, settings: RunSettings) -> tuple[IslandStatus, str] | None:
+        """Wait until the coordinator says the run has started (its expected islands joined, or
+        its grace period passed); None when it has, else why the island gives up waiting."""
+        view = self._view
+        while not self._stop.is_set():
+            self._handle_control(keys)
+            if view.started:
+                return None
+            if view.stop_reason is not None:
+                return IslandStatus.STOPPED, view.stop_reason
+            if not view.coordinator_alive and view.coordinator_lost_at is not None:
+                if time.monotonic() - view.coordinator_lost_at > settings.coordinator_timeout_s:
+                    return IslandStatus.STOPPED, "coordinator gone"
+            self._stop.wait(0.02)
+        return IslandStatus.STOPPED, self._stop_reason
 
     # -- the loop ------------------------------------------------------------------------------
     def _loop(
@@ -361,6 +386,7 @@ class IslandWorker:
                     topology = TopologyMessage.decode(payload, run=keys.run)
                     if topology.epoch >= view.epoch:
                         view.epoch, view.topology, view.islands = topology.epoch, topology.topology, topology.islands
+                    view.started = view.started or topology.started
                 else:
                     raise ProtocolError(DropReason.KIND.value, f"nothing is expected on {key}")
             except ProtocolError as error:

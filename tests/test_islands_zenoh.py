@@ -225,8 +225,9 @@ def test_a_late_island_gets_the_mission(tiny: tuple[Mission, Fitness], free_port
     next slot and mix, and takes part until the end."""
     mission, fitness = tiny
     endpoint = f"tcp/127.0.0.1:{free_port}"
-    settings = RunSettings(population_size=12, offspring_size=40, max_generations=60, migration_interval=2, migrants=2)
-    with coordinator_running(mission, fitness, run_id, endpoint, settings=settings) as running:
+    settings = RunSettings(population_size=12, offspring_size=40, max_generations=100_000, migration_interval=2, migrants=2)
+    rule = StopRule(expected_islands=1, stall_rounds=1000)  # the run starts with the first island
+    with coordinator_running(mission, fitness, run_id, endpoint, settings=settings, rule=rule) as running:
         with islands_running(endpoint, run_id, ["early"]) as islands:
             early = islands[0][0]
             assert wait_for(lambda: early.progress.generation >= 5, 30.0), "the first island never got going"
@@ -234,11 +235,13 @@ def test_a_late_island_gets_the_mission(tiny: tuple[Mission, Fitness], free_port
                 late = late_islands[0][0]
                 assert wait_for(late.joined.is_set, 30.0), "the late island never joined"
                 assert late.run_id == run_id  # found the one run on the network by itself
+                assert wait_for(lambda: late.progress.generation >= 3 and late.progress.migrants_received > 0, 30.0)
+                running.stop.set()
                 result = running.join(60.0)
     by_id = {i["id"]: i for i in result.islands}
     assert by_id["early"]["slot"] == 0 and by_id["late"]["slot"] == 1
     assert by_id["late"]["mix"] == str(all_mixes()[1])
-    assert by_id["late"]["generations"] > 0 and by_id["late"]["status"] in ("finished", "stopped")
+    assert by_id["late"]["generations"] > 0 and by_id["late"]["status"] == "stopped"
 
 
 def test_garbage_on_every_topic_is_dropped_and_counted(
