@@ -30,7 +30,8 @@ log = logging.getLogger(__name__)
 @dataclass(frozen=True, slots=True)
 class StopRule:
     """expected_islands: start the rule once this many have joined, or after `grace_s` with at
-    least one; join_timeout_s: give up when no island joined at all by then."""
+    least one; join_timeout_s: give up when no island joined at all by then; time_limit_s:
+    seconds of search, counted from that start (island start-up is not counted)."""
 
     expected_islands: int = 2
     stall_rounds: int = 10
@@ -269,7 +270,7 @@ class RunState:
         rule = self.rule
         self._update_start(now)
         self._check_round(now)
-        if rule.time_limit_s is not None and now - self.began_at >= rule.time_limit_s:
+        if rule.time_limit_s is not None and self.started_at is not None and now - self.started_at >= rule.time_limit_s:
             return "time limit"
         if self.started_at is None:
             if not self.islands and now - self.began_at >= rule.join_timeout_s:

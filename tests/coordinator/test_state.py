@@ -84,7 +84,8 @@ def test_time_limit_grace_and_no_island() -> None:
     state.assign("i0", 21.0)
     state.island_up("i0", 21.0)
     assert state.started_at == 21.0  # fewer than expected, after the grace period
-    assert state.stop_reason(50.0) == "time limit"
+    assert state.stop_reason(70.0) is None  # the limit counts from the start
+    assert state.stop_reason(71.0) == "time limit"
 
 
 def test_global_front_is_the_non_dominated_merge_and_entering_filters() -> None:

@@ -136,7 +136,8 @@ class _LocalIslands:
             if self.in_process:
                 self._start_thread(locators, island_id)
             else:
-                process = subprocess.Popen(_island_command(locators, self.run_id, island_id), stdin=subprocess.DEVNULL)
+                process = subprocess.Popen(_island_command(locators, self.run_id, island_id), stdin=subprocess.DEVNULL,
+                                           stdout=subprocess.DEVNULL)
                 self.processes.append(process)
                 threading.Thread(target=self._watch, args=(process,), name=f"watch-{island_id}", daemon=True).start()
             log.info("event=island_started island=%s mode=%s", island_id, "thread" if self.in_process else "process")
