@@ -2,8 +2,8 @@
 (the other two constant), then the best combination (geometric NUS, harmonic DUS and DGS)
 against plain NSGA-II (all constant); R runs per dataset and configuration.
 
-Every run is kept as `DIR/runs/<dataset>/<nus>-<dus>-<dgs>/run-RR.json` (its figures, its
-per-generation front size and its valid front's objectives); an invocation skips the runs
+Every run is kept as `DIR/runs/dataset-<id>/<nus>-<dus>-<dgs>/run-RR.json.gz` (gzip JSON: its
+figures, its per-generation front size and its valid front's objectives to 7 significant digits); an invocation skips the runs
 already there, so an interrupted study resumes. Runs execute in worker processes (spawn).
 Afterwards, per dataset, the hypervolume of every run is computed on objectives normalised
 with bounds shared by all of that dataset's runs (MODEL.md), and `DIR/tables.md`,
@@ -12,12 +12,14 @@ with bounds shared by all of that dataset's runs (MODEL.md), and `DIR/tables.md`
 from __future__ import annotations
 
 import csv
+import gzip
 import io
 import json
 import logging
 import multiprocessing
 import os
 import platform
+import tempfile
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -53,6 +55,7 @@ STUDIES = ("NUS", "DUS", "DGS")
 KINDS = (StrategyKind.CONSTANT, StrategyKind.ARITHMETIC, StrategyKind.HARMONIC, StrategyKind.GEOMETRIC)
 EXACT_HV_MAX_POINTS = 150  # beyond this, 7-D exact hypervolume takes seconds to minutes
 HV_SAMPLES = 1 << 16
+FRONT_DIGITS = 7  # significant digits kept of each objective in the run files
 REPO = Path(__file__).resolve().parents[1]
 
 
@@ -130,7 +133,25 @@ class RunTask:
 
 
 def _run_file(out_dir: Path, dataset: str, mix: str, run: int) -> Path:
-    return out_dir / "runs" / f"dataset-{dataset}" / mix.replace(",", "-") / f"run-{run:02d}.json"
+    return out_dir / "runs" / f"dataset-{dataset}" / mix.replace(",", "-") / f"run-{run:02d}.json.gz"
+
+
+def _write_run(path: Path, record: Mapping[str, object]) -> None:
+    """gzip-compressed compact JSON, written to a temporary file and moved into place."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(handle, "wb") as stream:
+            stream.write(gzip.compress(json.dumps(record, separators=(",", ":"), allow_nan=False).encode("utf-8"), mtime=0))
+        os.replace(temporary, path)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
+
+
+def _read_run(path: Path) -> dict[str, object]:
+    data: dict[str, object] = json.loads(gzip.decompress(path.read_bytes()).decode("utf-8"))
+    return data
 
 
 _FITNESS_CACHE: dict[str, object] = {}
@@ -176,7 +197,7 @@ def run_one(task: RunTask) -> dict[str, object]:
         "evaluations": report.evaluations,
         "wall_time_s": wall_time_s,
         "front_sizes": front_sizes,
-        "front": [[float(v) for v in row] for row in valid],
+        "front": [[float(f"{v:.{FRONT_DIGITS}g}") for v in row] for row in valid],
     }
 
 
@@ -236,11 +257,11 @@ def run_experiment(
         context = multiprocessing.get_context("spawn")
         with context.Pool(min(workers, len(pending))) as pool:
             for record in pool.imap_unordered(run_one, pending):
-                write_json_atomic(_run_file(out_dir, str(record["dataset"]), str(record["mix"]), int(record["run"])), record)  # type: ignore[call-overload]
+                _write_run(_run_file(out_dir, str(record["dataset"]), str(record["mix"]), int(record["run"])), record)  # type: ignore[call-overload]
                 done += 1
                 if on_progress is not None:
                     on_progress(done, len(tasks), skipped)
-    records = [json.loads(_run_file(out_dir, t.dataset, t.mix, t.run).read_text(encoding="utf-8")) for t in tasks]
+    records = [_read_run(_run_file(out_dir, t.dataset, t.mix, t.run)) for t in tasks]
     result = _aggregate(records, settings, workers)
     result["wall_time_s"] = time.perf_counter() - began
     result["skipped_runs"] = skipped

@@ -44,11 +44,18 @@ def test_tiny_experiment_writes_files_and_resumes(tmp_path: Path) -> None:
     for heading in ("Table 2 (NUS)", "Table 3 (DUS)", "Table 4 (DGS)", "Table 5"):
         assert heading in tables
     assert "| tiny |" in tables
-    stamps = {p: p.stat().st_mtime_ns for p in (out / "runs").rglob("run-*.json")}
+    stamps = {p: p.stat().st_mtime_ns for p in (out / "runs").rglob("run-*.json.gz")}
     assert len(stamps) == 22
     second = CliRunner().invoke(app, args, catch_exceptions=False)
     assert second.exit_code == 0, second.output
     assert "(22 kept from earlier)" in second.output
-    assert {p: p.stat().st_mtime_ns for p in (out / "runs").rglob("run-*.json")} == stamps
+    assert {p: p.stat().st_mtime_ns for p in (out / "runs").rglob("run-*.json.gz")} == stamps
     other = CliRunner().invoke(app, [*args[:-4], "--max-generations", "5", "--out", str(out)])
     assert other.exit_code == 2 and "other" in other.output
+
+
+def test_dataset_ranges_expand() -> None:
+    """`--datasets 1-3,7,file.json` names datasets 1, 2, 3, 7 and a mission file."""
+    from wrnsga.commands.experiment import _expand
+
+    assert _expand("1-3, 7,tests/data/tiny.json") == ("1", "2", "3", "7", "tests/data/tiny.json")

@@ -17,10 +17,22 @@ QUICK_RUNS = 2
 QUICK_GENERATIONS = 30
 
 
+def _expand(specs: str) -> tuple[str, ...]:
+    """`1-3,7,path.json` -> ("1", "2", "3", "7", "path.json")."""
+    names: list[str] = []
+    for part in (p.strip() for p in specs.split(",")):
+        low, dash, high = part.partition("-")
+        if dash and low.isdigit() and high.isdigit():
+            names += [str(i) for i in range(int(low), int(high) + 1)]
+        elif part:
+            names.append(part)
+    return tuple(names)
+
+
 @app.command()
 def experiment(
     out: Annotated[Path, typer.Option("--out", help="Directory for runs/, tables.md, runs.csv, runs.json.")],
-    datasets: Annotated[str | None, typer.Option(help="Dataset ids (missions/dataset-NN.json) or mission files, comma-separated [1-16].")] = None,
+    datasets: Annotated[str | None, typer.Option(help="Dataset ids (missions/dataset-NN.json; ranges like 1-12) or mission files, comma-separated [1-16].")] = None,
     runs: Annotated[int | None, typer.Option(min=1, help="Runs per dataset and configuration [10].")] = None,
     quick: Annotated[bool, typer.Option("--quick", help=f"Datasets {QUICK_DATASETS}, {QUICK_RUNS} runs, {QUICK_GENERATIONS} generations at most.")] = False,
     max_generations: Annotated[int | None, typer.Option(min=0, help="Generation limit [1000; quick: 30].")] = None,
@@ -49,7 +61,7 @@ def experiment(
         raise typer.Exit(EXIT_INVALID_INPUT) from None
     from wrnsga.experiment import dataset_path
 
-    names = tuple(s.strip() for s in specs.split(",") if s.strip())
+    names = _expand(specs)
     missing = [str(dataset_path(s)[1]) for s in names if not dataset_path(s)[1].exists()]
     if missing:
         typer.echo(f"error: no mission file for {', '.join(missing)}", err=True)
