@@ -309,3 +309,40 @@ def test_two_runs_on_one_network_do_not_see_each_other(tiny: tuple[Mission, Fitn
     assert [i["id"] for i in result_a.islands] == ["only-a"]
     assert [i["id"] for i in result_b.islands] == ["only-b"]
     assert result_a.dropped == {} and result_b.dropped == {}
+
+
+# --- the commands, as real processes -------------------------------------------------------------
+
+import json
+import subprocess
+import sys
+
+
+def test_coordinator_and_island_commands_in_separate_processes(tmp_path: Path, free_port: int, run_id: str) -> None:
+    """`wrnsga coordinator` and `wrnsga island` started as two processes (as in two terminals)
+    solve the tiny mission and write front.json, front.csv and summary.json with islands."""
+    endpoint = f"tcp/127.0.0.1:{free_port}"
+    out = tmp_path / "out"
+    coordinator = subprocess.Popen(
+        [sys.executable, "-m", "wrnsga", "coordinator", str(TINY), "--listen", endpoint, "--islands", "1",
+         "--out", str(out), "--max-generations", "15", "--run-id", run_id, "--offspring-size", "40",
+         "--population-size", "12"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+    )
+    island = subprocess.Popen([sys.executable, "-m", "wrnsga", "island", "--connect", endpoint],
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    try:
+        island_out, island_err = island.communicate(timeout=60)
+        coordinator_out, coordinator_err = coordinator.communicate(timeout=60)
+    finally:
+        for process in (island, coordinator):
+            if process.poll() is None:
+                process.kill()
+                process.wait(10)
+    assert coordinator.returncode == 0, coordinator_err.decode()[-2000:]
+    assert island.returncode == 0, island_err.decode()[-2000:]
+    assert f"of run {run_id}" in island_out.decode()
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["run_id"] == run_id and len(summary["islands"]) == 1
+    assert summary["islands"][0]["status"] == "finished" and summary["dropped_messages"] == {}
+    assert (out / "front.json").exists() and (out / "front.csv").exists()
