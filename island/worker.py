@@ -84,6 +84,9 @@ class IslandOptions:
     migrant_inbox: int = 64
     control_inbox: int = 256
     resend_every: int = 20
+    #: New front plans go out at most every this many reports (computing the delta costs about
+    #: 1 ms per 1,000 plans); keep it well under the coordinator's stall_rounds.
+    front_every: int = 4
     overrides: IslandOverrides = IslandOverrides()
 
 
@@ -332,6 +335,7 @@ class IslandWorker:
         counters = self._counters
         dirty = False
         since_full = 0
+        since_front = 0
         while not self._stop.is_set():
             began, began_cpu = time.perf_counter(), time.thread_time()
             report = engine.step()
@@ -345,12 +349,15 @@ class IslandWorker:
             finished = generation >= settings.max_generations
             if generation % settings.report_interval == 0 and not finished:
                 since_full += 1
+                since_front += 1
                 if since_full >= self.options.resend_every:
                     self._report(session, keys, engine, IslandStatus.RUNNING, plans="all")
-                    dirty, since_full = False, 0
+                    dirty, since_full, since_front = False, 0, 0
+                elif dirty and since_front >= self.options.front_every:
+                    self._report(session, keys, engine, IslandStatus.RUNNING, plans="new")
+                    dirty, since_front = False, 0
                 else:
-                    self._report(session, keys, engine, IslandStatus.RUNNING, plans="new" if dirty else "none")
-                    dirty = False
+                    self._report(session, keys, engine, IslandStatus.RUNNING, plans="none")
             ended, ended_cpu = time.perf_counter(), time.thread_time()
             counters.busy_s += ended - began
             counters.messaging_s += ended - stepped
