@@ -20,6 +20,7 @@ from common.encoding import PlanBatch
 from common.errors import MissionError
 from common.output import EXACT_HV_MAX_POINTS, OutputPaths, hypervolume_summary, write_run
 from common.strategies import StrategyKind, StrategyMix
+from common.wire import TopologyKind
 from island.engine import Engine, EngineReport, EngineSettings
 from wrnsga.cli import app
 
@@ -89,7 +90,17 @@ def solve_single_island(
         "mission_file": str(mission_path),
         "settings": {**settings.as_dict(), "strategies": dict(zip(("nus", "dus", "dgs"), mix.as_tuple()))},
         "seed": seed,
-        "islands": 1,
+        "n_islands": 1,
+        "islands": [{
+            "id": "island-0",
+            "mix": str(mix),
+            "generations": report.generation,
+            "evaluations": report.evaluations,
+            "migrants_sent": 0,
+            "migrants_received": 0,
+            "front_size": len(front),
+            "status": "interrupted" if interrupted else "finished",
+        }],
         "generations": report.generation,
         "evaluations": report.evaluations,
         "wall_time_s": wall_time_s,
@@ -161,9 +172,9 @@ def solve(
     mission: Annotated[Path, typer.Argument(help="Mission file (wrnsga-mission/1).")],
     out: Annotated[Path, typer.Option("--out", help="Directory for front.json, front.csv, summary.json.")],
     islands: Annotated[int, typer.Option(min=1, help="Number of islands (1: this process only).")] = 1,
-    nus: Annotated[StrategyKind, typer.Option(help="NUS strategy (number of UAVs per task).")] = StrategyKind.GEOMETRIC,
-    dus: Annotated[StrategyKind, typer.Option(help="DUS strategy (which UAVs, by distance).")] = StrategyKind.HARMONIC,
-    dgs: Annotated[StrategyKind, typer.Option(help="DGS strategy (which GCS, by distance).")] = StrategyKind.HARMONIC,
+    nus: Annotated[StrategyKind | None, typer.Option(help="NUS strategy (number of UAVs per task); default geometric. With --islands > 1 and no strategy given, each island takes a distinct mix, the paper's best first.")] = None,
+    dus: Annotated[StrategyKind | None, typer.Option(help="DUS strategy (which UAVs, by distance); default harmonic.")] = None,
+    dgs: Annotated[StrategyKind | None, typer.Option(help="DGS strategy (which GCS, by distance); default harmonic.")] = None,
     seed: Annotated[int, typer.Option(help="Random seed: same seed, same front.")] = 0,
     max_generations: Annotated[int, typer.Option(min=0, help="Stop after this many generations.")] = 1000,
     stall_generations: Annotated[int, typer.Option(min=1, help="Stop when the front is unchanged this long.")] = 10,
@@ -174,9 +185,17 @@ def solve(
         bool,
         typer.Option(help=f"Exact hypervolume even for fronts over {EXACT_HV_MAX_POINTS} plans (can take minutes)."),
     ] = False,
+    in_process: Annotated[bool, typer.Option(help="With --islands > 1: islands as threads of this process.")] = False,
+    migration_interval: Annotated[int, typer.Option(min=1, help="With --islands > 1: generations between migrations.")] = 5,
+    migrants: Annotated[int, typer.Option(min=0, help="With --islands > 1: plans sent to each neighbour.")] = 3,
+    topology: Annotated[TopologyKind, typer.Option(help="With --islands > 1: who sends migrants to whom.")] = TopologyKind.RING,
+    time_limit: Annotated[float | None, typer.Option(min=0.0, help="With --islands > 1: stop after this many seconds.")] = None,
 ) -> None:
     """Search MISSION for non-dominated plans with WRNSGA-II and write them to --out."""
-    mix = StrategyMix(nus, dus, dgs)
+    default = StrategyMix.paper_best()
+    chosen = None if (nus, dus, dgs) == (None, None, None) else StrategyMix(
+        nus or default.nus, dus or default.dus, dgs or default.dgs)
+    mix = chosen or default
     try:
         settings = EngineSettings(
             population_size=population_size,
@@ -194,7 +213,9 @@ def solve(
             typer.echo(f"error: --islands {islands}: the island model is not available yet (use --islands 1)", err=True)
             raise typer.Exit(EXIT_INVALID_INPUT)
         try:
-            entry(mission_path=mission, out_dir=out, islands=islands, mix=mix, settings=settings, seed=seed)
+            entry(mission_path=mission, out_dir=out, islands=islands, mix=chosen, settings=settings, seed=seed,
+                  in_process=in_process, migration_interval=migration_interval, migrants=migrants,
+                  topology=topology, time_limit_s=time_limit)
         except MissionError as error:
             typer.echo(str(error), err=True)
             raise typer.Exit(EXIT_INVALID_INPUT) from None
