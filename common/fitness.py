@@ -11,7 +11,7 @@ from . import kernel
 from .encoding import Genomes
 from .geometry import MissionGeometry
 from .mission import Mission
-from .routes import Routes
+from .routes import RouteMethod, Routes
 from .space import SearchSpace
 from .tables import KernelTables, build_tables
 from .terrain import TerrainModel
@@ -61,10 +61,12 @@ class Fitness:
     precompute_s: float
 
     @classmethod
-    def of(cls, mission: Mission) -> "Fitness":
+    def of(cls, mission: Mission, route_method: RouteMethod = "visibility") -> "Fitness":
+        """Build the tables of `mission`; routes exact (visibility graph) or by Theta* (the
+        paper's planner, on a 1 NM grid: slower, and its routes are never shorter)."""
         began = time.perf_counter()
         space = SearchSpace.of(mission)
-        tables, routes, geometry, terrain = build_tables(mission, space)
+        tables, routes, geometry, terrain = build_tables(mission, space, route_method=route_method)
         return cls(mission, space, geometry, terrain, routes, tables, time.perf_counter() - began)
 
     def _genes(self, genomes: Genomes) -> tuple[np.ndarray, ...]:

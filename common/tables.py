@@ -16,7 +16,7 @@ from .clearance import path_clear
 from .geometry import MissionGeometry
 from .horizon import HORIZON_AZIMUTHS, HORIZON_DR_NM, gcs_horizons
 from .mission import Mission, Relation, Uav, VehicleRelation
-from .routes import Routes, shortest_routes
+from .routes import RouteMethod, Routes, shortest_routes
 from .space import SearchSpace
 from .terrain import TerrainModel
 
@@ -163,15 +163,17 @@ def leg_trajectory(
 
 
 def build_tables(mission: Mission, space: SearchSpace, geometry: MissionGeometry | None = None,
-                 routes: Routes | None = None) -> tuple[KernelTables, Routes, MissionGeometry, TerrainModel]:
-    """Precompute every leg of every UAV (once per mission; seconds at most)."""
+                 routes: Routes | None = None, route_method: RouteMethod = "visibility",
+                 ) -> tuple[KernelTables, Routes, MissionGeometry, TerrainModel]:
+    """Precompute every leg of every UAV (once per mission; seconds at most with the exact
+    visibility-graph routes, much longer with the paper's Theta*)."""
     geometry = geometry or MissionGeometry.of(mission)
     terrain = TerrainModel.of(mission.terrain, geometry.projection)
     n_t, n_u, n_g = len(mission.tasks), len(mission.uavs), len(mission.ground_stations)
     n = n_t + 1
     # Route points: task entries 0..T-1, task exits T..2T-1, bases 2T..2T+U-1.
     points = np.concatenate([geometry.entry_xy, geometry.exit_xy, geometry.base_xy]).reshape(-1, 2)
-    routes = routes or shortest_routes(points, geometry.grown_nfz)
+    routes = routes or shortest_routes(points, geometry.grown_nfz, method=route_method)
 
     def from_point(a: int, u: int) -> int:
         return n_t + a if a < n_t else 2 * n_t + u

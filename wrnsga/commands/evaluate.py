@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import json
 import sys
+from enum import Enum
 from pathlib import Path
 from typing import Annotated
 
@@ -19,11 +20,16 @@ __all__ = ["evaluate", "evaluate_plan_file"]
 EXIT_INVALID_INPUT = 2
 
 
-def evaluate_plan_file(mission_path: Path, plan_path: Path) -> dict[str, object]:
+class Routing(str, Enum):
+    VISIBILITY = "visibility"
+    THETA = "theta"
+
+
+def evaluate_plan_file(mission_path: Path, plan_path: Path, routing: Routing = Routing.VISIBILITY) -> dict[str, object]:
     """The report `evaluate` prints: validity, violations by family, objectives, timeline."""
     mission = load_mission(mission_path)
     genomes = load_plan(mission, plan_path)
-    return Fitness.of(mission).timeline(genomes, 0)
+    return Fitness.of(mission, route_method=routing.value).timeline(genomes, 0)
 
 
 @app.command()
@@ -31,10 +37,11 @@ def evaluate(
     mission: Annotated[Path, typer.Argument(help="Mission file (wrnsga-mission/1).")],
     plan: Annotated[Path, typer.Argument(help="Plan file (wrnsga-plan/1).")],
     strict: Annotated[bool, typer.Option(help="Exit 1 when the plan violates a constraint.")] = False,
+    routes: Annotated[Routing, typer.Option(help="Exact shortest routes, or the paper's Theta* (slower, never shorter).")] = Routing.VISIBILITY,
 ) -> None:
     """Check PLAN against every constraint of MISSION and print its objectives and timeline as JSON."""
     try:
-        report = evaluate_plan_file(mission, plan)
+        report = evaluate_plan_file(mission, plan, routes)
     except (MissionError, PlanError) as error:
         typer.echo(str(error), err=True)
         raise typer.Exit(EXIT_INVALID_INPUT) from None
