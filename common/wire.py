@@ -52,6 +52,9 @@ __all__ = [
     "StopMessage",
     "Message",
     "peek_kind",
+    "pack_plans",
+    "unpack_plans",
+    "unpack_progress",
 ]
 
 log = logging.getLogger(__name__)
@@ -345,6 +348,21 @@ def _unpack_plans(value: object, where: str, dims: Dims | None) -> PlanBatch:
     return PlanBatch(genomes, objectives, violations)
 
 
+def pack_plans(plans: PlanBatch) -> dict[str, object]:
+    """Plans as msgpack-able arrays, as messages carry them (also for checkpoints)."""
+    return _pack_plans(plans)
+
+
+def unpack_plans(value: object, dims: Dims | None, where: str = "plans") -> PlanBatch:
+    """Undo `pack_plans`, with every check of a received message (ProtocolError if wrong)."""
+    return _unpack_plans(value, where, dims)
+
+
+def unpack_progress(value: object, where: str = "progress") -> "IslandProgress":
+    """An `IslandProgress` from its `to_wire()` map, checked (ProtocolError if wrong)."""
+    return IslandProgress.from_wire(_Fields(value, where))
+
+
 # ---------------------------------------------------------------------------------------------
 # The envelope
 
@@ -425,6 +443,11 @@ class RunSettings:
             "report_interval": self.report_interval,
             "coordinator_timeout_s": self.coordinator_timeout_s,
         }
+
+    @classmethod
+    def from_plain(cls, data: object, where: str = "settings") -> "RunSettings":
+        """From a `to_wire()` map (a checkpoint's), checked (ProtocolError if wrong)."""
+        return cls.from_wire(_Fields(data, where))
 
     @classmethod
     def from_wire(cls, fields: _Fields) -> "RunSettings":
@@ -704,6 +727,12 @@ class DropCounter:
     def as_dict(self) -> dict[str, int]:
         with self._lock:
             return dict(sorted(self._counts.items()))
+
+    def add(self, counts: dict[str, int]) -> None:
+        """Add counts kept elsewhere (a checkpoint's), without logging them again."""
+        with self._lock:
+            for reason, count in counts.items():
+                self._counts[str(reason)] += int(count)
 
     @property
     def total(self) -> int:

@@ -12,6 +12,7 @@ import queue
 import threading
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import zenoh
@@ -36,6 +37,7 @@ from common.wire import (
 )
 from common.zenoh_config import ZenohSettings, config_json5
 
+from coordinator.checkpoint import Checkpoint, CheckpointError, mission_fingerprint, write_checkpoint
 from coordinator.state import IslandState, RunState, StopRule
 
 __all__ = ["COORDINATOR_ID", "CoordinatorOptions", "RunResult", "Coordinator"]
@@ -61,6 +63,13 @@ class CoordinatorOptions:
     stop_every_s: float = 0.5
     tick_s: float = 0.05
     verify: bool = True
+    #: Write `checkpoint_dir/checkpoint.msgpack` when the global front changed or every
+    #: `checkpoint_every_rounds` rounds, at most every `checkpoint_min_interval_s`, and at the end.
+    checkpoint_dir: Path | None = None
+    checkpoint_every_rounds: int = 3
+    checkpoint_min_interval_s: float = 1.0
+    #: Continue this checkpoint's run (same run id and mission) instead of starting afresh.
+    resume: Checkpoint | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -95,6 +104,52 @@ class Coordinator:
         self._token: zenoh.LivelinessToken | None = None
         self._messages_received = 0
         self._bytes_received = 0
+        self._checkpointed: tuple[int, int] = (-1, -1)  # (rounds, front_version) last written
+        self._checkpointed_at = float("-inf")
+        self.checkpoints_written = 0
+        if options.resume is not None:
+            self._resume(options.resume)
+
+    def _resume(self, checkpoint: Checkpoint) -> None:
+        if checkpoint.run != self.options.run_id:
+            raise CheckpointError(f"the checkpoint is of run {checkpoint.run!r}, not {self.options.run_id!r}")
+        if checkpoint.mission_sha256 != mission_fingerprint(self._mission_dict):
+            raise CheckpointError("the checkpoint was written for another mission")
+        try:
+            self.state.restore(checkpoint.state, self.dims, time.monotonic())
+        except (ProtocolError, KeyError, TypeError, ValueError) as error:
+            raise CheckpointError(f"the checkpoint's run state does not load: {error}") from None
+        self.drops.add(checkpoint.dropped)
+        self._messages_received = checkpoint.messages_received
+        self._bytes_received = checkpoint.bytes_received
+        self._checkpointed = (self.state.rounds, self.state.front_version)
+        log.info("event=run_resumed run=%s rounds=%d front=%d", self.keys.run, self.state.rounds,
+                 len(self.state.front) if self.state.front is not None else 0)
+
+    def checkpoint(self, now: float | None = None) -> Path | None:
+        """Write the checkpoint now (None without `checkpoint_dir`)."""
+        directory = self.options.checkpoint_dir
+        if directory is None:
+            return None
+        now = time.monotonic() if now is None else now
+        data = Checkpoint(
+            run=self.keys.run, mission_sha256=mission_fingerprint(self._mission_dict), seed=self.options.seed,
+            settings=self.options.settings.to_wire(), state=self.state.snapshot(now), dropped=self.drops.as_dict(),
+            messages_received=self._messages_received, bytes_received=self._bytes_received,
+        )
+        path = write_checkpoint(directory, data)
+        self._checkpointed = (self.state.rounds, self.state.front_version)
+        self._checkpointed_at = now
+        self.checkpoints_written += 1
+        log.debug("event=checkpoint_written path=%s rounds=%d", path, self.state.rounds)
+        return path
+
+    def _maybe_checkpoint(self, now: float) -> None:
+        if self.options.checkpoint_dir is None or now - self._checkpointed_at < self.options.checkpoint_min_interval_s:
+            return
+        rounds, version = self._checkpointed
+        if self.state.front_version != version or self.state.rounds - rounds >= self.options.checkpoint_every_rounds:
+            self.checkpoint(now)
 
     # -- session -------------------------------------------------------------------------------
     def __enter__(self) -> "Coordinator":
@@ -284,9 +339,11 @@ class Coordinator:
                 self._publish_topology()
                 last_topology, last_epoch, was_started = now, state.topology_epoch, started
             self._pump(now + options.tick_s)
+            self._maybe_checkpoint(time.monotonic())
         log.info("event=run_stopping run=%s reason=%r rounds=%d stalled_rounds=%d", self.keys.run, reason,
                  state.rounds, state.stalled_rounds)
         self._stop_islands(reason)
+        self.checkpoint()
         front_size = len(state.front) if state.front is not None else 0
         log.info("event=run_stopped run=%s reason=%r front=%d dropped=%s", self.keys.run, reason, front_size,
                  state.dropped_totals(self.drops.as_dict()))
@@ -300,6 +357,8 @@ class Coordinator:
             wall_time_s=time.monotonic() - began,
             messages_received=self._messages_received,
             bytes_received=self._bytes_received,
+            extra={"resumed": options.resume is not None, "checkpoints_written": self.checkpoints_written}
+            if options.checkpoint_dir is not None else {},
         )
 
     def _stop_islands(self, reason: str) -> None:

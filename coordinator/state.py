@@ -18,7 +18,8 @@ import numpy as np
 from common.encoding import PlanBatch
 from common.pareto import merge_fronts, plan_keys
 from common.strategies import StrategyMix
-from common.wire import Assignment, FrontMessage, IslandProgress, IslandStatus
+from common.strategies import StrategyMix as _Mix
+from common.wire import Assignment, Dims, FrontMessage, IslandProgress, IslandStatus, pack_plans, unpack_plans, unpack_progress
 
 from coordinator.mixes import MixBook
 
@@ -39,6 +40,9 @@ class StopRule:
     grace_s: float = 30.0
     join_timeout_s: float = 120.0
     stale_after_s: float = 30.0
+    #: After a resume, islands have this long to show their tokens again before "no island
+    #: left running" may stop the run.
+    resume_grace_s: float = 10.0
 
 
 class IslandState(str, Enum):
@@ -120,14 +124,75 @@ class RunState:
         self._pending: set[str] = set()
         self._round_reports = 0
         self._round_changed = False
+        self.resumed_at: float | None = None
+        #: Counts the changes of the global front (a checkpoint is due when it moved).
+        self.front_version = 0
+
+    # -- checkpoints ---------------------------------------------------------------------------
+    def snapshot(self, now: float) -> dict[str, object]:
+        """Plain, msgpack-able data: islands, the global front, rounds, slots. Times are kept
+        as ages (seconds before `now`), since monotonic clocks differ between processes."""
+        islands = [
+            {
+                "id": r.id, "slot": r.slot, "mix": str(r.mix), "state": r.state.value, "progress": r.progress.to_wire(),
+                "last_seq": r.last_seq, "reports": r.reports, "fronts": r.fronts, "plans_received": r.plans_received,
+            }
+            for r in sorted(self.islands.values(), key=lambda r: r.slot)
+        ]
+        return {
+            "islands": islands,
+            "front": pack_plans(self.front) if self.front is not None else None,
+            "rounds": self.rounds,
+            "stalled_rounds": self.stalled_rounds,
+            "topology_epoch": self.topology_epoch,
+            "age_s": now - self.began_at,
+            "search_s": None if self.started_at is None else now - self.started_at,
+            "book": self.book.snapshot(),
+        }
+
+    def restore(self, data: dict[str, object], dims: Dims, now: float) -> None:
+        """Undo `snapshot` into a fresh state (same rule, seed and mix). Islands that were
+        running are `lost` until their tokens show again (they kept running, or they did not);
+        the stopping rule gives them `resume_grace_s`. The front is checked as a received one."""
+        self.islands = {}
+        for row in data["islands"]:  # type: ignore[union-attr]
+            state = IslandState(row["state"])
+            record = IslandRecord(
+                str(row["id"]), int(row["slot"]), _Mix.parse(str(row["mix"])),
+                IslandState.LOST if not state.terminal else state,
+                progress=unpack_progress(row["progress"]), last_seq=int(row["last_seq"]), reports=int(row["reports"]),
+                fronts=int(row["fronts"]), plans_received=int(row["plans_received"]),
+                last_report_at=now, lost_at=now if not state.terminal else None,
+            )
+            self.islands[record.id] = record
+        front = data["front"]
+        self.front = unpack_plans(front, dims, "checkpoint.front") if front is not None else None
+        self._front_keys = _key_set(self.front)
+        self.rounds = int(data["rounds"])  # type: ignore[call-overload]
+        self.stalled_rounds = int(data["stalled_rounds"])  # type: ignore[call-overload]
+        self.topology_epoch = int(data["topology_epoch"]) + 1  # type: ignore[call-overload]
+        self.began_at = now - float(data["age_s"])  # type: ignore[arg-type]
+        search_s = data["search_s"]
+        self.started_at = None if search_s is None else now - float(search_s)  # type: ignore[arg-type]
+        self.book.restore(data["book"])  # type: ignore[arg-type]
+        self._pending = set()
+        self._round_reports = 0
+        self._round_changed = False
+        self.resumed_at = now
+        log.info("event=state_restored islands=%d front=%d rounds=%d", len(self.islands),
+                 len(self.front) if self.front is not None else 0, self.rounds)
 
     # -- membership ----------------------------------------------------------------------------
     def assign(self, island: str, now: float) -> Assignment:
         """The island's assignment (the same one again for a known id)."""
         assignment = self.book.assign(island)
-        if island not in self.islands:
+        record = self.islands.get(island)
+        if record is None:
             self.islands[island] = IslandRecord(island, assignment.slot, assignment.mix)
             log.info("event=island_assigned island=%s slot=%d mix=%s", island, assignment.slot, assignment.mix)
+        elif (record.slot, record.mix) != (assignment.slot, assignment.mix):  # lost, back under its id
+            record.slot, record.mix = assignment.slot, assignment.mix
+            log.info("event=island_reassigned island=%s slot=%d mix=%s", island, assignment.slot, assignment.mix)
         return assignment
 
     def island_up(self, island: str, now: float) -> bool:
@@ -136,6 +201,8 @@ class RunState:
         if record is None or record.alive:
             return False
         record.alive = True
+        if record.state is IslandState.LOST:
+            self._reclaim(record)
         if record.state in (IslandState.JOINING, IslandState.LOST):
             record.state = IslandState.RUNNING
             record.joined_at = record.joined_at or now
@@ -152,11 +219,22 @@ class RunState:
         record.lost_at = now
         if not record.state.terminal:
             record.state = IslandState.LOST
-            log.warning("event=island_lost island=%s slot=%d generation=%d", island, record.slot, record.progress.generation)
+            self.book.release(island)  # a late island takes over its slot and mix
+            log.warning("event=island_lost island=%s slot=%d generation=%d fronts=%d", island, record.slot,
+                        record.progress.generation, record.fronts)
         self.topology_epoch += 1
         self._pending.discard(island)
         self._check_round(now)
         return True
+
+    def _reclaim(self, record: IslandRecord) -> None:
+        """A lost island is back (a network blip, a token that came back by itself): it keeps
+        searching with its mix; it gets its slot back unless a newcomer took it meanwhile."""
+        holder = self.book.holder(record.slot)
+        if holder is None or holder == record.id:
+            self.book.assign(record.id)
+        else:
+            log.warning("event=slot_shared island=%s slot=%d holder=%s", record.id, record.slot, holder)
 
     def topology(self) -> tuple[str, ...]:
         """Islands to migrate between, in slot order: token present and not done."""
@@ -232,6 +310,7 @@ class RunState:
         self.front, self._front_keys = merged, keys
         if changed:
             self._round_changed = True
+            self.front_version += 1
         return changed
 
     @property
@@ -279,6 +358,8 @@ class RunState:
         if self.stalled_rounds >= rule.stall_rounds:
             return f"global front unchanged for {self.stalled_rounds} rounds"
         records = list(self.islands.values())
+        if self.resumed_at is not None and now - self.resumed_at < rule.resume_grace_s:
+            return None
         if records and all(r.state.terminal for r in records):
             if all(r.state is IslandState.FINISHED for r in records):
                 return "every island reached the generation limit"

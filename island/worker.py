@@ -176,6 +176,8 @@ class _View:
     coordinator_alive: bool = True
     coordinator_lost_at: float | None = None
     stop_reason: str | None = None
+    #: The coordinator came back (restarted, or a link healed): send the whole front next.
+    resend_front: bool = False
     extra: dict[str, int] = field(default_factory=dict)
 
 
@@ -350,7 +352,8 @@ class IslandWorker:
             if generation % settings.report_interval == 0 and not finished:
                 since_full += 1
                 since_front += 1
-                if since_full >= self.options.resend_every:
+                if since_full >= self.options.resend_every or self._view.resend_front:
+                    self._view.resend_front = False
                     self._report(session, keys, engine, IslandStatus.RUNNING, plans="all")
                     dirty, since_full, since_front = False, 0, 0
                 elif dirty and since_front >= self.options.front_every:
@@ -380,6 +383,7 @@ class IslandWorker:
                 alive = payload == b"1"
                 if alive != view.coordinator_alive:
                     log.info("event=coordinator_%s run=%s island=%s", "back" if alive else "lost", keys.run, self.island_id)
+                    view.resend_front = view.resend_front or alive
                 view.coordinator_alive = alive
                 view.coordinator_lost_at = None if alive else time.monotonic()
                 continue

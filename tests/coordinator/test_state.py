@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from samples import DIMS, random_plans
 
 from common.encoding import PlanBatch
@@ -111,3 +112,42 @@ def test_dropped_totals_add_the_islands_latest_counts() -> None:
     summary = state.islands_summary()
     assert [s["id"] for s in summary] == ["i0", "i1"]
     assert {"id", "mix", "generations", "evaluations", "migrants_sent", "migrants_received", "front_size", "status"} <= summary[0].keys()
+
+
+def test_a_lost_island_frees_its_slot_for_a_late_island_and_a_returning_one_shares() -> None:
+    """Loss releases the slot: the next island to join takes the dead island's slot and mix; a
+    lost island that comes back while its slot is free gets it back."""
+    state = started_state(3)
+    mix_of_1 = state.islands["i1"].mix
+    state.island_down("i1", 1.0)
+    assert state.islands["i1"].state is IslandState.LOST and "i1" not in state.topology()
+    late = state.assign("late", 2.0)
+    assert (late.slot, late.mix) == (1, mix_of_1)
+    state.island_down("i2", 3.0)
+    assert state.island_up("i2", 4.0) and state.islands["i2"].state is IslandState.RUNNING
+    assert state.book.holder(2) == "i2" and state.assign("another", 5.0).slot == 3
+
+
+def test_snapshot_and_restore_keep_the_front_islands_rounds_and_slots() -> None:
+    """A restored state has the same global front, rounds, slots and island counters; islands
+    that were running are lost until their tokens show again, and the stopping rule waits
+    `resume_grace_s` before "no island left running"."""
+    import msgpack
+
+    state = started_state(2, stall_rounds=50)
+    plans = valid_plans(6, 3)
+    state.accept_report(report("i0", 1, front=plans), plans, 1.0)
+    state.accept_report(report("i1", 1), None, 1.0)
+    data = msgpack.unpackb(msgpack.packb(state.snapshot(10.0)), raw=False, strict_map_key=False)
+    fresh = RunState(StopRule(expected_islands=2, stall_rounds=50, grace_s=100.0, resume_grace_s=5.0), 1, None, began_at=0.0)
+    fresh.restore(data, DIMS, 1000.0)
+    assert fresh.front is not None and state.front is not None
+    assert sorted(map(tuple, fresh.front.objectives)) == sorted(map(tuple, state.front.objectives))
+    assert fresh.rounds == state.rounds and fresh.started_at == pytest.approx(1000.0 - (10.0 - state.started_at))
+    assert {i: r.slot for i, r in fresh.islands.items()} == {"i0": 0, "i1": 1}
+    assert fresh.islands["i0"].last_seq == 1 and fresh.islands["i0"].state is IslandState.LOST
+    assert fresh.stop_reason(1001.0) is None
+    assert fresh.stop_reason(1006.0) == "no island left running"
+    assert fresh.island_up("i0", 1001.0) and fresh.islands["i0"].state is IslandState.RUNNING
+    assert not fresh.accept_report(report("i0", 1, front=plans), plans, 1002.0)  # an old seq is ignored
+    assert fresh.assign("new", 1003.0).slot == 2

@@ -32,7 +32,7 @@ if TYPE_CHECKING:
     from coordinator.service import CoordinatorOptions, RunResult
     from island.worker import IslandWorker
 
-__all__ = ["LocalRun", "stop_on_signals", "coordinate", "solve_islands", "LOOPBACK_LISTEN"]
+__all__ = ["LocalRun", "LocalIslands", "stop_on_signals", "coordinate", "solve_islands", "LOOPBACK_LISTEN"]
 
 log = logging.getLogger(__name__)
 
@@ -106,21 +106,33 @@ def _island_command(locators: list[str], run_id: str, island_id: str) -> list[st
     return command
 
 
-class _LocalIslands:
-    """N islands started against the coordinator's locators: processes or threads."""
+class LocalIslands:
+    """N islands started against the coordinator's locators: processes or threads.
 
-    def __init__(self, n: int, run_id: str, in_process: bool, all_gone: threading.Event) -> None:
+    restart: an island process that dies (a non-zero exit or a signal, e.g. SIGKILL) while the
+    run goes on is replaced by a fresh process with a new id (`island-<i>-r<k>`), which the
+    coordinator hands the dead island's free slot and mix; at most `max_restarts` in all.
+    `all_gone` is set once every island has exited for good.
+    """
+
+    def __init__(self, n: int, run_id: str, in_process: bool, all_gone: threading.Event, *, restart: bool = True,
+                 max_restarts: int | None = None) -> None:
         self.n = n
         self.run_id = run_id
         self.in_process = in_process
         self.all_gone = all_gone
+        self.restart = restart
+        self.max_restarts = 4 * n if max_restarts is None else max_restarts
+        self.restarts = 0
         self.processes: list[subprocess.Popen[bytes]] = []
+        self.process_ids: dict[int, str] = {}
         self.threads: list[threading.Thread] = []
         self.workers: list["IslandWorker"] = []
         self.errors: list[BaseException] = []
         self._stop = threading.Event()
         self._lock = threading.Lock()
         self._done = 0
+        self._locators: list[str] = []
 
     def _one_done(self) -> None:
         with self._lock:
@@ -131,16 +143,27 @@ class _LocalIslands:
     def start(self, locators: list[str]) -> None:
         if not locators:
             raise RuntimeError("the coordinator reports no listening endpoint")
+        self._locators = list(locators)
         for i in range(self.n):
             island_id = f"island-{i}"
             if self.in_process:
                 self._start_thread(locators, island_id)
             else:
-                process = subprocess.Popen(_island_command(locators, self.run_id, island_id), stdin=subprocess.DEVNULL,
-                                           stdout=subprocess.DEVNULL)
-                self.processes.append(process)
-                threading.Thread(target=self._watch, args=(process,), name=f"watch-{island_id}", daemon=True).start()
+                self._start_process(island_id, i, 0)
             log.info("event=island_started island=%s mode=%s", island_id, "thread" if self.in_process else "process")
+
+    def _start_process(self, island_id: str, index: int, generation: int) -> None:
+        process = subprocess.Popen(_island_command(self._locators, self.run_id, island_id), stdin=subprocess.DEVNULL,
+                                   stdout=subprocess.DEVNULL)
+        with self._lock:
+            self.processes.append(process)
+            self.process_ids[process.pid] = island_id
+        threading.Thread(target=self._watch, args=(process, index, generation), name=f"watch-{island_id}", daemon=True).start()
+
+    def pid_of(self, island_id: str) -> int | None:
+        """The process id of a local island process (for tests and tools)."""
+        with self._lock:
+            return next((pid for pid, name in self.process_ids.items() if name == island_id), None)
 
     def _start_thread(self, locators: list[str], island_id: str) -> None:
         from island.worker import IslandOptions, IslandWorker
@@ -163,10 +186,22 @@ class _LocalIslands:
         thread.start()
         self.threads.append(thread)
 
-    def _watch(self, process: "subprocess.Popen[bytes]") -> None:
+    def _watch(self, process: "subprocess.Popen[bytes]", index: int, generation: int) -> None:
         code = process.wait()
         if code != 0:
-            log.warning("event=island_exit pid=%d code=%d", process.pid, code)
+            log.warning("event=island_exit pid=%d island=%s code=%d", process.pid, self.process_ids.get(process.pid), code)
+        with self._lock:
+            replace = code != 0 and self.restart and not self._stop.is_set() and self.restarts < self.max_restarts
+            if replace:
+                self.restarts += 1
+        if replace:
+            island_id = f"island-{index}-r{generation + 1}"
+            log.warning("event=island_restart island=%s replaces=%s code=%d", island_id, self.process_ids.get(process.pid), code)
+            try:
+                self._start_process(island_id, index, generation + 1)
+                return
+            except OSError as error:
+                log.error("event=island_restart_failed island=%s error=%r", island_id, error)
         self._one_done()
 
     def finish(self, timeout_s: float) -> None:
@@ -174,7 +209,18 @@ class _LocalIslands:
         self._stop.set()
         for thread in self.threads:
             thread.join(timeout_s)
-        for process in self.processes:
+        seen: set[int] = set()
+        while True:  # a restart decided just before the stop may add one more process
+            with self._lock:
+                pending = [p for p in self.processes if p.pid not in seen]
+            if not pending:
+                break
+            self._finish_processes(pending, timeout_s)
+            seen.update(p.pid for p in pending)
+
+    @staticmethod
+    def _finish_processes(processes: "list[subprocess.Popen[bytes]]", timeout_s: float) -> None:
+        for process in processes:
             try:
                 process.wait(timeout_s)
             except subprocess.TimeoutExpired:
@@ -204,13 +250,15 @@ def solve_islands(
     run_id: str | None = None,
     stop_event: threading.Event | None = None,
     echo: bool = True,
+    restart: bool = True,
 ) -> LocalRun:
     """Coordinator plus `islands` local islands over loopback Zenoh; writes the outputs to
     `out_dir` and returns the run.
 
     mix: None or the paper's best (solve's default) gives every island a distinct mix in
     `all_mixes()` order; any other mix is used by every island. stall_rounds defaults to the
-    engine's stall_generations (the paper's 10).
+    engine's stall_generations (the paper's 10). restart: replace an island process that dies
+    while the run goes on (`LocalIslands`), so that N islands keep searching.
     """
     from coordinator.service import CoordinatorOptions
     from coordinator.state import StopRule
@@ -244,7 +292,7 @@ def solve_islands(
     )
     stop = stop_event or threading.Event()
     all_gone = threading.Event()
-    local = _LocalIslands(islands, run, in_process, all_gone)
+    local = LocalIslands(islands, run, in_process, all_gone, restart=restart)
     try:
         with stop_on_signals(stop):
             outcome = coordinate(mission_path, out_dir, options, stop, on_ready=local.start, give_up=all_gone)

@@ -1,0 +1,132 @@
+"""Faults over real Zenoh on 127.0.0.1 (issue 6): island loss, coordinator restart.
+
+Each test kills a real process (SIGKILL) and checks that the run notices, goes on, and loses
+nothing; every wait is on a condition with a timeout.
+"""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from common.encoding import PlanBatch
+from common.fitness import Fitness
+from common.keys import RunKeys
+from common.loading import load_mission
+from common.strategies import all_mixes
+from common.wire import Dims, FrontMessage, RunSettings
+from common.zenoh_config import ZenohSettings
+from coordinator.checkpoint import read_checkpoint
+from coordinator.service import Coordinator, CoordinatorOptions, RunResult
+from coordinator.state import IslandState, StopRule
+from wrnsga.commands.solve_islands import LocalIslands
+
+zenoh = pytest.importorskip("zenoh")
+
+pytestmark = pytest.mark.slow
+
+ROOT = Path(__file__).resolve().parents[1]
+TINY = ROOT / "tests" / "data" / "tiny.json"
+ENDLESS = RunSettings(population_size=12, offspring_size=40, max_generations=1_000_000, migration_interval=2, migrants=2)
+
+
+def wait_for(condition: Callable[[], bool], timeout_s: float) -> bool:
+    """Poll `condition` on an Event with a timeout (no fixed sleeps)."""
+    tick = threading.Event()
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if condition():
+            return True
+        tick.wait(0.02)
+    return condition()
+
+
+def covered(front: PlanBatch | None, plans: PlanBatch) -> bool:
+    """Every valid plan of `plans` is in `front` or weakly dominated by one of its plans."""
+    valid = plans.take(np.flatnonzero(plans.violations == 0))
+    if len(valid) == 0:
+        return True
+    if front is None or len(front) == 0:
+        return False
+    mine = front.take(np.flatnonzero(front.violations == 0)).objectives
+    return bool(np.all(mine[None, :, :] <= valid.objectives[:, None, :] + 1e-9, axis=2).any(axis=1).all())
+
+
+@contextmanager
+def coordinator_thread(options: CoordinatorOptions) -> Iterator[tuple[Coordinator, threading.Event, dict[str, RunResult]]]:
+    mission = load_mission(TINY)
+    with Coordinator(mission, options, Fitness.of(mission)) as coordinator:
+        stop = threading.Event()
+        out: dict[str, RunResult] = {}
+        thread = threading.Thread(target=lambda: out.setdefault("result", coordinator.run(stop)), name="coordinator")
+        thread.start()
+        try:
+            yield coordinator, stop, out
+        finally:
+            stop.set()
+            thread.join(60.0)
+            assert not thread.is_alive(), "the coordinator did not stop"
+
+
+def test_a_killed_island_is_noticed_its_front_kept_and_a_replacement_takes_its_slot(free_port: int, run_id: str) -> None:
+    """SIGKILL of one of two island processes: the coordinator marks it lost within 3 s, the
+    plans it had sent are already covered by the global front, the topology drops it, and the
+    local launcher starts a replacement that gets the dead island's slot and mix and searches."""
+    endpoint = f"tcp/127.0.0.1:{free_port}"
+    options = CoordinatorOptions(run_id=run_id, zenoh=ZenohSettings(listen=(endpoint,)), settings=ENDLESS, seed=1,
+                                 rule=StopRule(expected_islands=2, stall_rounds=1_000_000, grace_s=60.0))
+    mission = load_mission(TINY)
+    dims = Dims.of_mission(mission)
+    sent: list[PlanBatch] = []
+    lock = threading.Lock()
+    all_gone = threading.Event()
+    local = LocalIslands(2, run_id, in_process=False, all_gone=all_gone, restart=True)
+    observer = zenoh.open(zenoh.Config.from_json5(
+        __import__("common.zenoh_config", fromlist=["peer"]).peer(listen=("tcp/127.0.0.1:0",), connect=(endpoint,))))
+    try:
+        def on_front(sample: object) -> None:
+            message = FrontMessage.decode(sample.payload.to_bytes(), run=run_id, dims=dims)  # type: ignore[attr-defined]
+            if message.sender == "island-0" and message.front is not None:
+                with lock:
+                    sent.append(message.front)
+
+        with coordinator_thread(options) as (coordinator, stop, out):
+            observer.declare_subscriber(RunKeys(run_id).fronts, on_front)
+            local.start(coordinator.locators())
+            islands = coordinator.state.islands
+            assert wait_for(lambda: all(i in islands and islands[i].fronts >= 2 for i in ("island-0", "island-1")), 90.0)
+            dead_slot, dead_mix = islands["island-0"].slot, islands["island-0"].mix
+            pid = local.pid_of("island-0")
+            assert pid is not None
+            killed_at = time.monotonic()
+            os.kill(pid, signal.SIGKILL)
+            assert wait_for(lambda: islands["island-0"].state is IslandState.LOST, 10.0), "the loss went unnoticed"
+            lost_at = islands["island-0"].lost_at
+            assert lost_at is not None and lost_at - killed_at < 3.0
+            assert "island-0" not in coordinator.state.topology()
+            with lock:
+                plans = PlanBatch.concat(sent)
+            assert len(plans) > 0 and covered(coordinator.state.front, plans)
+            assert wait_for(lambda: "island-0-r1" in islands and islands["island-0-r1"].reports >= 2, 90.0), \
+                "no replacement island searched"
+            replacement = islands["island-0-r1"]
+            assert (replacement.slot, replacement.mix) == (dead_slot, dead_mix)
+            assert dead_mix in all_mixes()[:2]
+            assert "island-0-r1" in coordinator.state.topology()
+            stop.set()
+        result = out["result"]
+    finally:
+        local.finish(timeout_s=15.0)
+        observer.close()
+    by_id = {i["id"]: i for i in result.islands}
+    assert by_id["island-0"]["status"] == "lost" and by_id["island-0-r1"]["status"] == "stopped"
+    assert local.restarts == 1
