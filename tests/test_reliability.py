@@ -130,3 +130,76 @@ def test_a_killed_island_is_noticed_its_front_kept_and_a_replacement_takes_its_s
     by_id = {i["id"]: i for i in result.islands}
     assert by_id["island-0"]["status"] == "lost" and by_id["island-0-r1"]["status"] == "stopped"
     assert local.restarts == 1
+
+
+def _coordinator_command(endpoint: str, out: Path, run_id: str, *extra: str) -> list[str]:
+    return [sys.executable, "-m", "wrnsga", "coordinator", str(TINY), "--listen", endpoint, "--islands", "1",
+            "--max-generations", "1000000", "--stall-rounds", "1000000", "--time-limit", "6",
+            "--population-size", "12", "--offspring-size", "40", *extra]
+
+
+def test_a_killed_coordinator_resumes_from_its_checkpoint_and_loses_nothing(tmp_path: Path, free_port: int,
+                                                                           run_id: str) -> None:
+    """SIGKILL of the `wrnsga coordinator` process mid-run, then `--resume DIR` on the same
+    endpoint: the same run goes on with the island that kept running (it reconnects, resends its
+    front and reports on), the run ends by its time limit, and every plan of the checkpointed
+    global front is in the final front or weakly dominated by it."""
+    from island.worker import IslandOptions, IslandOverrides, IslandWorker
+
+    endpoint = f"tcp/127.0.0.1:{free_port}"
+    out = tmp_path / "run"
+    first = subprocess.Popen(_coordinator_command(endpoint, out, run_id, "--out", str(out), "--run-id", run_id),
+                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    worker = IslandWorker(IslandOptions(zenoh=ZenohSettings(listen=("tcp/127.0.0.1:0",), connect=(endpoint,)),
+                                        run_id=run_id, island_id="keeps-going", join_timeout_s=30.0,
+                                        overrides=IslandOverrides(coordinator_timeout_s=30.0)))
+    results: list[object] = []
+    island = threading.Thread(target=lambda: results.append(worker.run()), name="island")
+    island.start()
+    second: subprocess.Popen[bytes] | None = None
+    try:
+        def checkpointed() -> bool:
+            try:
+                state = read_checkpoint(out).state
+            except Exception:  # not written yet
+                return False
+            return state["front"] is not None and int(state["rounds"]) >= 5  # type: ignore[call-overload]
+
+        assert wait_for(checkpointed, 60.0), "no checkpoint with a front"
+        first.kill()
+        first.wait(10)
+        before = read_checkpoint(out)
+        generation_at_kill = worker.progress.generation
+        mission = load_mission(TINY)
+        dims = Dims.of_mission(mission)
+        from common.wire import unpack_plans
+
+        saved_front = unpack_plans(before.state["front"], dims)
+        assert len(saved_front) > 0
+        assert wait_for(lambda: worker.progress.generation > generation_at_kill + 3, 20.0), "the island stopped"
+        second = subprocess.Popen(_coordinator_command(endpoint, out, run_id, "--resume", str(out)),
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        _, err = second.communicate(timeout=60)
+        assert second.returncode == 0, err.decode()[-3000:]
+        island.join(30.0)
+        assert not island.is_alive()
+    finally:
+        for process in (first, second):
+            if process is not None and process.poll() is None:
+                process.kill()
+                process.wait(10)
+        worker.stop("test over")
+        island.join(30.0)
+    after = read_checkpoint(out)
+    assert after.run == run_id
+    final_front = unpack_plans(after.state["front"], dims)
+    assert covered(final_front, saved_front), "a plan of the checkpointed front was lost"
+    import json
+
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["run_id"] == run_id and summary["stopped_by"] == "time limit" and summary["resumed"] is True
+    (record,) = summary["islands"]
+    assert record["id"] == "keeps-going" and record["status"] == "stopped"
+    assert record["generations"] > generation_at_kill
+    (result,) = results
+    assert result.reason == "coordinator: time limit"  # type: ignore[attr-defined]

@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from common.errors import MissionError
+from common.errors import MissionError, ProtocolError
 from common.keys import check_id, new_run_id
 from common.strategies import StrategyMix
 from common.wire import RunSettings, TopologyKind
@@ -23,7 +23,7 @@ EXIT_INVALID_INPUT = 2
 @app.command()
 def coordinator(
     mission: Annotated[Path, typer.Argument(help="Mission file (wrnsga-mission/1).")],
-    out: Annotated[Path, typer.Option("--out", help="Directory for front.json, front.csv, summary.json.")],
+    out: Annotated[Path | None, typer.Option("--out", help="Directory for front.json, front.csv, summary.json and checkpoint.msgpack (default: the --resume directory).")] = None,
     listen: Annotated[list[str] | None, typer.Option("--listen", help="Zenoh endpoint to listen on (repeatable).")] = None,
     connect: Annotated[list[str] | None, typer.Option("--connect", help="Zenoh endpoint to connect to, e.g. a router.")] = None,
     islands: Annotated[int, typer.Option(min=1, help="Islands to wait for before the stopping rule starts.")] = 2,
@@ -42,34 +42,55 @@ def coordinator(
     mutation_rate: Annotated[float, typer.Option(min=0.0, max=1.0, help="Per-gene mutation probability.")] = 0.1,
     mode: Annotated[Mode, typer.Option(help="Zenoh mode of the coordinator.")] = Mode.PEER,
     zenoh_config: Annotated[Path | None, typer.Option(help="A whole Zenoh JSON5 config (deploy/); --listen/--connect override its endpoints.")] = None,
+    resume: Annotated[Path | None, typer.Option(help="Continue the run checkpointed in this directory (same run id, settings and seed; islands that kept running reconnect).")] = None,
+    checkpoint_every: Annotated[int, typer.Option(min=1, help="Checkpoint every this many rounds (and whenever the global front changed, at most once a second).")] = 3,
 ) -> None:
-    """Publish MISSION, hand out strategy mixes, merge the islands' fronts, stop by the rule, write --out."""
+    """Publish MISSION, hand out strategy mixes, merge the islands' fronts, stop by the rule, write --out.
+
+    The run state is checkpointed atomically to OUT/checkpoint.msgpack; after a crash,
+    `wrnsga coordinator MISSION --resume OUT --listen <same endpoint>` continues the same run."""
+    from coordinator.checkpoint import CheckpointError, read_checkpoint
     from coordinator.service import CoordinatorOptions
     from coordinator.state import StopRule
     from wrnsga.commands.solve_islands import coordinate, stop_on_signals
 
     try:
-        run = check_id(run_id, "run id") if run_id else new_run_id()
+        checkpoint = read_checkpoint(resume) if resume is not None else None
+        if checkpoint is not None:
+            if run_id and run_id != checkpoint.run:
+                raise ValueError(f"--run-id {run_id} differs from the checkpoint's run {checkpoint.run}")
+            run = checkpoint.run
+            seed = checkpoint.seed
+        else:
+            run = check_id(run_id, "run id") if run_id else new_run_id()
+        if out is None:
+            if resume is None:
+                raise ValueError("give --out DIR (or --resume DIR)")
+            out = resume
         one_mix = StrategyMix.parse(mix) if mix else None
+        run_settings = RunSettings(
+            population_size=population_size,
+            offspring_size=offspring_size,
+            mutation_rate=mutation_rate,
+            max_generations=max_generations,
+            migration_interval=migration_interval,
+            migrants=migrants,
+            topology=topology,
+        ) if checkpoint is None else RunSettings.from_plain(checkpoint.settings, "checkpoint.settings")
         options = CoordinatorOptions(
             run_id=run,
             zenoh=ZenohSettings(mode=mode, listen=tuple(listen or ["tcp/0.0.0.0:7447"]), connect=tuple(connect or [])),
             zenoh_config=zenoh_config.read_text() if zenoh_config else None,
-            settings=RunSettings(
-                population_size=population_size,
-                offspring_size=offspring_size,
-                mutation_rate=mutation_rate,
-                max_generations=max_generations,
-                migration_interval=migration_interval,
-                migrants=migrants,
-                topology=topology,
-            ),
+            settings=run_settings,
             seed=seed,
             mix=one_mix,
             rule=StopRule(expected_islands=islands, stall_rounds=stall_rounds, time_limit_s=time_limit, grace_s=grace,
                           join_timeout_s=max(120.0, grace)),
+            checkpoint_dir=out,
+            checkpoint_every_rounds=checkpoint_every,
+            resume=checkpoint,
         )
-    except (ValueError, OSError) as error:
+    except (ValueError, OSError, CheckpointError, ProtocolError) as error:
         typer.echo(f"error: {error}", err=True)
         raise typer.Exit(EXIT_INVALID_INPUT) from None
 
@@ -81,7 +102,7 @@ def coordinator(
     try:
         with stop_on_signals(stop):
             outcome = coordinate(mission, out, options, stop, on_ready=announce)
-    except MissionError as error:
+    except (MissionError, CheckpointError) as error:
         typer.echo(str(error), err=True)
         raise typer.Exit(EXIT_INVALID_INPUT) from None
     result = outcome.result
