@@ -61,3 +61,21 @@ def test_pick_text_and_bad_weights(run_dir: Path) -> None:
     assert "1. plan" in result.output and "than the median plan" in result.output
     bad = runner.invoke(app, ["pick", str(run_dir), "--weights", "speed=1"])
     assert bad.exit_code == 2 and "weights" in bad.output
+
+
+def test_pick_and_export_subprocess(run_dir: Path, tmp_path: Path) -> None:
+    """The real entry point: `python -m wrnsga pick ... --json` prints JSON, then `export`
+    writes the chosen plan's GeoJSON; nothing on stderr."""
+    import subprocess
+    import sys
+
+    repo = Path(__file__).resolve().parents[2]
+    process = subprocess.run([sys.executable, "-m", "wrnsga", "pick", str(run_dir), "--profile", "cheap", "-k", "1", "--json"],
+                             capture_output=True, text=True, timeout=120, cwd=repo)
+    assert process.returncode == 0 and process.stderr == "", process.stderr
+    chosen = json.loads(process.stdout)["picks"][0]["index"]
+    out = tmp_path / "plan.geojson"
+    process = subprocess.run([sys.executable, "-m", "wrnsga", "export", str(run_dir), "--plan", str(chosen), "--geojson", str(out)],
+                             capture_output=True, text=True, timeout=120, cwd=repo)
+    assert process.returncode == 0 and process.stderr == "", process.stderr
+    assert json.loads(out.read_text())["features"]

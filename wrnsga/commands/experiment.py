@@ -43,9 +43,10 @@ def experiment(
     reference: Annotated[float, typer.Option(help="Hypervolume reference point (normalised units).")] = 1.0,
     workers: Annotated[int, typer.Option(min=0, help="Worker processes (0: one per core).")] = 0,
 ) -> None:
-    """Run NUS, DUS and DGS with the four strategies each and the best combination, R runs
-    each; write the paper's Tables 2-5 (tables.md) and every run (runs.csv, runs.json).
-    Finished runs in --out are kept and skipped."""
+    """The paper's study: NUS, DUS, DGS with four strategies each, then the best combination.
+
+    Writes tables.md (Tables 2-5), runs.csv and runs.json; finished runs in --out are kept.
+    """
     from island.engine import EngineSettings
     from wrnsga.experiment import ExperimentMismatch, ExperimentSettings, run_experiment
 
