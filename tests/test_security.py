@@ -123,12 +123,13 @@ def test_usrpwd_and_acl_let_in_only_who_belongs(tmp_path: Path, free_port_factor
         assert wait_until(lambda: sender.declare_publisher(keys.front("probe")).matching_status.matching, 10.0)
         for key in publisher_keys:
             sender.put(key, b"fake")
-        sender.put(keys.front("isl"), b"a real front")
         got: list[str] = []
         deadline = time.monotonic() + 10.0
         while keys.front("isl") not in got and time.monotonic() < deadline:
+            sender.put(keys.front("isl"), b"a real front")  # again until it arrives
             try:
-                got.append(inbox.get(timeout=0.5))
+                while True:
+                    got.append(inbox.get(timeout=0.3))
             except queue.Empty:
                 pass
         assert keys.front("isl") in got, "an allowed put never arrived"
