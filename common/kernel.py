@@ -464,21 +464,77 @@ def _position(wt_u, wx_u, wy_u, wz_u, seg, tau):
             wz_u[seg] + f * (wz_u[seg + 1] - wz_u[seg]))
 
 
+CHUNK_SEGMENTS = 4  # segments per bounding box in the pairwise separation check
+
+
 @numba.njit(cache=True)
-def _pair_too_close(threshold_nm, dt, k_start, k_end, wt_i, wx_i, wy_i, wz_i, wk_i, wtask_i, n_i,
-                    wt_j, wx_j, wy_j, wz_j, wk_j, wtask_j, n_j):
+def _chunk_boxes(wt_u, wx_u, wy_u, n_wp, boxes):
+    """Bounding box and time span of every CHUNK_SEGMENTS consecutive segments of a
+    trajectory, into boxes (C, 6): x_min, x_max, y_min, y_max, t_start, t_end. Returns C."""
+    n_seg = n_wp - 1
+    n_chunks = (n_seg + CHUNK_SEGMENTS - 1) // CHUNK_SEGMENTS
+    for c in range(n_chunks):
+        first = c * CHUNK_SEGMENTS
+        last = min(first + CHUNK_SEGMENTS, n_seg)  # last waypoint of the chunk
+        x_min = x_max = wx_u[first]
+        y_min = y_max = wy_u[first]
+        for w in range(first + 1, last + 1):
+            x_min = min(x_min, wx_u[w])
+            x_max = max(x_max, wx_u[w])
+            y_min = min(y_min, wy_u[w])
+            y_max = max(y_max, wy_u[w])
+        boxes[c, 0] = x_min
+        boxes[c, 1] = x_max
+        boxes[c, 2] = y_min
+        boxes[c, 3] = y_max
+        boxes[c, 4] = wt_u[first]
+        boxes[c, 5] = wt_u[last]
+    return n_chunks
+
+
+@numba.njit(cache=True)
+def _pair_too_close(threshold_nm, dt, k_start, k_end, boxes_i, n_ci, boxes_j, n_cj,
+                    wt_i, wx_i, wy_i, wz_i, wk_i, wtask_i, n_i, wt_j, wx_j, wy_j, wz_j, wk_j, wtask_j, n_j):
     """Whether two UAVs come closer than `threshold_nm` (3-D) at a common airborne sample in
     k_start..k_end, except when both perform, or both wait after, the same task.
 
-    The two trajectories are walked segment against segment: on a time window where both move
-    along straight segments their horizontal offset moves along a straight line, so its
-    smallest length over the window's samples is found exactly; only windows where that
-    length is under the threshold have their samples checked one by one.
+    Chunks of a few segments whose bounding boxes lie further apart than the threshold over
+    overlapping times are skipped whole; the rest go to `_windows_too_close`.
     """
     t_lo = k_start * dt
     t_hi = k_end * dt
-    a = _locate(wt_i, n_i, 0, t_lo)
-    b = _locate(wt_j, n_j, 0, t_lo)
+    ci = 0
+    cj = 0
+    while ci < n_ci and cj < n_cj:
+        s0 = max(max(boxes_i[ci, 4], boxes_j[cj, 4]), t_lo)
+        s1 = min(min(boxes_i[ci, 5], boxes_j[cj, 5]), t_hi)
+        if s0 > t_hi:
+            return False
+        apart = (boxes_i[ci, 0] - boxes_j[cj, 1] >= threshold_nm or boxes_j[cj, 0] - boxes_i[ci, 1] >= threshold_nm
+                 or boxes_i[ci, 2] - boxes_j[cj, 3] >= threshold_nm or boxes_j[cj, 2] - boxes_i[ci, 3] >= threshold_nm)
+        if s0 <= s1 and not apart:
+            a = _locate(wt_i, n_i, ci * CHUNK_SEGMENTS, s0)
+            b = _locate(wt_j, n_j, cj * CHUNK_SEGMENTS, s0)
+            if _windows_too_close(threshold_nm, dt, s0, s1, a, b, wt_i, wx_i, wy_i, wz_i, wk_i, wtask_i, n_i,
+                                  wt_j, wx_j, wy_j, wz_j, wk_j, wtask_j, n_j):
+                return True
+        if boxes_i[ci, 5] <= boxes_j[cj, 5]:
+            ci += 1
+        else:
+            cj += 1
+    return False
+
+
+@numba.njit(cache=True)
+def _windows_too_close(threshold_nm, dt, t_lo, t_hi, a, b, wt_i, wx_i, wy_i, wz_i, wk_i, wtask_i, n_i,
+                       wt_j, wx_j, wy_j, wz_j, wk_j, wtask_j, n_j):
+    """The check of `_pair_too_close` over the instants t_lo..t_hi, from segments a and b.
+
+    The two trajectories are walked segment against segment: on a time window where both move
+    along straight segments their offset moves along a straight line, so its smallest length
+    over the window's samples is found exactly; only windows where that length is under the
+    threshold have their samples checked one by one.
+    """
     p_i = a
     p_j = b
     while True:
@@ -543,10 +599,13 @@ def _sampled_checks(tb, gcs, seq_len, n_wp, wt, wx, wy, wz, wk, wtask, wg, takeo
     k_first = np.zeros(n_u, np.int64)
     k_last = np.full(n_u, -1, np.int64)
     v_max = np.zeros(n_u)
+    boxes = np.empty((n_u, wt.shape[1] // CHUNK_SEGMENTS + 1, 6))
+    n_chunks = np.zeros(n_u, np.int64)
     for u in range(n_u):
         if seq_len[u] == 0:
             continue
         nw = n_wp[u]
+        n_chunks[u] = _chunk_boxes(wt[u], wx[u], wy[u], nw, boxes[u])
         for i in range(nw - 1):
             span = wt[u, i + 1] - wt[u, i]
             if span > 0.0:
@@ -566,7 +625,7 @@ def _sampled_checks(tb, gcs, seq_len, n_wp, wt, wx, wy, wz, wk, wtask, wg, takeo
             k_end = min(k_last[i], k_last[j])
             if seq_len[i] == 0 or seq_len[j] == 0 or k_start > k_end:
                 continue
-            if _pair_too_close(tb.min_separation_nm, dt, k_start, k_end,
+            if _pair_too_close(tb.min_separation_nm, dt, k_start, k_end, boxes[i], n_chunks[i], boxes[j], n_chunks[j],
                                wt[i], wx[i], wy[i], wz[i], wk[i], wtask[i], n_wp[i],
                                wt[j], wx[j], wy[j], wz[j], wk[j], wtask[j], n_wp[j]):
                 violations[SEPARATION] += 1
