@@ -7,7 +7,9 @@
 * `summary.json` mission, settings, seed, generations, evaluations, wall time, convergence,
   valid plans, hypervolume (with its normalisation bounds and reference point), first valid
   generation, plus whatever `extra` the caller adds (the island coordinator adds `islands` and
-  `dropped_messages`).
+  `dropped_messages`);
+* `history.json` the run's per-generation record (`wrnsga-history/1`, see `history_document`):
+  front size per island and generation, and an APPROXIMATE hypervolume every few generations.
 
 Each file is written to a temporary file in the same directory and moved into place with
 `os.replace`, so a reader never sees half a file.
@@ -19,7 +21,7 @@ import io
 import json
 import os
 import tempfile
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -45,10 +47,19 @@ __all__ = [
     "EXACT_HV_MAX_POINTS",
     "hypervolume_summary",
     "write_run",
+    "HISTORY_FORMAT",
+    "HISTORY_FILE",
+    "HISTORY_HV_SAMPLES",
+    "HISTORY_HV_REFERENCE",
+    "RunningHypervolume",
+    "history_document",
+    "write_history",
 ]
 
 FRONT_FORMAT = "wrnsga-front/1"
 SUMMARY_FORMAT = "wrnsga-summary/1"
+HISTORY_FORMAT = "wrnsga-history/1"
+HISTORY_FILE = "history.json"
 
 
 @dataclass(frozen=True, slots=True)
@@ -210,3 +221,71 @@ def write_run(
     write_text_atomic(paths.front_csv, front_csv(front))
     write_json_atomic(paths.summary_json, document)
     return paths
+
+
+HISTORY_HV_SAMPLES = 2048
+"""Directions of the history's hypervolume estimate: a few ms for a front of a few hundred
+plans in 7 objectives, enough for a curve, not for a result."""
+
+HISTORY_HV_REFERENCE = 1.1
+"""The history's reference point (after normalisation): beyond the nadir, so that a plan worst
+in one objective still adds volume (at 1, a small front whose plans are each worst in
+something, e.g. the number of UAVs, scores 0 all run long)."""
+
+
+class RunningHypervolume:
+    """APPROXIMATE hypervolume (`hv_approx`) of one series of fronts (one island, or the global
+    front) on the series' *running* bounds: the ideal and nadir of the valid plans of every
+    front measured so far in that series; reference point `HISTORY_HV_REFERENCE` in every
+    normalised objective, the volume divided by that box's (reference^M), so values lie in
+    [0, 1]. Display only: the bounds widen as the run goes, so values of different series, or
+    of other runs, do not compare."""
+
+    __slots__ = ("n_samples", "reference", "_ideal", "_nadir")
+
+    def __init__(self, n_samples: int = HISTORY_HV_SAMPLES, reference: float = HISTORY_HV_REFERENCE) -> None:
+        self.n_samples = n_samples
+        self.reference = reference
+        self._ideal: np.ndarray | None = None
+        self._nadir: np.ndarray | None = None
+
+    def measure(self, valid_objectives: np.ndarray) -> float:
+        """(N, M) objectives of the front's valid plans -> the estimate in [0, 1]; N == 0 -> 0.0."""
+        points = np.asarray(valid_objectives, dtype=np.float64)
+        if points.ndim != 2 or points.shape[0] == 0:
+            return 0.0
+        low, high = points.min(axis=0), points.max(axis=0)
+        self._ideal = low if self._ideal is None else np.minimum(self._ideal, low)
+        self._nadir = high if self._nadir is None else np.maximum(self._nadir, high)
+        bounds = Normalisation(self._ideal, self._nadir, self.reference)
+        volume = hv_approx(points, bounds, n_samples=self.n_samples)
+        return volume / self.reference ** points.shape[1]
+
+
+def history_document(rows: Sequence[Mapping[str, object]], hypervolume_every: int, every_unit: str = "generations",
+                     n_samples: int = HISTORY_HV_SAMPLES) -> dict[str, object]:
+    """history.json as plain data: `generations` holds `rows` ({"generation", "island",
+    "front_size", ... , "hypervolume": float or None}) in the order recorded; `hypervolume`
+    says which hypervolume the rows carry (None in a row: not measured at that row)."""
+    return {
+        "format": HISTORY_FORMAT,
+        "hypervolume": {
+            "exact": False,
+            "method": f"moocore.hv_approx Rphi-FWE+ with {n_samples} directions (estimate, display only)",
+            "bounds": ("running bounds of each series (island or global): ideal and nadir of the valid plans "
+                       "of every front measured so far in it"),
+            "reference_point": HISTORY_HV_REFERENCE,
+            "scale": f"volume / {HISTORY_HV_REFERENCE}^M (the fraction of the reference box, in [0, 1])",
+            "every": hypervolume_every,
+            "every_unit": every_unit,
+            "note": "not comparable with summary.json's hypervolume, nor between series or runs",
+        },
+        "generations": [dict(row) for row in rows],
+    }
+
+
+def write_history(out_dir: Path, document: Mapping[str, object]) -> Path:
+    """Write `document` (see `history_document`) as `out_dir`/history.json, atomically."""
+    path = Path(out_dir) / HISTORY_FILE
+    write_json_atomic(path, document)
+    return path

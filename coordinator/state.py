@@ -16,6 +16,7 @@ from enum import Enum
 import numpy as np
 
 from common.encoding import PlanBatch
+from common.output import RunningHypervolume, history_document
 from common.pareto import merge_fronts, plan_keys
 from common.strategies import StrategyMix
 from common.strategies import StrategyMix as _Mix
@@ -23,7 +24,7 @@ from common.wire import Assignment, Dims, FrontMessage, IslandProgress, IslandSt
 
 from coordinator.mixes import MixBook
 
-__all__ = ["StopRule", "IslandState", "IslandRecord", "RunState"]
+__all__ = ["StopRule", "IslandState", "IslandRecord", "RunHistory", "RunState"]
 
 log = logging.getLogger(__name__)
 
@@ -101,6 +102,40 @@ class IslandRecord:
         }
 
 
+class RunHistory:
+    """history.json's rows of a coordinated run (`common.output.history_document`): one per
+    island report (its generation, front size, valid plans, evaluations) and one `"global"` row
+    per round (the global front's size at the most generations any island has reported), with
+    an APPROXIMATE hypervolume of the global front every `hv_every_rounds` rounds and at the
+    end. Island rows carry no hypervolume: the coordinator sees only their fronts' deltas."""
+
+    def __init__(self, hv_every_rounds: int = 5) -> None:
+        self.hv_every_rounds = hv_every_rounds
+        self.rows: list[dict[str, object]] = []
+        self._global_hv = RunningHypervolume()
+
+    def island_report(self, island: str, progress: IslandProgress) -> None:
+        self.rows.append({"generation": progress.generation, "island": island, "front_size": progress.front_size,
+                          "valid_plans": progress.valid_plans, "evaluations": progress.evaluations,
+                          "hypervolume": None})
+
+    def round_ended(self, rounds: int, front: PlanBatch | None, generation: int, final: bool = False) -> None:
+        measure = final or rounds % self.hv_every_rounds == 0
+        size = len(front) if front is not None else 0
+        hv = None
+        if measure:
+            hv = self._global_hv.measure(front.objectives[front.violations == 0]) if front is not None else 0.0
+        row: dict[str, object] = {"generation": generation, "island": "global", "round": rounds, "front_size": size,
+                                  "valid_plans": int((front.violations == 0).sum()) if front is not None else 0,
+                                  "hypervolume": hv}
+        if final:
+            row["final"] = True
+        self.rows.append(row)
+
+    def document(self) -> dict[str, object]:
+        return history_document(self.rows, self.hv_every_rounds, "rounds (global rows only)")
+
+
 def _key_set(batch: PlanBatch | None) -> frozenset[bytes]:
     if batch is None or len(batch) == 0:
         return frozenset()
@@ -127,6 +162,7 @@ class RunState:
         self.resumed_at: float | None = None
         #: Counts the changes of the global front (a checkpoint is due when it moved).
         self.front_version = 0
+        self.history = RunHistory()
 
     # -- checkpoints ---------------------------------------------------------------------------
     def snapshot(self, now: float) -> dict[str, object]:
@@ -148,6 +184,7 @@ class RunState:
             "age_s": now - self.began_at,
             "search_s": None if self.started_at is None else now - self.started_at,
             "book": self.book.snapshot(),
+            "history": self.history.rows,
         }
 
     def restore(self, data: dict[str, object], dims: Dims, now: float) -> None:
@@ -175,6 +212,7 @@ class RunState:
         search_s = data["search_s"]
         self.started_at = None if search_s is None else now - float(search_s)  # type: ignore[arg-type]
         self.book.restore(data["book"])  # type: ignore[arg-type]
+        self.history.rows = [dict(row) for row in data.get("history") or ()]  # type: ignore[union-attr]
         self._pending = set()
         self._round_reports = 0
         self._round_changed = False
@@ -266,6 +304,7 @@ class RunState:
         record.progress = message.progress
         record.last_report_at = now
         record.reports += 1
+        self.history.island_report(record.id, message.progress)
         if message.status is IslandStatus.FINISHED:
             record.state = IslandState.FINISHED
         elif message.status is IslandStatus.STOPPED:
@@ -336,6 +375,7 @@ class RunState:
         if self._pending or self._round_reports == 0:
             return
         self.rounds += 1
+        self.history.round_ended(self.rounds, self.front, self.latest_generation)
         if self._round_changed or not self.front_is_valid:
             self.stalled_rounds = 0
         else:
@@ -367,6 +407,17 @@ class RunState:
         return None
 
     # -- results -------------------------------------------------------------------------------
+    @property
+    def latest_generation(self) -> int:
+        """The most generations any island has reported (0 before any report)."""
+        return max((r.progress.generation for r in self.islands.values() if r.reports), default=0)
+
+    def finish_history(self) -> dict[str, object]:
+        """history.json of the run, once it has stopped: the rows so far and a last `"global"`
+        row (`"final": true`) with the hypervolume of the final global front."""
+        self.history.round_ended(self.rounds, self.front, self.latest_generation, final=True)
+        return self.history.document()
+
     def running_islands(self) -> list[str]:
         return [r.id for r in self.islands.values() if r.alive and not r.state.terminal]
 

@@ -230,7 +230,8 @@ def gantt_figure(flights: Sequence[UavTrajectory], title: str) -> Figure:
 
 def read_history(run_dir: Path) -> list[Mapping[str, object]] | None:
     """The per-generation history of a run, if it kept one: `history.json`
-    ({"generations": [{"generation", "front_size", "hypervolume"?, "island"?}, ...]}) or a
+    ({"generations": [{"generation", "front_size", "hypervolume"?, "island"?}, ...]}, written by
+    `wrnsga solve`, see docs/FORMATS.md; a null hypervolume: not measured then) or a
     `history` list inside summary.json. None when neither exists."""
     for path, key in ((run_dir / "history.json", "generations"), (run_dir / "summary.json", "history")):
         if not path.exists():
@@ -256,8 +257,11 @@ def convergence_figure(history: Sequence[Mapping[str, object]], title: str) -> F
         rows = [row for row in history if str(row.get("island", "global")) == island]
         generations = [float(row["generation"]) for row in rows]  # type: ignore[arg-type]
         axes[0, 0].plot(generations, [float(row["front_size"]) for row in rows], color=_colour(k), label=island)  # type: ignore[arg-type]
-        if has_hv:
-            axes[0, 1].plot(generations, [float(row.get("hypervolume") or 0.0) for row in rows], color=_colour(k), label=island)  # type: ignore[arg-type]
+        measured = [row for row in rows if row.get("hypervolume") is not None]
+        if has_hv and measured:  # rows without a hypervolume were not measured: skipped, not 0
+            axes[0, 1].plot([float(row["generation"]) for row in measured],  # type: ignore[arg-type]
+                            [float(row["hypervolume"]) for row in measured],  # type: ignore[arg-type]
+                            color=_colour(k), marker="." if len(measured) < 30 else None, label=island)
     axes[0, 0].set_xlabel("generation")
     axes[0, 0].set_ylabel("non-dominated valid plans")
     if has_hv:

@@ -40,8 +40,12 @@ def _assert_not_blank(path: Path) -> None:
 def test_plot_writes_every_figure(run_dir: Path, tmp_path: Path) -> None:
     """Without a history: parallel coordinates, RadViz, map and Gantt as PNG and SVG, none
     blank, and a note that convergence curves were skipped."""
+    run = tmp_path / "run"
+    run.mkdir()
+    for name in ("front.json", "summary.json", "front.csv"):
+        (run / name).write_text((run_dir / name).read_text())
     out = tmp_path / "fig"
-    result = CliRunner().invoke(app, ["plot", str(run_dir), "--out", str(out)])
+    result = CliRunner().invoke(app, ["plot", str(run), "--out", str(out)])
     assert result.exit_code == 0, result.output
     for stem in ("front_parallel", "front_radviz", "map", "gantt"):
         assert (out / f"{stem}.svg").stat().st_size > 1000
@@ -63,6 +67,33 @@ def test_plot_draws_convergence_when_history_exists(run_dir: Path, tmp_path: Pat
     result = CliRunner().invoke(app, ["plot", str(run), "--out", str(out), "--plan", "0"])
     assert result.exit_code == 0, result.output
     _assert_not_blank(out / "convergence.png")
+
+
+def test_plot_draws_convergence_of_a_solved_run(run_dir: Path, tmp_path: Path) -> None:
+    """`solve` writes history.json, so `plot` on its run directory draws the convergence
+    curves (front size and hypervolume) without a 'skipped' note, and the figure is not blank."""
+    assert (run_dir / "history.json").exists()
+    out = tmp_path / "fig"
+    result = CliRunner().invoke(app, ["plot", str(run_dir), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    assert "convergence curves skipped" not in result.output
+    assert (out / "convergence.svg").stat().st_size > 1000
+    _assert_not_blank(out / "convergence.png")
+
+
+def test_unmeasured_hypervolume_rows_are_not_drawn_as_zero() -> None:
+    """Rows with a null hypervolume (not measured then) are left out of the hypervolume curve
+    instead of pulling it to 0: the plotted values are exactly the measured ones."""
+    rows = [{"generation": g, "island": "island-0", "front_size": g, "hypervolume": 0.5 + g / 100 if g % 10 == 0 else None}
+            for g in range(31)]
+    figure = plots.convergence_figure(rows, "t")
+    hv_axis = figure.axes[1]
+    (line,) = hv_axis.get_lines()
+    assert list(line.get_xdata()) == [0, 10, 20, 30]
+    assert list(line.get_ydata()) == pytest.approx([0.5, 0.6, 0.7, 0.8])
+    import matplotlib.pyplot as plt
+
+    plt.close(figure)
 
 
 def test_clusters_are_deterministic_and_numbered_by_size() -> None:

@@ -113,16 +113,46 @@ def test_bad_mission_exits_2_with_its_problems(tmp_path: Path) -> None:
     assert not (out / "summary.json").exists()
 
 
+def test_solve_writes_the_history(tmp_path: Path) -> None:
+    """history.json (wrnsga-history/1): one row per generation 0..summary's `generations`, all
+    island-0, evaluations growing; the last row's front size is the final front's and its
+    valid plans the population's; the approximate hypervolume is measured every 10 generations
+    and at the end (null between), in [0, 1], and the file says it is an estimate."""
+    out = tmp_path / "run"
+    result = _solve(str(DATA / "tiny.json"), "--out", str(out), "--seed", "3", "--max-generations", "25",
+                    "--stall-generations", "100", "--offspring-size", "60")
+    assert result.exit_code == 0, result.output
+    summary = json.loads((out / "summary.json").read_text())
+    history = json.loads((out / "history.json").read_text())
+    assert history["format"] == "wrnsga-history/1"
+    assert history["hypervolume"]["exact"] is False and "running bounds" in history["hypervolume"]["bounds"]
+    rows = history["generations"]
+    assert summary["generations"] == 25
+    assert [r["generation"] for r in rows] == list(range(summary["generations"] + 1))
+    assert {r["island"] for r in rows} == {"island-0"}
+    assert rows[-1]["front_size"] == summary["front_size"] and rows[-1]["evaluations"] == summary["evaluations"]
+    evaluations = [r["evaluations"] for r in rows]
+    assert evaluations == sorted(evaluations) and evaluations[0] > 0
+    measured = [r["generation"] for r in rows if r["hypervolume"] is not None]
+    assert measured == [0, 10, 20, 25]
+    assert all(0.0 <= r["hypervolume"] <= 1.0 for r in rows if r["hypervolume"] is not None)
+    assert rows[-1]["hypervolume"] > 0.0  # tiny has valid plans by then
+
+
 def test_islands_hook(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """--islands N > 1 calls wrnsga.commands.solve_islands.solve_islands with the run's
-    parameters when that module exists; without it, exit 2 'not available yet'."""
+    parameters (`--no-restart` as restart=False, else True) when that module exists; without
+    it, exit 2 'not available yet'."""
     calls: list[dict[str, object]] = []
     module = types.ModuleType("wrnsga.commands.solve_islands")
     module.solve_islands = lambda **kwargs: calls.append(kwargs)  # type: ignore[attr-defined]
     monkeypatch.setitem(sys.modules, "wrnsga.commands.solve_islands", module)
     result = _solve(str(DATA / "tiny.json"), "--out", str(tmp_path), "--islands", "3", "--seed", "5")
     assert result.exit_code == 0, result.output
-    assert calls and calls[0]["islands"] == 3 and calls[0]["seed"] == 5
+    assert calls and calls[0]["islands"] == 3 and calls[0]["seed"] == 5 and calls[0]["restart"] is True
+    result = _solve(str(DATA / "tiny.json"), "--out", str(tmp_path), "--islands", "3", "--no-restart")
+    assert result.exit_code == 0, result.output
+    assert calls[1]["restart"] is False
     monkeypatch.setitem(sys.modules, "wrnsga.commands.solve_islands", None)  # import fails
     result = _solve(str(DATA / "tiny.json"), "--out", str(tmp_path), "--islands", "3")
     assert result.exit_code == 2 and "not available yet" in result.stderr

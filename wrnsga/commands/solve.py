@@ -18,7 +18,15 @@ import typer
 
 from common.encoding import PlanBatch
 from common.errors import MissionError
-from common.output import EXACT_HV_MAX_POINTS, OutputPaths, hypervolume_summary, write_run
+from common.output import (
+    EXACT_HV_MAX_POINTS,
+    OutputPaths,
+    RunningHypervolume,
+    history_document,
+    hypervolume_summary,
+    write_history,
+    write_run,
+)
 from common.strategies import StrategyKind, StrategyMix
 from common.wire import TopologyKind
 from island.engine import Engine, EngineReport, EngineSettings
@@ -29,6 +37,8 @@ __all__ = ["SolveResult", "solve_single_island", "solve"]
 logger = logging.getLogger(__name__)
 
 EXIT_INVALID_INPUT = 2
+HISTORY_HV_EVERY = 10
+"""history.json measures the (approximate) hypervolume every this many generations and at the end."""
 ISLANDS_MODULE = "wrnsga.commands.solve_islands"
 
 
@@ -40,6 +50,7 @@ class SolveResult:
     front: PlanBatch
     summary: dict[str, object]
     paths: OutputPaths
+    history: list[dict[str, object]]
 
     @property
     def found_valid(self) -> bool:
@@ -56,7 +67,10 @@ def solve_single_island(
     exact_hv_max_points: int | None = EXACT_HV_MAX_POINTS,
 ) -> SolveResult:
     """Load the mission, run one engine until it converges or reaches max_generations (or the
-    user interrupts it), write front.json, front.csv and summary.json to `out_dir`.
+    user interrupts it), write front.json, front.csv, summary.json and history.json to `out_dir`.
+
+    history.json has one row per generation (front size, valid plans, evaluations) and an
+    approximate hypervolume of the front every `HISTORY_HV_EVERY` generations and at the end.
 
     Raises `MissionError` for a bad mission file. A run without a valid plan is not an error:
     the front is then the least-violating plans (see `Engine.front`).
@@ -70,13 +84,31 @@ def solve_single_island(
     precompute_s = time.perf_counter() - began
     logger.info("solve start mission=%s mix=%s seed=%d precompute_s=%.3f", mission.name, mix, seed, precompute_s)
     engine = Engine(fitness, mix, settings, seed)
+    history: list[dict[str, object]] = []
+    running_hv = RunningHypervolume()
+
+    def record(report: EngineReport, front: PlanBatch | None = None) -> None:
+        measure = front is not None or report.generation % HISTORY_HV_EVERY == 0
+        if measure and front is None:
+            front = engine.front()
+        history.append({
+            "generation": report.generation,
+            "island": "island-0",
+            "front_size": report.front_size,
+            "valid_plans": report.valid_plans,
+            "evaluations": report.evaluations,
+            "hypervolume": running_hv.measure(front.objectives[front.violations == 0]) if front is not None else None,
+        })
+
     interrupted = False
     report = engine.step()
+    record(report)
     try:
         if on_generation is not None:
             on_generation(engine, report)
         while not engine.finished:
             report = engine.step()
+            record(report)
             if on_generation is not None:
                 on_generation(engine, report)
     except KeyboardInterrupt:
@@ -85,6 +117,9 @@ def solve_single_island(
         logger.warning("solve interrupted generation=%d", report.generation)
     wall_time_s = time.perf_counter() - began
     front = engine.front()
+    if history and history[-1]["generation"] == report.generation:
+        history.pop()  # measured again below on the final front
+    record(report, front)
     summary: dict[str, object] = {
         "mission": mission.name,
         "mission_file": str(mission_path),
@@ -112,11 +147,12 @@ def solve_single_island(
         "hypervolume": hypervolume_summary(front, exact_max_points=exact_hv_max_points),
     }
     paths = write_run(out_dir, fitness, front, summary)
+    write_history(out_dir, history_document(history, HISTORY_HV_EVERY))
     logger.info(
         "solve done generations=%d evaluations=%d front=%d valid=%s wall_time_s=%.2f",
         report.generation, report.evaluations, len(front), summary["valid_plans"], wall_time_s,
     )
-    return SolveResult(report, front, summary, paths)
+    return SolveResult(report, front, summary, paths, history)
 
 
 def _progress_callback(settings: EngineSettings) -> tuple[Callable[[Engine, EngineReport], None], Callable[[], None]]:
@@ -170,7 +206,7 @@ def _islands_entry() -> Callable[..., object] | None:
 @app.command()
 def solve(
     mission: Annotated[Path, typer.Argument(help="Mission file (wrnsga-mission/1).")],
-    out: Annotated[Path, typer.Option("--out", help="Directory for front.json, front.csv, summary.json.")],
+    out: Annotated[Path, typer.Option("--out", help="Directory for front.json, front.csv, summary.json, history.json.")],
     islands: Annotated[int, typer.Option(min=1, help="Number of islands (1: this process only).")] = 1,
     nus: Annotated[StrategyKind | None, typer.Option(help="NUS strategy (number of UAVs per task); default geometric. With --islands > 1 and no strategy given, each island takes a distinct mix, the paper's best first.")] = None,
     dus: Annotated[StrategyKind | None, typer.Option(help="DUS strategy (which UAVs, by distance); default harmonic.")] = None,
@@ -190,6 +226,7 @@ def solve(
     migrants: Annotated[int, typer.Option(min=0, help="With --islands > 1: plans sent to each neighbour.")] = 3,
     topology: Annotated[TopologyKind, typer.Option(help="With --islands > 1: who sends migrants to whom.")] = TopologyKind.RING,
     time_limit: Annotated[float | None, typer.Option(min=0.0, help="With --islands > 1: stop after this many seconds.")] = None,
+    no_restart: Annotated[bool, typer.Option("--no-restart", help="With --islands > 1: do not replace island processes that die.")] = False,
 ) -> None:
     """Search MISSION for non-dominated plans with WRNSGA-II and write them to --out."""
     default = StrategyMix.paper_best()
@@ -215,7 +252,7 @@ def solve(
         try:
             entry(mission_path=mission, out_dir=out, islands=islands, mix=chosen, settings=settings, seed=seed,
                   in_process=in_process, migration_interval=migration_interval, migrants=migrants,
-                  topology=topology, time_limit_s=time_limit)
+                  topology=topology, time_limit_s=time_limit, restart=not no_restart)
         except MissionError as error:
             typer.echo(str(error), err=True)
             raise typer.Exit(EXIT_INVALID_INPUT) from None

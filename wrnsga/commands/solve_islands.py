@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING
 import typer
 
 from common.keys import new_run_id
-from common.output import OutputPaths
+from common.output import OutputPaths, write_history
 from common.strategies import StrategyMix
 from common.wire import RunSettings, TopologyKind
 from common.zenoh_config import ZenohSettings
@@ -79,7 +79,8 @@ def coordinate(
     give_up: threading.Event | None = None,
 ) -> LocalRun:
     """Load MISSION (MissionError if it is bad), coordinate a run until it stops, write the
-    outputs. `on_ready(locators)` runs once the coordinator listens (e.g. to start islands)."""
+    outputs (history.json too). `on_ready(locators)` runs once the coordinator listens (e.g. to
+    start islands)."""
     from common.fitness import Fitness
     from common.loading import load_mission
     from coordinator.outputs import write_outputs
@@ -92,7 +93,9 @@ def coordinate(
         if on_ready is not None:
             on_ready(locators)
         result = coordinator.run(stop_event, give_up)
+        history = coordinator.state.finish_history()
     paths = write_outputs(out_dir, fitness, str(mission_path), options.settings, options.seed, result)
+    write_history(out_dir, history)
     return LocalRun(result, paths, locators)
 
 
