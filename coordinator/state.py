@@ -102,6 +102,9 @@ class IslandRecord:
         }
 
 
+MAX_HISTORY_ROWS = 5000
+
+
 class RunHistory:
     """history.json's rows of a coordinated run (`common.output.history_document`): one per
     island report (its generation, front size, valid plans, evaluations) and one `"global"` row
@@ -109,15 +112,24 @@ class RunHistory:
     an APPROXIMATE hypervolume of the global front every `hv_every_rounds` rounds and at the
     end. Island rows carry no hypervolume: the coordinator sees only their fronts' deltas."""
 
-    def __init__(self, hv_every_rounds: int = 5) -> None:
+    def __init__(self, hv_every_rounds: int = 5, max_rows: int = MAX_HISTORY_ROWS) -> None:
         self.hv_every_rounds = hv_every_rounds
+        self.max_rows = max_rows
         self.rows: list[dict[str, object]] = []
         self._global_hv = RunningHypervolume()
 
+    def _append(self, row: dict[str, object]) -> None:
+        """Keep memory bounded on long runs: past `max_rows`, every other row is dropped (the
+        curves keep their shape at half the resolution); the latest row always stays."""
+        self.rows.append(row)
+        if len(self.rows) > self.max_rows:
+            last = len(self.rows) - 1
+            self.rows = [r for i, r in enumerate(self.rows) if i % 2 == 0 or i == last]
+
     def island_report(self, island: str, progress: IslandProgress) -> None:
-        self.rows.append({"generation": progress.generation, "island": island, "front_size": progress.front_size,
-                          "valid_plans": progress.valid_plans, "evaluations": progress.evaluations,
-                          "hypervolume": None})
+        self._append({"generation": progress.generation, "island": island, "front_size": progress.front_size,
+                      "valid_plans": progress.valid_plans, "evaluations": progress.evaluations,
+                      "hypervolume": None})
 
     def round_ended(self, rounds: int, front: PlanBatch | None, generation: int, final: bool = False) -> None:
         measure = final or rounds % self.hv_every_rounds == 0
@@ -130,7 +142,7 @@ class RunHistory:
                                   "hypervolume": hv}
         if final:
             row["final"] = True
-        self.rows.append(row)
+        self._append(row)
 
     def document(self) -> dict[str, object]:
         return history_document(self.rows, self.hv_every_rounds, "rounds (global rows only)")

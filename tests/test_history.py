@@ -110,3 +110,18 @@ def test_island_model_writes_history_with_both_islands_and_global(tmp_path: Path
     image = mpimg.imread(figures / "convergence.png")[..., :3]
     coloured = ((image.max(axis=-1) - image.min(axis=-1)) > 0.2).mean()
     assert float(image.var()) > 1e-3 and coloured > 0.003, "the convergence figure is blank"
+
+
+def test_coordinator_history_stays_bounded():
+    """On a long run the coordinator's history keeps at most `max_rows` rows (thinned by
+    halves, so still spread over the whole run) and always the latest row."""
+    from coordinator.state import RunHistory
+
+    history = RunHistory(hv_every_rounds=5, max_rows=100)
+    for r in range(1, 1001):
+        history.round_ended(r, None, generation=r)
+    assert len(history.rows) <= 100
+    assert history.rows[-1]["round"] == 1000
+    rounds = [row["round"] for row in history.rows]
+    assert rounds == sorted(rounds) and rounds[0] == 1
+    assert any(row["hypervolume"] is not None for row in history.rows)
