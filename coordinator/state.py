@@ -17,7 +17,7 @@ import numpy as np
 
 from common.encoding import PlanBatch
 from common.output import RunningHypervolume, history_document
-from common.pareto import merge_fronts, plan_keys
+from common.pareto import dominance_update, merge_fronts, plan_keys
 from common.strategies import StrategyMix
 from common.strategies import StrategyMix as _Mix
 from common.wire import Assignment, Dims, FrontMessage, IslandProgress, IslandStatus, pack_plans, unpack_plans, unpack_progress
@@ -354,6 +354,8 @@ class RunState:
         """Merge plans into the global non-dominated set; whether any plan entered it."""
         if len(batch) == 0:
             return False
+        if self.front_is_valid and bool((batch.violations == 0).all()):
+            return self._merge_valid(batch)
         base = self.front if self.front is not None else batch.take(slice(0, 0))
         merged = merge_fronts(base, batch, one_per_objective_vector=True)
         keys = _key_set(merged)
@@ -363,6 +365,23 @@ class RunState:
             self._round_changed = True
             self.front_version += 1
         return changed
+
+    def _merge_valid(self, batch: PlanBatch) -> bool:
+        """The common case, incrementally: valid plans into a valid front. Only the newcomers
+        are compared with the front (O(front x newcomers)), and only the keys of plans that
+        enter or leave are computed; the result equals `merge_fronts` with one plan per
+        objective vector (an equal vector never displaces the incumbent)."""
+        assert self.front is not None
+        enter, leave = dominance_update(self.front.objectives, batch.objectives)
+        if not enter.any():
+            return False
+        entering = batch.take(np.flatnonzero(enter))
+        left = _key_set(self.front.take(np.flatnonzero(leave))) if leave.any() else frozenset()
+        self.front = PlanBatch.concat([self.front.take(np.flatnonzero(~leave)), entering])
+        self._front_keys = (self._front_keys - left) | _key_set(entering)
+        self._round_changed = True
+        self.front_version += 1
+        return True
 
     @property
     def front_is_valid(self) -> bool:
