@@ -346,8 +346,10 @@ class RunState:
             return candidates
         if self.front_is_valid:
             candidates = candidates.take(np.flatnonzero(candidates.violations == 0))
-            covered = np.all(current.objectives[None, :, :] <= candidates.objectives[:, None, :], axis=2).any(axis=1)
-            return candidates.take(np.flatnonzero(~covered))
+            # Those that would enter: not weakly dominated by the front nor by another
+            # candidate (a candidate dominated by another could not enter the merge either).
+            enter, _ = dominance_update(current.objectives, candidates.objectives)
+            return candidates.take(np.flatnonzero(enter))
         return candidates.take(np.flatnonzero(candidates.violations <= current.violations.min()))
 
     def merge(self, batch: PlanBatch) -> bool:
