@@ -143,6 +143,7 @@ def soak(mission_path: Path, islands: int, duration_s: float, sample_s: float) -
         "messages_received": summary["messages_received"],
         "messages_per_s": summary["messages_received"] / wall if wall > 0 else 0.0,
         "bytes_per_s": summary["bytes_received"] / wall if wall > 0 else 0.0,
+        "max_event_backlog": summary.get("max_event_backlog"),
         "observer_messages": observed_copy["messages"],
         "observer_undecodable": observed_copy["undecodable"],
         "dropped_messages": summary["dropped_messages"],
@@ -163,6 +164,7 @@ def soak(mission_path: Path, islands: int, duration_s: float, sample_s: float) -
 def print_table(result: dict[str, object]) -> None:
     rows = [(k, result[k]) for k in (
         "mission", "islands", "wall_time_s", "stopped_by", "messages_received", "messages_per_s", "bytes_per_s",
+        "max_event_backlog",
         "observer_messages", "dropped_messages", "generations", "evaluations", "island_statuses",
         "global_front_valid_plans", "front_equals_offline_merge", "rss_mib_first", "rss_mib_last", "rss_mib_max",
         "rss_growth_pct")]

@@ -37,6 +37,7 @@ def run_summary(mission_name: str, mission_file: str, settings: RunSettings, see
         "first_valid_generation": min(first_valid) if first_valid else None,  # type: ignore[type-var]
         "messages_received": result.messages_received,
         "bytes_received": result.bytes_received,
+        "max_event_backlog": result.max_backlog,
     }
 
 

@@ -83,6 +83,7 @@ class RunResult:
     wall_time_s: float
     messages_received: int
     bytes_received: int
+    max_backlog: int = 0
     extra: dict[str, object] = field(default_factory=dict)
 
 
@@ -103,6 +104,7 @@ class Coordinator:
         self._session: zenoh.Session | None = None
         self._token: zenoh.LivelinessToken | None = None
         self._messages_received = 0
+        self._max_backlog = 0  # most events ever waiting: shows whether the coordinator keeps up
         self._bytes_received = 0
         self._checkpointed: tuple[int, int] = (-1, -1)  # (rounds, front_version) last written
         self._checkpointed_at = float("-inf")
@@ -294,6 +296,7 @@ class Coordinator:
         """Handle events until `until` (monotonic s) or the queue is empty after the first wait;
         returns whether membership changed."""
         changed = False
+        self._max_backlog = max(self._max_backlog, self._events.qsize())
         timeout = max(0.0, until - time.monotonic())
         try:
             event = self._events.get(timeout=timeout)
@@ -357,6 +360,7 @@ class Coordinator:
             wall_time_s=time.monotonic() - began,
             messages_received=self._messages_received,
             bytes_received=self._bytes_received,
+            max_backlog=self._max_backlog,
             extra={"resumed": options.resume is not None, "checkpoints_written": self.checkpoints_written}
             if options.checkpoint_dir is not None else {},
         )
