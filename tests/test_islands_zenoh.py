@@ -87,16 +87,6 @@ def tiny() -> tuple[Mission, Fitness]:
     return mission, Fitness.of(mission)
 
 
-def wait_for(condition: Callable[[], bool], timeout_s: float) -> bool:
-    """Poll `condition` on an Event with a timeout (no fixed sleeps)."""
-    tick = threading.Event()
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if condition():
-            return True
-        tick.wait(0.02)
-    return condition()
-
 
 @dataclass
 class Running:
@@ -316,6 +306,7 @@ def test_two_runs_on_one_network_do_not_see_each_other(tiny: tuple[Mission, Fitn
 import json
 import subprocess
 import sys
+from waiting import wait_for
 
 
 def test_coordinator_and_island_commands_in_separate_processes(tmp_path: Path, free_port: int, run_id: str) -> None:

@@ -15,12 +15,13 @@ import subprocess
 import sys
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 
 from netns import NetnsStar, netns_usable
+from waiting import wait_for
 
 pytestmark = pytest.mark.slow
 
@@ -64,15 +65,6 @@ class Process:
         except subprocess.TimeoutExpired:
             pass
 
-
-def wait_for(condition: Callable[[], bool], timeout_s: float) -> bool:
-    tick = threading.Event()
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if condition():
-            return True
-        tick.wait(0.05)
-    return condition()
 
 
 @pytest.fixture

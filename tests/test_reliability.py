@@ -11,7 +11,7 @@ import subprocess
 import sys
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -29,6 +29,7 @@ from coordinator.checkpoint import read_checkpoint
 from coordinator.service import Coordinator, CoordinatorOptions, RunResult
 from coordinator.state import IslandState, StopRule
 from wrnsga.commands.solve_islands import LocalIslands
+from waiting import wait_for
 
 zenoh = pytest.importorskip("zenoh")
 
@@ -38,16 +39,6 @@ ROOT = Path(__file__).resolve().parents[1]
 TINY = ROOT / "tests" / "data" / "tiny.json"
 ENDLESS = RunSettings(population_size=12, offspring_size=40, max_generations=1_000_000, migration_interval=2, migrants=2)
 
-
-def wait_for(condition: Callable[[], bool], timeout_s: float) -> bool:
-    """Poll `condition` on an Event with a timeout (no fixed sleeps)."""
-    tick = threading.Event()
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if condition():
-            return True
-        tick.wait(0.02)
-    return condition()
 
 
 def covered(front: PlanBatch | None, plans: PlanBatch) -> bool:
