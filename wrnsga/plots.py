@@ -24,7 +24,7 @@ from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.patches import Circle, Patch, Polygon as PolygonPatch  # noqa: E402
 from scipy.cluster.vq import kmeans2  # noqa: E402
 
-from common.fitness import OBJECTIVES, Fitness  # noqa: E402
+from common.fitness import Fitness  # noqa: E402
 from common.trajectory import UavTrajectory  # noqa: E402
 
 __all__ = [

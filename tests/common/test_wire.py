@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import msgpack
-import numpy as np
 import pytest
 from samples import DIMS, assert_same_plans, random_plans
 from hypothesis import HealthCheck, given, settings
