@@ -493,14 +493,8 @@ class IslandWorker:
 
 
 def _engine_settings(settings: RunSettings) -> EngineSettings:
-    return EngineSettings(
-        population_size=settings.population_size,
-        offspring_size=settings.offspring_size,
-        mutation_rate=settings.mutation_rate,
-        stall_generations=settings.stall_generations,
-        max_generations=settings.max_generations,
-        tournament_size=settings.tournament_size,
-    )
+    """The engine's part of the run settings (RunSettings carries every EngineSettings field)."""
+    return EngineSettings(**{name: getattr(settings, name) for name in EngineSettings.__dataclass_fields__})
 
 
 def _mission_of(message: MissionMessage) -> Mission:

@@ -268,12 +268,7 @@ def solve_islands(
 
     engine = settings or EngineSettings()
     run_settings = RunSettings(
-        population_size=engine.population_size,
-        offspring_size=engine.offspring_size,
-        mutation_rate=engine.mutation_rate,
-        stall_generations=engine.stall_generations,
-        max_generations=engine.max_generations,
-        tournament_size=engine.tournament_size,
+        **engine.as_dict(),
         migration_interval=migration_interval,
         migrants=migrants,
         topology=topology,
