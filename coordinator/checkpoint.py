@@ -13,7 +13,7 @@ import json
 import logging
 import os
 import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import msgpack
@@ -36,7 +36,9 @@ class CheckpointError(WrnsgaError):
 @dataclass(frozen=True, slots=True)
 class Checkpoint:
     """What a resumed coordinator starts from. `state`: `RunState.snapshot()`; `settings`:
-    `RunSettings.to_wire()`; `dropped`: the coordinator's own drop counts by reason."""
+    `RunSettings.to_wire()`; `dropped`: the coordinator's own drop counts by reason; `stop`:
+    the operator's stopping options (`stop_options`), so that `--resume DIR` alone goes on
+    under the same rule (empty in checkpoints written before they were kept)."""
 
     run: str
     mission_sha256: str
@@ -46,12 +48,13 @@ class Checkpoint:
     dropped: dict[str, int]
     messages_received: int
     bytes_received: int
+    stop: dict[str, object] = field(default_factory=dict)
 
     def to_plain(self) -> dict[str, object]:
         return {
             "format": CHECKPOINT_FORMAT, "run": self.run, "mission_sha256": self.mission_sha256, "seed": self.seed,
             "settings": self.settings, "state": self.state, "dropped": self.dropped,
-            "messages_received": self.messages_received, "bytes_received": self.bytes_received,
+            "messages_received": self.messages_received, "bytes_received": self.bytes_received, "stop": self.stop,
         }
 
 
@@ -95,6 +98,7 @@ def read_checkpoint(directory: Path) -> Checkpoint:
             run=str(data["run"]), mission_sha256=str(data["mission_sha256"]), seed=int(data["seed"]),
             settings=dict(data["settings"]), state=dict(data["state"]), dropped={str(k): int(v) for k, v in data["dropped"].items()},
             messages_received=int(data["messages_received"]), bytes_received=int(data["bytes_received"]),
+            stop=dict(data.get("stop") or {}),
         )
     except (KeyError, TypeError, ValueError, AttributeError) as error:
         raise CheckpointError(f"{path}: incomplete checkpoint ({type(error).__name__}: {error})") from None

@@ -138,6 +138,7 @@ class Coordinator:
             run=self.keys.run, mission_sha256=mission_fingerprint(self._mission_dict), seed=self.options.seed,
             settings=self.options.settings.to_wire(), state=self.state.snapshot(now), dropped=self.drops.as_dict(),
             messages_received=self._messages_received, bytes_received=self._bytes_received,
+            stop={**self.options.rule.operator_options(), "mix": str(self.options.mix) if self.options.mix else None},
         )
         path = write_checkpoint(directory, data)
         self._checkpointed = (self.state.rounds, self.state.front_version)

@@ -45,6 +45,12 @@ class StopRule:
     #: left running" may stop the run.
     resume_grace_s: float = 10.0
 
+    #: What the operator sets on the command line (the rest is derived or internal).
+    OPERATOR_OPTIONS = ("expected_islands", "stall_rounds", "time_limit_s", "grace_s")
+
+    def operator_options(self) -> dict[str, object]:
+        return {name: getattr(self, name) for name in self.OPERATOR_OPTIONS}
+
 
 class IslandState(str, Enum):
     JOINING = "joining"  # assigned, token not seen yet

@@ -133,13 +133,15 @@ def test_a_killed_coordinator_resumes_from_its_checkpoint_and_loses_nothing(tmp_
                                                                            run_id: str) -> None:
     """SIGKILL of the `wrnsga coordinator` process mid-run, then `--resume DIR` on the same
     endpoint: the same run goes on with the island that kept running (it reconnects, resends its
-    front and reports on), the run ends by its time limit, and every plan of the checkpointed
-    global front is in the final front or weakly dominated by it."""
+    front and reports on), the run ends by its time limit (kept in the checkpoint, not given
+    again), and every plan of the checkpointed global front is in the final front or weakly
+    dominated by it."""
     from island.worker import IslandOptions, IslandOverrides, IslandWorker
 
     endpoint = f"tcp/127.0.0.1:{free_port}"
     out = tmp_path / "run"
-    first = subprocess.Popen(_coordinator_command(endpoint, out, run_id, "--out", str(out), "--run-id", run_id),
+    first = subprocess.Popen(_coordinator_command(endpoint, out, run_id, "--out", str(out), "--run-id", run_id,
+                                                 "--resume-if-present"),
                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     worker = IslandWorker(IslandOptions(zenoh=ZenohSettings(listen=("tcp/127.0.0.1:0",), connect=(endpoint,)),
                                         run_id=run_id, island_id="keeps-going", join_timeout_s=30.0,
@@ -168,8 +170,12 @@ def test_a_killed_coordinator_resumes_from_its_checkpoint_and_loses_nothing(tmp_
         saved_front = unpack_plans(before.state["front"], dims)
         assert len(saved_front) > 0
         assert wait_for(lambda: worker.progress.generation > generation_at_kill + 3, 20.0), "the island stopped"
-        second = subprocess.Popen(_coordinator_command(endpoint, out, run_id, "--resume", str(out)),
-                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        assert before.stop["time_limit_s"] == 6.0 and before.stop["expected_islands"] == 1
+        # What a service manager restarts: mission, endpoint, --out and --resume-if-present (which
+        # started the first one afresh); run id and stopping options come from the checkpoint
+        # (without them the run would stall-stop after 10 rounds or never, not by the 6 s limit).
+        second = subprocess.Popen([sys.executable, "-m", "wrnsga", "coordinator", str(TINY), "--listen", endpoint,
+                                   "--out", str(out), "--resume-if-present"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
         _, err = second.communicate(timeout=60)
         assert second.returncode == 0, err.decode()[-3000:]
         island.join(30.0)

@@ -18,6 +18,9 @@ from wrnsga.cli import app
 __all__ = ["coordinator"]
 
 EXIT_INVALID_INPUT = 2
+DEFAULT_ISLANDS = 2
+DEFAULT_STALL_ROUNDS = 10
+DEFAULT_GRACE_S = 60.0
 
 
 @app.command()
@@ -26,35 +29,41 @@ def coordinator(
     out: Annotated[Path | None, typer.Option("--out", help="Directory for front.json, front.csv, summary.json and checkpoint.msgpack (default: the --resume directory).")] = None,
     listen: Annotated[list[str] | None, typer.Option("--listen", help="Zenoh endpoint to listen on (repeatable).")] = None,
     connect: Annotated[list[str] | None, typer.Option("--connect", help="Zenoh endpoint to connect to, e.g. a router.")] = None,
-    islands: Annotated[int, typer.Option(min=1, help="Islands to wait for before the stopping rule starts.")] = 2,
+    islands: Annotated[int | None, typer.Option(min=1, help="Islands to wait for before the stopping rule starts [2; on --resume: as checkpointed].")] = None,
     seed: Annotated[int, typer.Option(help="Run seed: island seeds derive from it and their slot.")] = 0,
     max_generations: Annotated[int, typer.Option(min=1, help="Each island stops after this many generations.")] = 1000,
     run_id: Annotated[str | None, typer.Option(help="Run id (namespace wrnsga/<run>/); random if not given.")] = None,
-    mix: Annotated[str | None, typer.Option(help="One mix nus,dus,dgs for every island (default: distinct mixes).")] = None,
+    mix: Annotated[str | None, typer.Option(help="One mix nus,dus,dgs for every island (default: distinct mixes; on --resume: as checkpointed).")] = None,
     migration_interval: Annotated[int, typer.Option(min=1, help="Generations between migrations.")] = 5,
     migrants: Annotated[int, typer.Option(min=0, help="Best plans sent to each neighbour per migration.")] = 3,
     topology: Annotated[TopologyKind, typer.Option(help="Migration topology.")] = TopologyKind.RING,
-    stall_rounds: Annotated[int, typer.Option(min=1, help="Stop when the global front is unchanged this many rounds.")] = 10,
-    time_limit: Annotated[float | None, typer.Option(min=0.1, help="Stop after this many seconds.")] = None,
-    grace: Annotated[float, typer.Option(min=0.0, help="Start with the islands present after this many seconds.")] = 60.0,
+    stall_rounds: Annotated[int | None, typer.Option(min=1, help="Stop when the global front is unchanged this many rounds [10].")] = None,
+    time_limit: Annotated[float | None, typer.Option(min=0.1, help="Stop after this many seconds of search (a resumed run counts the time before the crash).")] = None,
+    grace: Annotated[float | None, typer.Option(min=0.0, help="Start with the islands present after this many seconds [60].")] = None,
     population_size: Annotated[int, typer.Option(min=2, help="mu: plans kept per generation.")] = 30,
     offspring_size: Annotated[int, typer.Option(min=1, help="lambda: children per generation.")] = 300,
     mutation_rate: Annotated[float, typer.Option(min=0.0, max=1.0, help="Per-gene mutation probability.")] = 0.1,
     mode: Annotated[Mode, typer.Option(help="Zenoh mode of the coordinator.")] = Mode.PEER,
     zenoh_config: Annotated[Path | None, typer.Option(help="A whole Zenoh JSON5 config (deploy/); --listen/--connect override its endpoints.")] = None,
-    resume: Annotated[Path | None, typer.Option(help="Continue the run checkpointed in this directory (same run id, settings and seed; islands that kept running reconnect).")] = None,
+    resume: Annotated[Path | None, typer.Option(help="Continue the run checkpointed in this directory (same run id, settings, seed and stopping options unless given again; islands that kept running reconnect).")] = None,
+    resume_if_present: Annotated[bool, typer.Option("--resume-if-present", help="Resume from --out if it holds a checkpoint, else start afresh (for service managers that restart on failure).")] = False,
     checkpoint_every: Annotated[int, typer.Option(min=1, help="Checkpoint every this many rounds (and whenever the global front changed, at most once a second).")] = 3,
 ) -> None:
     """Publish MISSION, hand out strategy mixes, merge the islands' fronts, stop by the rule, write --out.
 
     The run state is checkpointed atomically to OUT/checkpoint.msgpack; after a crash,
     `wrnsga coordinator MISSION --resume OUT --listen <same endpoint>` continues the same run."""
-    from coordinator.checkpoint import CheckpointError, read_checkpoint
+    from coordinator.checkpoint import CHECKPOINT_FILE, CheckpointError, read_checkpoint
     from coordinator.service import CoordinatorOptions
     from coordinator.state import StopRule
     from wrnsga.commands.solve_islands import coordinate, stop_on_signals
 
     try:
+        if resume_if_present and resume is None:
+            if out is None:
+                raise ValueError("--resume-if-present needs --out DIR")
+            if (out / CHECKPOINT_FILE).exists():
+                resume = out
         checkpoint = read_checkpoint(resume) if resume is not None else None
         if checkpoint is not None:
             if run_id and run_id != checkpoint.run:
@@ -67,6 +76,13 @@ def coordinator(
             if resume is None:
                 raise ValueError("give --out DIR (or --resume DIR)")
             out = resume
+        kept = checkpoint.stop if checkpoint is not None else {}
+        islands = islands if islands is not None else int(kept.get("expected_islands", DEFAULT_ISLANDS))  # type: ignore[call-overload]
+        stall_rounds = stall_rounds if stall_rounds is not None else int(kept.get("stall_rounds", DEFAULT_STALL_ROUNDS))  # type: ignore[call-overload]
+        grace = grace if grace is not None else float(kept.get("grace_s", DEFAULT_GRACE_S))  # type: ignore[arg-type]
+        if time_limit is None and kept.get("time_limit_s") is not None:
+            time_limit = float(kept["time_limit_s"])  # type: ignore[arg-type]
+        mix = mix or (str(kept["mix"]) if kept.get("mix") else None)
         one_mix = StrategyMix.parse(mix) if mix else None
         run_settings = RunSettings(
             population_size=population_size,
