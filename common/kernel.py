@@ -648,11 +648,12 @@ def _risk(tb, gcs, seq_len, n_wp, wt, wx, wy, wz, wk, wtask, k_first, k_last, v_
     n_u = tb.n_uavs
     dt = tb.sample_s
     n_samples = int(makespan // dt) + 2
-    px = np.zeros((n_u, n_samples))
-    py = np.zeros((n_u, n_samples))
-    pz = np.zeros((n_u, n_samples))
-    kind = np.zeros((n_u, n_samples), np.int64)
-    task = np.zeros((n_u, n_samples), np.int64)
+    # Only the airborne samples of used UAVs are written, and only those are read.
+    px = np.empty((n_u, n_samples))
+    py = np.empty((n_u, n_samples))
+    pz = np.empty((n_u, n_samples))
+    kind = np.empty((n_u, n_samples), np.int64)
+    task = np.empty((n_u, n_samples), np.int64)
     for u in range(n_u):
         if seq_len[u] == 0:
             continue
@@ -672,6 +673,7 @@ def _risk(tb, gcs, seq_len, n_wp, wt, wx, wy, wz, wk, wtask, k_first, k_last, v_
     near_ground = 0.0
     out_of_sight = 0.0
     near_others = 0.0
+    highest = max(tb.terrain_max_ft, 0.0)
     n_used = 0
     for u in range(n_u):
         if seq_len[u] == 0:
@@ -682,6 +684,11 @@ def _risk(tb, gcs, seq_len, n_wp, wt, wx, wy, wz, wk, wtask, k_first, k_last, v_
         if threshold > 0.0:
             low_fuel += 100.0 * min(1.0, max(0.0, (threshold - left) / threshold))
         g = gcs[u]
+        # Looked up once per UAV: per sample, the views cost a tenth of the whole risk.
+        horizon = tb.horizon_slope[g]
+        gx = tb.gcs_x[g]
+        gy = tb.gcs_y[g]
+        gz = tb.gcs_antenna_ft[g]
         airborne = 0
         cruise_samples = 0
         low = 0
@@ -695,12 +702,13 @@ def _risk(tb, gcs, seq_len, n_wp, wt, wx, wy, wz, wk, wtask, k_first, k_last, v_
             tau = k * dt
             if climb_end[u] <= tau <= descent_start[u]:
                 cruise_samples += 1
-                terrain = grid_elevation_ft(tb.terrain_grid_ft, tb.terrain_x0, tb.terrain_y0,
-                                            tb.terrain_dx, tb.terrain_dy, x, y)
-                if z - terrain < tb.risk_ground_clearance_ft:
-                    low += 1
-            if not horizon_visible(tb.horizon_slope[g], tb.horizon_dr_nm, tb.gcs_x[g], tb.gcs_y[g],
-                                   tb.gcs_antenna_ft[g], x, y, z):
+                # Clear of the highest terrain (0 off the grid) is clear of the terrain below.
+                if z - highest < tb.risk_ground_clearance_ft:
+                    terrain = grid_elevation_ft(tb.terrain_grid_ft, tb.terrain_x0, tb.terrain_y0,
+                                                tb.terrain_dx, tb.terrain_dy, x, y)
+                    if z - terrain < tb.risk_ground_clearance_ft:
+                        low += 1
+            if not horizon_visible(horizon, tb.horizon_dr_nm, gx, gy, gz, x, y, z):
                 blocked += 1
             if close[u, k]:
                 crowded += 1
