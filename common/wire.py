@@ -423,6 +423,7 @@ class RunSettings:
     stall_generations: int = 10
     max_generations: int = 1000
     tournament_size: int = 2
+    stall_tolerance: float = 0.0
     migration_interval: int = 5
     migrants: int = 3
     topology: TopologyKind = TopologyKind.RING
@@ -437,6 +438,7 @@ class RunSettings:
             "stall_generations": self.stall_generations,
             "max_generations": self.max_generations,
             "tournament_size": self.tournament_size,
+            "stall_tolerance": self.stall_tolerance,
             "migration_interval": self.migration_interval,
             "migrants": self.migrants,
             "topology": self.topology.value,
@@ -458,6 +460,8 @@ class RunSettings:
             stall_generations=fields.integer("stall_generations", 1, 1_000_000),
             max_generations=fields.integer("max_generations", 1, 100_000_000),
             tournament_size=fields.integer("tournament_size", 1, 1000),
+            # Absent from messages and checkpoints of versions before it existed: the paper's rule.
+            stall_tolerance=fields.number("stall_tolerance", 0.0, 0.999999) if fields.has("stall_tolerance") else 0.0,
             migration_interval=fields.integer("migration_interval", 1, 1_000_000),
             migrants=fields.integer("migrants", 0, MAX_PLANS),
             topology=fields.enum("topology", TopologyKind),  # type: ignore[arg-type]

@@ -33,10 +33,13 @@ log = logging.getLogger(__name__)
 class StopRule:
     """expected_islands: start the rule once this many have joined, or after `grace_s` with at
     least one; join_timeout_s: give up when no island joined at all by then; time_limit_s:
-    seconds of search, counted from that start (island start-up is not counted)."""
+    seconds of search, counted from that start (island start-up is not counted);
+    stall_tolerance: a round in which the plans that entered the global front are at most this
+    share of it counts as unchanged (0: any new plan is a change, the paper's rule)."""
 
     expected_islands: int = 2
     stall_rounds: int = 10
+    stall_tolerance: float = 0.0
     time_limit_s: float | None = None
     grace_s: float = 30.0
     join_timeout_s: float = 120.0
@@ -44,9 +47,13 @@ class StopRule:
     #: After a resume, islands have this long to show their tokens again before "no island
     #: left running" may stop the run.
     resume_grace_s: float = 10.0
+    #: An island that ends drops its token right after its last report, and the two travel
+    #: apart (liveliness and data), so the token's loss may be seen first: for this long after
+    #: a loss, "no island left running" waits for the last report (it makes the island finished).
+    last_report_grace_s: float = 2.0
 
     #: What the operator sets on the command line (the rest is derived or internal).
-    OPERATOR_OPTIONS = ("expected_islands", "stall_rounds", "time_limit_s", "grace_s")
+    OPERATOR_OPTIONS = ("expected_islands", "stall_rounds", "stall_tolerance", "time_limit_s", "grace_s")
 
     def operator_options(self) -> dict[str, object]:
         return {name: getattr(self, name) for name in self.OPERATOR_OPTIONS}
@@ -177,6 +184,7 @@ class RunState:
         self._pending: set[str] = set()
         self._round_reports = 0
         self._round_changed = False
+        self._round_entered = 0
         self.resumed_at: float | None = None
         #: Counts the changes of the global front (a checkpoint is due when it moved).
         self.front_version = 0
@@ -234,6 +242,7 @@ class RunState:
         self._pending = set()
         self._round_reports = 0
         self._round_changed = False
+        self._round_entered = 0
         self.resumed_at = now
         log.info("event=state_restored islands=%d front=%d rounds=%d", len(self.islands),
                  len(self.front) if self.front is not None else 0, self.rounds)
@@ -368,6 +377,7 @@ class RunState:
         merged = merge_fronts(base, batch, one_per_objective_vector=True)
         keys = _key_set(merged)
         changed = keys != self._front_keys
+        self._round_entered += len(keys - self._front_keys)
         self.front, self._front_keys = merged, keys
         if changed:
             self._round_changed = True
@@ -387,6 +397,7 @@ class RunState:
         left = _key_set(self.front.take(np.flatnonzero(leave))) if leave.any() else frozenset()
         self.front = PlanBatch.concat([self.front.take(np.flatnonzero(~leave)), entering])
         self._front_keys = (self._front_keys - left) | _key_set(entering)
+        self._round_entered += len(entering)
         self._round_changed = True
         self.front_version += 1
         return True
@@ -405,6 +416,7 @@ class RunState:
             self._pending = self._active(now)
             self._round_reports = 0
             self._round_changed = False
+            self._round_entered = 0
             log.info("event=run_started islands=%d", joined)
 
     def _check_round(self, now: float) -> None:
@@ -415,11 +427,14 @@ class RunState:
             return
         self.rounds += 1
         self.history.round_ended(self.rounds, self.front, self.latest_generation)
-        if self._round_changed or not self.front_is_valid:
+        tolerance = self.rule.stall_tolerance
+        moved = self._round_changed if tolerance == 0.0 else self._round_entered > tolerance * len(self._front_keys)
+        if moved or not self.front_is_valid:
             self.stalled_rounds = 0
         else:
             self.stalled_rounds += 1
         self._round_changed = False
+        self._round_entered = 0
         self._round_reports = 0
         self._pending = self._active(now)
 
@@ -440,6 +455,9 @@ class RunState:
         if self.resumed_at is not None and now - self.resumed_at < rule.resume_grace_s:
             return None
         if records and all(r.state.terminal for r in records):
+            if any(r.state is IslandState.LOST and r.lost_at is not None and now - r.lost_at < rule.last_report_grace_s
+                   for r in records):
+                return None
             if all(r.state is IslandState.FINISHED for r in records):
                 return "every island reached the generation limit"
             return "no island left running"

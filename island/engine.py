@@ -16,6 +16,9 @@ Archive and stopping rule (paper, "stopping criteria"):
   * The front CHANGED at generation g when the archive's set of plan keys after g differs from
     that after g - 1 (for g = 0: from the empty set). With the incumbent rule above, this is
     exactly "some newcomer entered the archive" (removals only happen when one enters).
+  * With `stall_tolerance` t > 0 (not the paper's rule; an operator's "good enough"), a
+    generation also counts as unchanged when the plans that entered the archive in it are at
+    most t of the archive's size (t = 0.01: fewer than 1 % new plans).
   * `stalled_generations` counts the consecutive generations, up to and including the latest,
     whose front did not change, counted only once a valid plan exists (a run without a valid
     plan never converges; it runs to `max_generations`, as in the paper's datasets 15-16).
@@ -63,7 +66,8 @@ class EngineOrderError(WrnsgaError):
 @dataclass(frozen=True, slots=True)
 class EngineSettings:
     """Run parameters; defaults are the paper's (30 + 300, 10 % mutation, stop after 10
-    unchanged generations or 1000 generations, binary tournament)."""
+    unchanged generations or 1000 generations, binary tournament). stall_tolerance: see the
+    module docstring (0, the paper's rule, by default)."""
 
     population_size: int = 30
     offspring_size: int = 300
@@ -71,6 +75,7 @@ class EngineSettings:
     stall_generations: int = 10
     max_generations: int = 1000
     tournament_size: int = 2
+    stall_tolerance: float = 0.0
 
     def __post_init__(self) -> None:
         problems = []
@@ -81,6 +86,8 @@ class EngineSettings:
             problems.append(f"max_generations must be at least 0, got {self.max_generations}")
         if not 0.0 <= self.mutation_rate <= 1.0:
             problems.append(f"mutation_rate must lie in [0, 1], got {self.mutation_rate}")
+        if not 0.0 <= self.stall_tolerance < 1.0:
+            problems.append(f"stall_tolerance must lie in [0, 1), got {self.stall_tolerance}")
         if problems:
             raise ValueError("; ".join(problems))
 
@@ -111,21 +118,25 @@ class EngineReport:
 
 @dataclass(slots=True)
 class StallRule:
-    """The paper's stopping rule, fed one front (a set of plan keys) per generation."""
+    """The paper's stopping rule, fed one front (a set of plan keys) per generation; with a
+    tolerance, a front that gained at most that share of new plans counts as unchanged."""
 
     stall_generations: int
+    tolerance: float = 0.0
     stalled: int = 0
     first_valid_generation: int | None = None
     previous: frozenset[bytes] = frozenset()
     changed: bool = False
 
-    def update(self, generation: int, front_keys: frozenset[bytes]) -> bool:
-        """Record the archive's keys after `generation`; returns whether the front changed."""
+    def update(self, generation: int, front_keys: frozenset[bytes], entered: int = 0) -> bool:
+        """Record the archive's keys after `generation` and how many plans entered it in that
+        generation; returns whether the front changed."""
         self.changed = front_keys != self.previous
         self.previous = front_keys
         if front_keys and self.first_valid_generation is None:
             self.first_valid_generation = generation
-        if self.changed or not front_keys:
+        moved = self.changed if self.tolerance == 0.0 else entered > self.tolerance * len(front_keys)
+        if moved or not front_keys:
             self.stalled = 0
         else:
             self.stalled += 1
@@ -156,7 +167,7 @@ class Engine:
         self._archive_keys: list[bytes] = []  # aligned with the archive's rows
         self._population_keys: list[bytes] = []  # aligned with the population's rows
         self._immigrants: list[Genomes] = []
-        self._stall = StallRule(settings.stall_generations)
+        self._stall = StallRule(settings.stall_generations, settings.stall_tolerance)
 
     # -- properties ---------------------------------------------------------------------------
     @property
@@ -240,6 +251,7 @@ class Engine:
     def _update_archive(self, fresh: PlanBatch, fresh_keys: list[bytes]) -> None:
         """Elitist archive update (see the module docstring); feeds the stopping rule."""
         valid = np.flatnonzero(fresh.violations == 0)
+        entered = 0
         if valid.size:
             if self._archive is None:
                 front_objectives = np.zeros((0, fresh.objectives.shape[1]))
@@ -250,13 +262,14 @@ class Engine:
                 incoming = valid[enter]
                 entering = fresh.take(incoming)
                 entering_keys = [fresh_keys[i] for i in incoming]
+                entered = len(entering_keys)
                 if self._archive is None:
                     self._archive, self._archive_keys = entering, entering_keys
                 else:
                     stay = np.flatnonzero(~leave)
                     self._archive = PlanBatch.concat([self._archive.take(stay), entering])
                     self._archive_keys = [self._archive_keys[i] for i in stay] + entering_keys
-        self._stall.update(self._generation, frozenset(self._archive_keys))
+        self._stall.update(self._generation, frozenset(self._archive_keys), entered)
 
     # -- queries ------------------------------------------------------------------------------
     def _require_started(self, what: str) -> PlanBatch:

@@ -225,6 +225,9 @@ def _check_directory(out_dir: Path, settings: ExperimentSettings) -> None:
     signature = settings.signature()
     if marker.exists():
         recorded = json.loads(marker.read_text(encoding="utf-8"))
+        # Engine settings added since the directory was made ran at their defaults there.
+        if isinstance(recorded.get("signature"), dict) and isinstance(recorded["signature"].get("engine"), dict):
+            recorded["signature"]["engine"] = {**EngineSettings().as_dict(), **recorded["signature"]["engine"]}
         if recorded.get("signature") != signature:
             raise ExperimentMismatch(
                 f"{out_dir} holds runs made with {recorded.get('signature')}, not {signature}: use another --out"

@@ -28,7 +28,8 @@ def test_study_has_the_papers_configurations() -> None:
 
 def test_tiny_experiment_writes_files_and_resumes(tmp_path: Path) -> None:
     """2 runs x 11 mixes on tiny.json write tables.md, runs.csv (22 rows) and runs.json; a
-    second invocation keeps every finished run; a different engine setting is refused."""
+    second invocation keeps every finished run, also in a directory made before an engine
+    setting existed; a different engine setting is refused."""
     out = tmp_path / "study"
     args = ["experiment", "--datasets", str(DATA / "tiny.json"), "--runs", "2", "--max-generations", "4",
             "--out", str(out), "--workers", "2"]
@@ -50,6 +51,13 @@ def test_tiny_experiment_writes_files_and_resumes(tmp_path: Path) -> None:
     assert second.exit_code == 0, second.output
     assert "(22 kept from earlier)" in second.output
     assert {p: p.stat().st_mtime_ns for p in (out / "runs").rglob("run-*.json.gz")} == stamps
+    # A directory made before an engine setting existed (so at its default) still resumes.
+    marker = out / "experiment.json"
+    recorded = json.loads(marker.read_text())
+    del recorded["signature"]["engine"]["stall_tolerance"]
+    marker.write_text(json.dumps(recorded))
+    older = CliRunner().invoke(app, args, catch_exceptions=False)
+    assert older.exit_code == 0 and "(22 kept from earlier)" in older.output, older.output
     other = CliRunner().invoke(app, [*args[:-4], "--max-generations", "5", "--out", str(out)])
     assert other.exit_code == 2 and "other" in other.output
 

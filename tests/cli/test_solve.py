@@ -67,6 +67,24 @@ def test_solve_finds_valid_plans_and_writes_the_files(tmp_path: Path) -> None:
     assert not list(out.glob(".*.tmp")), "temporary files left behind"
 
 
+def test_a_stall_tolerance_stops_the_run_by_the_rule(tmp_path: Path) -> None:
+    """Dataset 3 at 12 + 40 keeps gaining plans: 200 generations with the paper's rule, but
+    `--stall-tolerance 0.01` stops it by the stall rule sooner, and summary.json says both."""
+    mission = str(REPO / "missions" / "dataset-03.json")
+    small = ["--seed", "3", "--population-size", "12", "--offspring-size", "40", "--stall-generations", "3",
+             "--max-generations", "200"]
+    strict, tolerant = tmp_path / "strict", tmp_path / "tolerant"
+    assert _solve(mission, "--out", str(strict), *small).exit_code == 0
+    assert _solve(mission, "--out", str(tolerant), *small, "--stall-tolerance", "0.01").exit_code == 0
+    strict_summary = json.loads((strict / "summary.json").read_text())
+    summary = json.loads((tolerant / "summary.json").read_text())
+    assert strict_summary["stopped_by"] == "max_generations" and strict_summary["generations"] == 200
+    assert summary["stopped_by"] == "stall" and summary["converged"] and summary["generations"] < 200
+    assert summary["settings"]["stall_tolerance"] == 0.01
+    bad = CliRunner().invoke(app, ["solve", mission, "--out", str(tmp_path / "bad"), "--stall-tolerance", "1.5"])
+    assert bad.exit_code == 2
+
+
 def test_same_seed_same_front_files(tmp_path: Path) -> None:
     """Two runs with the same seed write the same front.json."""
     texts = []

@@ -70,13 +70,25 @@ def decode_any(payload: bytes, dims: Dims | None = DIMS) -> object:
 
 def test_mission_round_trip() -> None:
     """A mission message comes back equal, assignment included."""
-    settings_ = RunSettings(migration_interval=3, migrants=2, topology=TopologyKind.FULL, max_generations=50)
+    settings_ = RunSettings(migration_interval=3, migrants=2, topology=TopologyKind.FULL, max_generations=50,
+                            stall_tolerance=0.02)
     for mix in all_mixes()[:3]:
         message = MissionMessage(RUN, "coordinator", {"name": "x", "tasks": [{"id": "t1"}]}, DIMS, settings_,
                                  Assignment("island-1", 2, mix, 123))
         assert MissionMessage.decode(message.encode(), run=RUN) == message
     bare = MissionMessage(RUN, "coordinator", {"name": "x"}, DIMS, settings_)
     assert MissionMessage.decode(bare.encode(), run=RUN) == bare
+
+
+def test_settings_without_a_stall_tolerance_read_as_the_papers_rule() -> None:
+    """Settings from before the tolerance existed (an older checkpoint or peer) read as 0;
+    a tolerance out of [0, 1) is refused."""
+    plain = RunSettings(stall_tolerance=0.3).to_wire()
+    assert RunSettings.from_plain(plain).stall_tolerance == 0.3
+    del plain["stall_tolerance"]
+    assert RunSettings.from_plain(plain) == RunSettings()
+    with pytest.raises(ProtocolError, match="stall_tolerance"):
+        RunSettings.from_plain({**RunSettings().to_wire(), "stall_tolerance": 1.5})
 
 
 def test_topology_and_stop_round_trip() -> None:

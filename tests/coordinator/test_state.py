@@ -70,11 +70,24 @@ def test_a_lost_island_does_not_hold_rounds_and_all_finished_stops() -> None:
     state.island_down("i1", 1.5)
     assert state.islands["i1"].state is IslandState.LOST and state.rounds == 1
     state.accept_report(report("i0", 2, IslandStatus.FINISHED), None, 2.0)
-    assert state.stop_reason(2.0) == "no island left running"
+    assert state.stop_reason(2.0) is None, "the lost island's last report may still be on its way"
+    assert state.stop_reason(1.5 + state.rule.last_report_grace_s) == "no island left running"
     state2 = started_state()
     state2.accept_report(report("i0", 1, IslandStatus.FINISHED), None, 1.0)
     state2.accept_report(report("i1", 1, IslandStatus.FINISHED), None, 1.0)
     assert state2.stop_reason(1.0) == "every island reached the generation limit"
+
+
+def test_a_last_report_seen_after_the_token_loss_still_finishes_the_island() -> None:
+    """An island that reached its limit: its token's loss arrives before its last report. The
+    run waits for that report and ends with every island finished, not "no island left"."""
+    state = started_state()
+    state.accept_report(report("i0", 1, IslandStatus.FINISHED), None, 1.0)
+    state.island_down("i1", 1.2)
+    assert state.stop_reason(1.3) is None
+    state.accept_report(report("i1", 1, IslandStatus.FINISHED), None, 1.4)
+    assert state.islands["i1"].state is IslandState.FINISHED
+    assert state.stop_reason(1.4) == "every island reached the generation limit"
 
 
 def test_time_limit_grace_and_no_island() -> None:
@@ -151,3 +164,26 @@ def test_snapshot_and_restore_keep_the_front_islands_rounds_and_slots() -> None:
     assert fresh.island_up("i0", 1001.0) and fresh.islands["i0"].state is IslandState.RUNNING
     assert not fresh.accept_report(report("i0", 1, front=plans), plans, 1002.0)  # an old seq is ignored
     assert fresh.assign("new", 1003.0).slot == 2
+
+
+def test_a_stall_tolerance_counts_rounds_with_few_new_plans_as_unchanged() -> None:
+    """With stall_tolerance 0.25, a round in which one plan enters a front of several counts as
+    unchanged (a stalled round); with the paper's rule (0) the same round is a change."""
+    states = {}
+    for tolerance in (0.0, 0.25):
+        state = RunState(StopRule(expected_islands=1, stall_rounds=5, stall_tolerance=tolerance, grace_s=100.0), 1, None,
+                         began_at=0.0)
+        state.assign("i0", 0.0)
+        state.island_up("i0", 0.0)
+        states[tolerance] = state
+    start = front_of(valid_plans(40, 0))
+    assert len(start) >= 5
+    better = start.objectives[:1].copy()
+    better[0, 0] -= 1.0  # dominates start's first plan: it enters, that one leaves
+    newcomer = PlanBatch(valid_plans(1, 99).genomes, better, np.zeros(1, np.int32))
+    for tolerance, state in states.items():
+        state.accept_report(report("i0", 1, front=start), start, 1.0)
+        assert state.rounds == 1 and state.stalled_rounds == 0
+        assert state.accept_report(report("i0", 2, front=newcomer), newcomer, 2.0)
+        assert state.rounds == 2
+    assert states[0.0].stalled_rounds == 0 and states[0.25].stalled_rounds == 1

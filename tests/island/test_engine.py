@@ -47,6 +47,44 @@ def test_stall_rule_fires_exactly_after_s_unchanged_generations() -> None:
     assert [v for _, _, v in seen] == [False] * 8 + [True, True]
 
 
+def test_stall_rule_with_a_tolerance_counts_small_gains_as_unchanged() -> None:
+    """Tolerance 0.1: a generation that adds 1 plan to a 20-plan front is unchanged, one that
+    adds 3 is a change; at tolerance 0 the same fronts all count as changes."""
+    keys = [bytes([i]) for i in range(40)]
+    fronts = [frozenset(keys[:20]), frozenset(keys[:21]), frozenset(keys[:22]), frozenset(keys[:25]),
+              frozenset(keys[1:26])]
+    entered = [20, 1, 1, 3, 1]
+    tolerant, strict = StallRule(2, tolerance=0.1), StallRule(2)
+    stalls = []
+    for generation, (front, n) in enumerate(zip(fronts, entered)):
+        tolerant.update(generation, front, n)
+        strict.update(generation, front, n)
+        stalls.append((tolerant.stalled, strict.stalled))
+    assert stalls == [(0, 0), (1, 0), (2, 0), (0, 0), (1, 0)]
+    assert tolerant.changed and strict.changed  # `changed` still says whether the front moved
+
+
+def test_a_tolerant_stall_rule_stops_a_real_run_sooner() -> None:
+    """Dataset 3 (fronts that keep growing): the paper's rule runs to the limit of 200
+    generations, tolerance 0.01 converges well before it; until then both runs are the same
+    search (same seed, same fronts), the rule only decides when to stop."""
+    from common.fitness import Fitness
+    from common.loading import load_mission
+
+    fitness = Fitness.of(load_mission(Path(__file__).resolve().parents[2] / "missions" / "dataset-03.json"))
+    settings = EngineSettings(population_size=12, offspring_size=40, stall_generations=3, max_generations=200)
+    strict = Engine(fitness, StrategyMix.paper_best(), settings, seed=3)
+    tolerant = Engine(fitness, StrategyMix.paper_best(), EngineSettings(**{**settings.as_dict(), "stall_tolerance": 0.01}), seed=3)
+    while not tolerant.finished:
+        tolerant.step()
+        strict.step()
+        assert _keys(tolerant.front()) == _keys(strict.front())
+    while not strict.finished:
+        strict.step()
+    assert not strict.report().converged and strict.report().generation == 200
+    assert tolerant.report().converged and tolerant.report().generation < 150
+
+
 def test_stall_rule_never_converges_without_valid_plans() -> None:
     """An empty front forever never stalls: a run without valid plans runs to max_generations."""
     rule = StallRule(2)
@@ -163,3 +201,5 @@ def test_settings_are_validated() -> None:
         EngineSettings(mutation_rate=1.5)
     with pytest.raises(ValueError, match="population_size"):
         EngineSettings(population_size=0)
+    with pytest.raises(ValueError, match="stall_tolerance"):
+        EngineSettings(stall_tolerance=1.0)

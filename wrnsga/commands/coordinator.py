@@ -38,6 +38,7 @@ def coordinator(
     migrants: Annotated[int, typer.Option(min=0, help="Best plans sent to each neighbour per migration.")] = 3,
     topology: Annotated[TopologyKind, typer.Option(help="Migration topology.")] = TopologyKind.RING,
     stall_rounds: Annotated[int | None, typer.Option(min=1, help="Stop when the global front is unchanged this many rounds [10].")] = None,
+    stall_tolerance: Annotated[float | None, typer.Option(min=0.0, max=0.999, help="A round that adds at most this share of new plans to the global front counts as unchanged (also the islands' own rule) [0: the paper's].")] = None,
     time_limit: Annotated[float | None, typer.Option(min=0.1, help="Stop after this many seconds of search (a resumed run counts the time before the crash).")] = None,
     grace: Annotated[float | None, typer.Option(min=0.0, help="Start with the islands present after this many seconds [60].")] = None,
     population_size: Annotated[int, typer.Option(min=2, help="mu: plans kept per generation.")] = 30,
@@ -80,6 +81,7 @@ def coordinator(
         islands = islands if islands is not None else int(kept.get("expected_islands", DEFAULT_ISLANDS))  # type: ignore[call-overload]
         stall_rounds = stall_rounds if stall_rounds is not None else int(kept.get("stall_rounds", DEFAULT_STALL_ROUNDS))  # type: ignore[call-overload]
         grace = grace if grace is not None else float(kept.get("grace_s", DEFAULT_GRACE_S))  # type: ignore[arg-type]
+        stall_tolerance = stall_tolerance if stall_tolerance is not None else float(kept.get("stall_tolerance", 0.0))  # type: ignore[arg-type]
         if time_limit is None and kept.get("time_limit_s") is not None:
             time_limit = float(kept["time_limit_s"])  # type: ignore[arg-type]
         mix = mix or (str(kept["mix"]) if kept.get("mix") else None)
@@ -89,6 +91,7 @@ def coordinator(
             offspring_size=offspring_size,
             mutation_rate=mutation_rate,
             max_generations=max_generations,
+            stall_tolerance=stall_tolerance,
             migration_interval=migration_interval,
             migrants=migrants,
             topology=topology,
@@ -100,7 +103,8 @@ def coordinator(
             settings=run_settings,
             seed=seed,
             mix=one_mix,
-            rule=StopRule(expected_islands=islands, stall_rounds=stall_rounds, time_limit_s=time_limit, grace_s=grace,
+            rule=StopRule(expected_islands=islands, stall_rounds=stall_rounds, stall_tolerance=stall_tolerance,
+                          time_limit_s=time_limit, grace_s=grace,
                           join_timeout_s=max(120.0, grace)),
             checkpoint_dir=out,
             checkpoint_every_rounds=checkpoint_every,

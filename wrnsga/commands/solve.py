@@ -214,6 +214,7 @@ def solve(
     seed: Annotated[int, typer.Option(help="Random seed: same seed, same front.")] = 0,
     max_generations: Annotated[int, typer.Option(min=0, help="Stop after this many generations.")] = 1000,
     stall_generations: Annotated[int, typer.Option(min=1, help="Stop when the front is unchanged this long.")] = 10,
+    stall_tolerance: Annotated[float, typer.Option(min=0.0, max=0.999, help="A generation (island model: a round) that adds at most this share of new plans to the front counts as unchanged; 0 is the paper's rule, 0.01 stops large fronts far sooner.")] = 0.0,
     population_size: Annotated[int, typer.Option(min=1, help="mu: plans kept per generation.")] = 30,
     offspring_size: Annotated[int, typer.Option(min=1, help="lambda: children per generation.")] = 300,
     mutation_rate: Annotated[float, typer.Option(min=0.0, max=1.0, help="Per-gene mutation probability.")] = 0.1,
@@ -240,6 +241,7 @@ def solve(
             mutation_rate=mutation_rate,
             stall_generations=stall_generations,
             max_generations=max_generations,
+            stall_tolerance=stall_tolerance,
         )
     except ValueError as error:
         typer.echo(f"error: {error}", err=True)

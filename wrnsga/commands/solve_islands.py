@@ -260,7 +260,8 @@ def solve_islands(
 
     mix: None or the paper's best (solve's default) gives every island a distinct mix in
     `all_mixes()` order; any other mix is used by every island. stall_rounds defaults to the
-    engine's stall_generations (the paper's 10). restart: replace an island process that dies
+    engine's stall_generations (the paper's 10); the engine's stall_tolerance is the global
+    front's too. restart: replace an island process that dies
     while the run goes on (`LocalIslands`), so that N islands keep searching.
     """
     from coordinator.service import CoordinatorOptions
@@ -283,6 +284,7 @@ def solve_islands(
         rule=StopRule(
             expected_islands=islands,
             stall_rounds=stall_rounds if stall_rounds is not None else engine.stall_generations,
+            stall_tolerance=engine.stall_tolerance,
             time_limit_s=time_limit_s,
             grace_s=60.0,
             join_timeout_s=120.0,
