@@ -37,8 +37,9 @@ class CheckpointError(WrnsgaError):
 class Checkpoint:
     """What a resumed coordinator starts from. `state`: `RunState.snapshot()`; `settings`:
     `RunSettings.to_wire()`; `dropped`: the coordinator's own drop counts by reason; `stop`:
-    the operator's stopping options (`stop_options`), so that `--resume DIR` alone goes on
-    under the same rule (empty in checkpoints written before they were kept)."""
+    the operator's stopping options (`StopRule.operator_options()` and the mix), so that
+    `--resume DIR` alone goes on under the same rule (empty in checkpoints written before
+    they were kept)."""
 
     run: str
     mission_sha256: str
