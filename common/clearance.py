@@ -11,13 +11,14 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
+
+from .jit import njit
 
 __all__ = ["path_clear"]
 
 
-@numba.njit(cache=True)
+@njit
 def _bound_ft(grid: np.ndarray, x0: float, y0: float, dx: float, dy: float, x: float, y: float) -> float:
     ny, nx = grid.shape
     ix = int(math.floor((x - x0) / dx))
@@ -30,7 +31,7 @@ def _bound_ft(grid: np.ndarray, x0: float, y0: float, dx: float, dy: float, x: f
     return top
 
 
-@numba.njit(cache=True)
+@njit
 def path_clear(xs: np.ndarray, ys: np.ndarray, zs: np.ndarray, grid: np.ndarray,
                x0: float, y0: float, dx: float, dy: float) -> bool:
     """Whether the polyline through (xs, ys) NM at altitudes zs ft (linear in between) stays at

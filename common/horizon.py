@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
+from .jit import njit
 from .terrain import grid_elevation_ft
 
 __all__ = ["HORIZON_AZIMUTHS", "HORIZON_DR_NM", "gcs_horizons", "horizon_visible"]
@@ -23,7 +23,7 @@ HORIZON_AZIMUTHS = 720
 HORIZON_DR_NM = 0.25
 
 
-@numba.njit(cache=True)
+@njit
 def gcs_horizons(grid: np.ndarray, x0: float, y0: float, dx: float, dy: float,
                  gx: float, gy: float, gz_ft: float, max_range_nm: float,
                  n_azimuths: int, dr_nm: float) -> np.ndarray:
@@ -48,7 +48,7 @@ def gcs_horizons(grid: np.ndarray, x0: float, y0: float, dx: float, dy: float,
     return out
 
 
-@numba.njit(cache=True)
+@njit
 def horizon_visible(horizon: np.ndarray, dr_nm: float, gx: float, gy: float, gz_ft: float,
                     x: float, y: float, z_ft: float) -> bool:
     """Whether a point (x, y NM, z ft) is in line of sight of the antenna behind `horizon`."""

@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
 from .horizon import horizon_visible
+from .jit import njit
 from .terrain import grid_elevation_ft
 
 # Constraint families, in `common.fitness.FAMILIES` order.
@@ -32,7 +32,7 @@ GAP_S = 1.0  # strict inequalities of the Allen relations hold with this gap (MO
 FEET_PER_NM = 6076.12
 
 
-@numba.njit(cache=True)
+@njit
 def _add_edge(e_from, e_to, e_w, n, a, b, w):
     e_from[n] = a
     e_to[n] = b
@@ -40,7 +40,7 @@ def _add_edge(e_from, e_to, e_w, n, a, b, w):
     return n + 1
 
 
-@numba.njit(cache=True)
+@njit
 def _relation_holds(rel, sa, ea, sb, eb):
     if rel == BEFORE:
         return sb >= ea - EPS_S
@@ -57,7 +57,7 @@ def _relation_holds(rel, sa, ea, sb, eb):
     return abs(sa - sb) <= EPS_S and abs(ea - eb) <= EPS_S
 
 
-@numba.njit(cache=True)
+@njit
 def schedule(tb, assign, prof, order, start, end, seq, seq_len):
     """Earliest start times (T,) written into `start`/`end`; returns (consistent, temporal count).
 
@@ -160,7 +160,7 @@ def schedule(tb, assign, prof, order, start, end, seq, seq_len):
     return consistent, broken
 
 
-@numba.njit(cache=True)
+@njit
 def _append_leg(tb, u, a, b, p, t0, wt, wx, wy, wz, wk, wtask, wg, n):
     if n > 0 and t0 < wt[n - 1]:
         t0 = wt[n - 1]  # keeps the trajectory's clock monotone in inconsistent schedules
@@ -178,7 +178,7 @@ def _append_leg(tb, u, a, b, p, t0, wt, wx, wy, wz, wk, wtask, wg, n):
     return n
 
 
-@numba.njit(cache=True)
+@njit
 def _append_point(wt, wx, wy, wz, wk, wtask, wg, n, t, x, y, z, kind, task, check_ground):
     if n > 0 and t < wt[n - 1]:
         t = wt[n - 1]
@@ -192,7 +192,7 @@ def _append_point(wt, wx, wy, wz, wk, wtask, wg, n, t, x, y, z, kind, task, chec
     return n + 1
 
 
-@numba.njit(cache=True)
+@njit
 def evaluate_plan(tb, assign, prof, sensor, order, gcs, ret, objectives, violations,
                   start, end, depart, takeoff, landing, fuel_used, risk_factors):
     """Evaluate one plan into `objectives` (7,) and `violations` (13,).
@@ -369,13 +369,13 @@ def evaluate_plan(tb, assign, prof, sensor, order, gcs, ret, objectives, violati
                     climb_end, descent_start, fuel_used, makespan, violations, objectives, risk_factors)
 
 
-@numba.njit(cache=True)
+@njit
 def _airborne_samples(takeoff, landing, dt):
     """First and last sample index strictly between take-off and landing."""
     return int(math.floor(takeoff / dt)) + 1, int(math.ceil(landing / dt)) - 1
 
 
-@numba.njit(cache=True)
+@njit
 def _locate(wt_u, n_wp, ptr, tau):
     """Advance `ptr` to the segment [wt[ptr], wt[ptr + 1]) that holds instant tau."""
     while ptr < n_wp - 2 and wt_u[ptr + 1] <= tau:
@@ -383,7 +383,7 @@ def _locate(wt_u, n_wp, ptr, tau):
     return ptr
 
 
-@numba.njit(cache=True)
+@njit
 def _state(wt_u, wx_u, wy_u, wz_u, wk_u, wtask_u, ptr, tau):
     """(x, y, z, activity, task) at instant tau on segment ptr.
 
@@ -401,7 +401,7 @@ def _state(wt_u, wx_u, wy_u, wz_u, wk_u, wtask_u, ptr, tau):
     return x, y, z, wk_u[label], wtask_u[label]
 
 
-@numba.njit(cache=True)
+@njit
 def _below_terrain(tb, x, y, z):
     if z >= tb.terrain_max_ft:
         return False
@@ -409,7 +409,7 @@ def _below_terrain(tb, x, y, z):
                                  tb.terrain_dy, x, y) - 1e-6
 
 
-@numba.njit(cache=True)
+@njit
 def _uav_sample_checks(tb, g, wt_u, wx_u, wy_u, wz_u, wk_u, wtask_u, wg_u, n_wp, k0, k1, dt):
     """(GCS range broken, ground broken) over the airborne samples k0..k1 of one UAV.
 
@@ -454,7 +454,7 @@ def _uav_sample_checks(tb, g, wt_u, wx_u, wy_u, wz_u, wk_u, wtask_u, wg_u, n_wp,
     return range_broken, ground_broken
 
 
-@numba.njit(cache=True)
+@njit
 def _position(wt_u, wx_u, wy_u, wz_u, seg, tau):
     span = wt_u[seg + 1] - wt_u[seg]
     f = 0.0
@@ -467,7 +467,7 @@ def _position(wt_u, wx_u, wy_u, wz_u, seg, tau):
 CHUNK_SEGMENTS = 4  # segments per bounding box in the pairwise separation check
 
 
-@numba.njit(cache=True)
+@njit
 def _chunk_boxes(wt_u, wx_u, wy_u, n_wp, boxes):
     """Bounding box and time span of every CHUNK_SEGMENTS consecutive segments of a
     trajectory, into boxes (C, 6): x_min, x_max, y_min, y_max, t_start, t_end. Returns C."""
@@ -492,7 +492,7 @@ def _chunk_boxes(wt_u, wx_u, wy_u, n_wp, boxes):
     return n_chunks
 
 
-@numba.njit(cache=True)
+@njit
 def _pair_too_close(threshold_nm, dt, k_start, k_end, boxes_i, n_ci, boxes_j, n_cj,
                     wt_i, wx_i, wy_i, wz_i, wk_i, wtask_i, n_i, wt_j, wx_j, wy_j, wz_j, wk_j, wtask_j, n_j):
     """Whether two UAVs come closer than `threshold_nm` (3-D) at a common airborne sample in
@@ -525,7 +525,7 @@ def _pair_too_close(threshold_nm, dt, k_start, k_end, boxes_i, n_ci, boxes_j, n_
     return False
 
 
-@numba.njit(cache=True)
+@njit
 def _windows_too_close(threshold_nm, dt, t_lo, t_hi, a, b, wt_i, wx_i, wy_i, wz_i, wk_i, wtask_i, n_i,
                        wt_j, wx_j, wy_j, wz_j, wk_j, wtask_j, n_j):
     """The check of `_pair_too_close` over the instants t_lo..t_hi, from segments a and b.
@@ -590,7 +590,7 @@ def _windows_too_close(threshold_nm, dt, t_lo, t_hi, a, b, wt_i, wx_i, wy_i, wz_
             b += 1
 
 
-@numba.njit(cache=True)
+@njit
 def _sampled_checks(tb, gcs, seq_len, n_wp, wt, wx, wy, wz, wk, wtask, wg, takeoff, landing,
                     climb_end, descent_start, fuel_used, makespan, violations, objectives, risk_factors):
     """GCS range, ground and separation on the airborne samples; the risk of valid plans."""
@@ -641,7 +641,7 @@ def _sampled_checks(tb, gcs, seq_len, n_wp, wt, wx, wy, wz, wk, wtask, wg, takeo
           descent_start, fuel_used, makespan, objectives, risk_factors)
 
 
-@numba.njit(cache=True)
+@njit
 def _risk(tb, gcs, seq_len, n_wp, wt, wx, wy, wz, wk, wtask, k_first, k_last, v_max, climb_end,
           descent_start, fuel_used, makespan, objectives, risk_factors):
     """The four risk factors of a valid plan, each the mean over used UAVs of a percentage."""
@@ -725,7 +725,7 @@ def _risk(tb, gcs, seq_len, n_wp, wt, wx, wy, wz, wk, wtask, k_first, k_last, v_
     objectives[RISK] = (risk_factors[0] + risk_factors[1] + risk_factors[2] + risk_factors[3]) / 4.0
 
 
-@numba.njit(cache=True)
+@njit
 def _mark_close(threshold_nm, dt, i, j, k_first, k_last, v_max, px, py, pz, kind, task, close):
     """Flag in `close` every common airborne sample at which UAVs i and j are closer than
     `threshold_nm` (3-D), with the exemption and the exact skips of `_pair_too_close`."""
@@ -747,7 +747,7 @@ def _mark_close(threshold_nm, dt, i, j, k_first, k_last, v_max, px, py, pz, kind
         k += 1
 
 
-@numba.njit(cache=True)
+@njit
 def evaluate_batch(tb, assign, prof, sensor, order, gcs, ret, objectives, violations):
     """Evaluate N plans: genes with a leading N axis; outputs (N, 7) and (N, 13)."""
     n = assign.shape[0]

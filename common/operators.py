@@ -10,10 +10,10 @@ does that (mutation marks the sensors it wants redrawn with -1 and leaves them t
 """
 from __future__ import annotations
 
-import numba
 import numpy as np
 
 from .encoding import Genomes
+from .jit import njit
 from .space import SearchSpace
 from .strategies import StrategyMix
 from .weighted import WeightTables, draw_task_uavs, draw_weighted, weight_tables
@@ -37,7 +37,7 @@ def draw_cuts(n: int, length: int, rng: np.random.Generator) -> np.ndarray:
     return np.sort(rng.integers(0, length + 1, size=(n, 2)), axis=1)
 
 
-@numba.njit(cache=True)
+@njit
 def _two_point_kernel(a: np.ndarray, b: np.ndarray, cuts: np.ndarray, out: np.ndarray) -> None:
     for i in range(a.shape[0]):
         c1 = cuts[i, 0]
@@ -71,7 +71,7 @@ def two_point(a: np.ndarray, b: np.ndarray, cuts: np.ndarray) -> np.ndarray:
     return out
 
 
-@numba.njit(cache=True)
+@njit
 def pmx_one(a: np.ndarray, b: np.ndarray, c1: int, c2: int, out: np.ndarray) -> None:
     """Partially mapped crossover (Goldberg and Lingle) of two permutations a, b (L,) of 0..L-1
     into out (L,): out[c1:c2] = a[c1:c2], every other position b's value, or, if that value is
@@ -93,7 +93,7 @@ def pmx_one(a: np.ndarray, b: np.ndarray, c1: int, c2: int, out: np.ndarray) -> 
             position[displaced] = k
 
 
-@numba.njit(cache=True)
+@njit
 def _pmx_kernel(a: np.ndarray, b: np.ndarray, cuts: np.ndarray, out: np.ndarray) -> None:
     for i in range(a.shape[0]):
         pmx_one(a[i], b[i], cuts[i, 0], cuts[i, 1], out[i])
@@ -108,7 +108,7 @@ def pmx(a: np.ndarray, b: np.ndarray, cuts: np.ndarray) -> np.ndarray:
     return out
 
 
-@numba.njit(cache=True)
+@njit
 def _insert_kernel(order: np.ndarray, u: np.ndarray, rate: float) -> None:
     """In place on order (N, T): for each task t in turn, with probability rate (u[i, t] < rate),
     remove t and insert it at position floor(u[i, t] / rate * T) (uniform on 0..T-1)."""
@@ -164,7 +164,7 @@ def crossover(parents_a: Genomes, parents_b: Genomes, rng: np.random.Generator) 
     )
 
 
-@numba.njit(cache=True)
+@njit
 def _mutate_kernel(
     assign: np.ndarray,
     path_profile: np.ndarray,

@@ -4,10 +4,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
 from .arrays import read_only
+from .jit import njit
 
 from .mission import Terrain
 from .projection import LocalProjection
@@ -64,7 +64,7 @@ def _bilinear_lonlat(terrain: Terrain, grid: np.ndarray, lonlat: np.ndarray) -> 
     return np.where(inside, top * (1 - fv) + bottom * fv, 0.0)
 
 
-@numba.njit(cache=True)
+@njit
 def grid_elevation_ft(grid: np.ndarray, x0: float, y0: float, dx: float, dy: float, x: float, y: float) -> float:
     """Bilinear elevation ft at (x, y) NM on a local grid (grid[iy, ix] at (x0 + ix dx, y0 + iy dy)); 0 outside."""
     ny, nx = grid.shape
@@ -81,7 +81,7 @@ def grid_elevation_ft(grid: np.ndarray, x0: float, y0: float, dx: float, dy: flo
     return south * (1.0 - fv) + north * fv
 
 
-@numba.njit(cache=True)
+@njit
 def grid_line_of_sight(
     grid: np.ndarray,
     x0: float,

@@ -10,10 +10,10 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from types import MappingProxyType
 
-import numba
 import numpy as np
 
 from .encoding import Genomes
+from .jit import njit
 from .operators import crossover, mutate, mutate_in_place, owned_copy
 from .space import SearchSpace
 from .strategies import StrategyMix
@@ -30,7 +30,7 @@ def precedence_passes(n_tasks: int) -> int:
     return n_tasks**3 + 1
 
 
-@numba.njit(cache=True)
+@njit
 def _fix_order(row: np.ndarray, seen: np.ndarray, position: np.ndarray, precedences: np.ndarray, max_passes: int) -> None:
     """row (T,): made a permutation (duplicates and out-of-range entries replaced by the missing
     tasks in ascending order), then each broken precedence (a, b) (K, 2) swapped, pass after pass,
@@ -72,7 +72,7 @@ def _fix_order(row: np.ndarray, seen: np.ndarray, position: np.ndarray, preceden
             break
 
 
-@numba.njit(cache=True)
+@njit
 def _repair_kernel(
     assign: np.ndarray,
     path_profile: np.ndarray,

@@ -17,10 +17,10 @@ from __future__ import annotations
 from collections import OrderedDict
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
 from .arrays import read_only
+from .jit import njit
 
 from .space import SearchSpace
 from .strategies import StrategyMix, strategy_weights
@@ -189,7 +189,7 @@ def weight_tables(space: SearchSpace, mix: StrategyMix) -> WeightTables:
 # tens of nanoseconds (reference counting), which dominated these loops.
 
 
-@numba.njit(cache=True)
+@njit
 def draw_weighted(weights: np.ndarray, candidate: np.ndarray, row: int, taken: np.ndarray, u: float) -> int:
     """Algorithm 3 over row `row` of weights (R, K) float64 and candidate (R, K) bool, skipping
     the entries taken (K,) bool, with one uniform u in [0, 1); -1 if no candidate is left.
@@ -222,7 +222,7 @@ def draw_weighted(weights: np.ndarray, candidate: np.ndarray, row: int, taken: n
     return -1
 
 
-@numba.njit(cache=True)
+@njit
 def draw_uav_count(nus_cdf: np.ndarray, t: int, u: float) -> int:
     """NUS (Algorithm 1 lines 4-8): the number k >= 1 of UAVs for task t, the first k with
     u < nus_cdf[t, k - 1], nus_cdf (T, U)."""
@@ -233,7 +233,7 @@ def draw_uav_count(nus_cdf: np.ndarray, t: int, u: float) -> int:
     return max(n_u, 1)
 
 
-@numba.njit(cache=True)
+@njit
 def draw_task_uavs(
     nus_cdf: np.ndarray,
     dus: np.ndarray,
@@ -261,7 +261,7 @@ def draw_task_uavs(
         assign[i, t, v] = taken[v]
 
 
-@numba.njit(cache=True)
+@njit
 def draw_sensor(sensor_choices: np.ndarray, n_sensor_choices: np.ndarray, t: int, v: int, u: float) -> int:
     """A sensor for (task t, UAV v) drawn uniformly among the first n_sensor_choices[t, v]
     entries of sensor_choices[t, v, :], tables (T, U, S') and (T, U); -1 if none."""
@@ -271,7 +271,7 @@ def draw_sensor(sensor_choices: np.ndarray, n_sensor_choices: np.ndarray, t: int
     return int(sensor_choices[t, v, min(int(u * n), n - 1)])
 
 
-@numba.njit(cache=True)
+@njit
 def draw_assignments(
     nus_cdf: np.ndarray,
     dus: np.ndarray,
@@ -288,7 +288,7 @@ def draw_assignments(
             draw_task_uavs(nus_cdf, dus, dus_candidate, t, u_count[i, t], u_uavs, i, out, taken)
 
 
-@numba.njit(cache=True)
+@njit
 def draw_gcs(dgs: np.ndarray, dgs_candidate: np.ndarray, u: np.ndarray, out: np.ndarray) -> None:
     """Allele 5 of N individuals (Algorithm 1 lines 20-23) by DGS into out (N, U) int16 from the
     uniforms u (N, U)."""
