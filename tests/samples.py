@@ -34,3 +34,14 @@ def assert_same_plans(a: PlanBatch, b: PlanBatch) -> None:
         assert np.array_equal(array, other), name
     assert np.array_equal(a.objectives, b.objectives)
     assert np.array_equal(a.violations, b.violations)
+
+
+def covered(front: PlanBatch | None, plans: PlanBatch) -> bool:
+    """Every valid plan of `plans` is in `front` or weakly dominated by one of its plans."""
+    valid = plans.take(np.flatnonzero(plans.violations == 0))
+    if len(valid) == 0:
+        return True
+    if front is None or len(front) == 0:
+        return False
+    mine = front.take(np.flatnonzero(front.violations == 0)).objectives
+    return bool(np.all(mine[None, :, :] <= valid.objectives[:, None, :] + 1e-9, axis=2).any(axis=1).all())

@@ -15,7 +15,6 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from common.encoding import PlanBatch
@@ -29,6 +28,7 @@ from coordinator.checkpoint import read_checkpoint
 from coordinator.service import Coordinator, CoordinatorOptions, RunResult
 from coordinator.state import IslandState, StopRule
 from wrnsga.commands.solve_islands import LocalIslands
+from samples import covered
 from waiting import wait_for
 
 zenoh = pytest.importorskip("zenoh")
@@ -39,17 +39,6 @@ ROOT = Path(__file__).resolve().parents[1]
 TINY = ROOT / "tests" / "data" / "tiny.json"
 ENDLESS = RunSettings(population_size=12, offspring_size=40, max_generations=1_000_000, migration_interval=2, migrants=2)
 
-
-
-def covered(front: PlanBatch | None, plans: PlanBatch) -> bool:
-    """Every valid plan of `plans` is in `front` or weakly dominated by one of its plans."""
-    valid = plans.take(np.flatnonzero(plans.violations == 0))
-    if len(valid) == 0:
-        return True
-    if front is None or len(front) == 0:
-        return False
-    mine = front.take(np.flatnonzero(front.violations == 0)).objectives
-    return bool(np.all(mine[None, :, :] <= valid.objectives[:, None, :] + 1e-9, axis=2).any(axis=1).all())
 
 
 @contextmanager
