@@ -23,6 +23,14 @@ DEFAULT_STALL_ROUNDS = 10
 DEFAULT_GRACE_S = 60.0
 
 
+def _given_or_kept(given: object, kept: dict[str, object], key: str, default: object) -> object:
+    """An option as given on the command line, else as the resumed checkpoint kept it, else its default."""
+    if given is not None:
+        return given
+    value = kept.get(key)
+    return default if value is None else value
+
+
 @app.command()
 def coordinator(
     mission: Annotated[Path, typer.Argument(help="Mission file (wrnsga-mission/1).")],
@@ -78,13 +86,12 @@ def coordinator(
                 raise ValueError("give --out DIR (or --resume DIR)")
             out = resume
         kept = checkpoint.stop if checkpoint is not None else {}
-        islands = islands if islands is not None else int(kept.get("expected_islands", DEFAULT_ISLANDS))  # type: ignore[call-overload]
-        stall_rounds = stall_rounds if stall_rounds is not None else int(kept.get("stall_rounds", DEFAULT_STALL_ROUNDS))  # type: ignore[call-overload]
-        grace = grace if grace is not None else float(kept.get("grace_s", DEFAULT_GRACE_S))  # type: ignore[arg-type]
-        stall_tolerance = stall_tolerance if stall_tolerance is not None else float(kept.get("stall_tolerance", 0.0))  # type: ignore[arg-type]
-        if time_limit is None and kept.get("time_limit_s") is not None:
-            time_limit = float(kept["time_limit_s"])  # type: ignore[arg-type]
-        mix = mix or (str(kept["mix"]) if kept.get("mix") else None)
+        islands = int(_given_or_kept(islands, kept, "expected_islands", DEFAULT_ISLANDS))  # type: ignore[call-overload]
+        stall_rounds = int(_given_or_kept(stall_rounds, kept, "stall_rounds", DEFAULT_STALL_ROUNDS))  # type: ignore[call-overload]
+        stall_tolerance = float(_given_or_kept(stall_tolerance, kept, "stall_tolerance", 0.0))  # type: ignore[arg-type]
+        grace = float(_given_or_kept(grace, kept, "grace_s", DEFAULT_GRACE_S))  # type: ignore[arg-type]
+        time_limit = _given_or_kept(time_limit, kept, "time_limit_s", None)  # type: ignore[assignment]
+        mix = _given_or_kept(mix, kept, "mix", None)  # type: ignore[assignment]
         one_mix = StrategyMix.parse(mix) if mix else None
         run_settings = RunSettings(
             population_size=population_size,
