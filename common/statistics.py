@@ -34,7 +34,8 @@ def summarise(samples: Sequence[float]) -> Summary:
     values = np.asarray(samples, dtype=np.float64)
     if values.size == 0:
         return Summary(0, float("nan"), float("nan"))
-    std = float(values.std(ddof=1)) if values.size > 1 else 0.0
+    # Equal samples have no spread, whatever the rounding of their mean (1e-16 otherwise).
+    std = float(values.std(ddof=1)) if values.size > 1 and not np.all(values == values[0]) else 0.0
     return Summary(int(values.size), float(values.mean()), std)
 
 

@@ -370,6 +370,18 @@ def _mean_std(samples: Sequence[float], bold: bool = False, whole: bool = False)
     return f"**{text}**" if bold else text
 
 
+def _unique_best(means: Sequence[float], largest: bool) -> int | None:
+    """The index of the best mean, or None when another column ties it (nothing is bold then:
+    a function with nothing to choose on a dataset gives identical columns)."""
+    values = np.asarray(means, dtype=np.float64)
+    if not np.isfinite(values).any():
+        return None
+    values = np.where(np.isfinite(values), values, -np.inf if largest else np.inf)
+    best = values.max() if largest else values.min()
+    winners = np.flatnonzero(values == best)
+    return int(winners[0]) if len(winners) == 1 else None
+
+
 def tables_markdown(result: Mapping[str, object]) -> str:
     """Tables 2-5 of the paper from runs.json's content, plus p-values, post-hoc tests and
     the other figures (first valid generation, share of runs with a valid plan, wall time)."""
@@ -399,8 +411,8 @@ def tables_markdown(result: Mapping[str, object]) -> str:
         for dataset in datasets:
             hvs = [_samples(rows, dataset, str(c.mix), "hypervolume") for c in columns]
             gens = [_samples(rows, dataset, str(c.mix), "generations") for c in columns]
-            best_hv = int(np.argmax([summarise(s).mean for s in hvs]))
-            best_gen = int(np.argmin([summarise(s).mean for s in gens]))
+            best_hv = _unique_best([summarise(s).mean for s in hvs], largest=True)
+            best_gen = _unique_best([summarise(s).mean for s in gens], largest=False)
             cells = []
             for k in range(len(columns)):
                 cells += [_mean_std(hvs[k], k == best_hv), _mean_std(gens[k], k == best_gen, whole=True)]

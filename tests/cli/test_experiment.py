@@ -67,3 +67,29 @@ def test_dataset_ranges_expand() -> None:
     from wrnsga.commands.experiment import _expand
 
     assert _expand("1-3, 7,tests/data/tiny.json") == ("1", "2", "3", "7", "tests/data/tiny.json")
+
+
+def test_tables_bold_only_a_unique_best() -> None:
+    """Identical columns (a function with nothing to choose) have no bold cell; a single best
+    mean is bold, in hypervolume (largest) and generations (fewest)."""
+    from wrnsga.experiment import tables_markdown
+
+    rows = []
+    for mix in unique_mixes():
+        for run in range(3):
+            rows.append({"dataset": "flat", "mix": str(mix), "run": run, "hypervolume": 0.5, "generations": 1000,
+                         "first_valid_generation": 0, "valid": True, "front_size": 10, "wall_time_s": 1.0})
+            best = str(mix) == "geometric,constant,constant"
+            rows.append({"dataset": "peak", "mix": str(mix), "run": run, "hypervolume": 0.7 if best else 0.6 - 0.01 * run,
+                         "generations": 500 if best else 900, "first_valid_generation": 0, "valid": True,
+                         "front_size": 10, "wall_time_s": 1.0})
+    result = {"runs": rows, "settings": {"runs": 3, "engine": {}, "hypervolume": {
+        "reference_point": 1.0, "exact_up_to_points": 150, "approximation": "x"}}}
+    tables = tables_markdown(result)
+    nus = tables.split("## Table 2 (NUS)")[1].split("Kruskal-Wallis")[0]
+    flat = next(line for line in nus.splitlines() if line.startswith("| flat |"))
+    peak = next(line for line in nus.splitlines() if line.startswith("| peak |"))
+    assert "**" not in flat
+    cells = [c.strip() for c in peak.strip("|").split("|")]
+    assert cells[7:9] == ["**0.70 ± 0**", "**500 ± 0**"]  # geometric HV and generations
+    assert "**" not in "".join(cells[1:7])
