@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import queue
-import threading
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -15,6 +14,7 @@ import pytest
 from common.keys import RunKeys
 from common.zenoh_config import peer
 from tls_certs import Certificate, CertificateAuthority, have_openssl
+from waiting import wait_for
 
 zenoh = pytest.importorskip("zenoh")
 
@@ -41,16 +41,6 @@ def tls_deploy_config(name: str, *, listen: list[str], connect: list[str], ca: P
 
 def peers_of(session: "zenoh.Session") -> set[str]:
     return {str(z) for z in session.info.peers_zid()}
-
-
-def wait_until(condition: Callable[[], bool], timeout_s: float) -> bool:
-    tick = threading.Event()
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if condition():
-            return True
-        tick.wait(0.05)
-    return bool(condition())
 
 
 def collect(inbox: "queue.Queue[tuple[str, bytes]]", until: Callable[[list[tuple[str, bytes]]], bool], timeout_s: float,
@@ -110,7 +100,7 @@ def test_mutual_tls_lets_in_only_certificates_of_the_run_ca(tmp_path: Path, free
     island = zenoh.open(tls_deploy_config("tls-island.json5", listen=[], connect=[coordinator_at], ca=ca.cert,
                                           cert=island_cert))
     sessions.append(island)
-    assert wait_until(lambda: str(island.zid()) in peers_of(coordinator), 10.0), "the island with a CA certificate was refused"
+    assert wait_for(lambda: str(island.zid()) in peers_of(coordinator), 10.0), "the island with a CA certificate was refused"
     at_island: queue.Queue[tuple[str, bytes]] = queue.Queue()
     island.declare_subscriber(f"{keys.root}/**", lambda s: at_island.put((str(s.key_expr), s.payload.to_bytes())))
 
