@@ -5,21 +5,26 @@ upgrade of a helper in another file (`common.terrain`, called by `common.kernel`
 would load its stale machine code from the cache and compute with the old helper (numba PR
 #9563 was to fix this; it was closed unmerged). Here the cache lives in a directory named after
 a digest of every module of this package that compiles with `njit`, so a change to any of them
-starts a fresh cache. Old directories are left in `common/__pycache__/` (a few MB each).
+starts a fresh cache. Directories of other versions that no process has opened for a week are
+removed at import (a few MB each, one per code version; a week keeps a checkout of another
+version, used now and then, from recompiling every time).
 """
 from __future__ import annotations
 
 import hashlib
 import os
+import shutil
+import time
 from collections.abc import Iterable
 from pathlib import Path
 
 import numba
 
-__all__ = ["njit", "compiled_sources", "source_digest", "CACHE_DIR"]
+__all__ = ["njit", "compiled_sources", "source_digest", "prune_stale_caches", "CACHE_DIR"]
 
 _PACKAGE = Path(__file__).resolve().parent
 _MARKER = "@njit"
+_STALE_AFTER_S = 7 * 24 * 3600.0
 
 
 def compiled_sources(package: Path = _PACKAGE) -> list[Path]:
@@ -41,7 +46,37 @@ def _cache_dir() -> Path:
     return root / f"numba-{source_digest(compiled_sources())}"
 
 
+def prune_stale_caches(current: Path, stale_after_s: float = _STALE_AFTER_S, now: float | None = None) -> list[Path]:
+    """Remove the `numba-*` siblings of `current` last used more than `stale_after_s` ago.
+
+    "Used" is the directory's modification time, which `_open_cache` refreshes on every import.
+    Returns the directories removed; one that cannot be removed is left for the next time.
+    """
+    now = time.time() if now is None else now
+    removed = []
+    for other in current.parent.glob("numba-*"):
+        try:
+            if other == current or not other.is_dir() or now - other.stat().st_mtime < stale_after_s:
+                continue
+        except OSError:
+            continue
+        shutil.rmtree(other, ignore_errors=True)
+        if not other.exists():
+            removed.append(other)
+    return removed
+
+
+def _open_cache(path: Path) -> None:
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        os.utime(path)
+        prune_stale_caches(path)
+    except OSError:
+        pass  # a read-only install still runs, numba compiles in memory
+
+
 CACHE_DIR = _cache_dir()
+_open_cache(CACHE_DIR)
 # Read by numba when each function is decorated, so it must be set before the first `@njit`.
 numba.config.CACHE_DIR = str(CACHE_DIR)
 njit = numba.njit(cache=True)
