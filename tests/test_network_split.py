@@ -1,10 +1,11 @@
-"""A real network split (issue 6, item 5): the coordinator and two islands run as `wrnsga`
-processes in three network namespaces of the test's own, joined by veth pairs; one island's
-link is cut and brought back.
+"""Network splits (issue 6, item 5): the coordinator and the islands run as `wrnsga` processes
+and every link between them goes through a relay of the test's own (tests/relay.py) that is cut
+like a pulled cable and brought back: one island cut off from the coordinator, every island cut
+off at once, and two islands cut off from each other while both still reach the coordinator.
 
-Needs root and a working `ip netns` (skipped otherwise). The namespaces' addresses are a
-private range set only inside them (tests/netns.py); nothing leaves the machine. Every wait is
-bounded; processes and namespaces are removed even when the test fails."""
+Everything is on 127.0.0.1. Gossip is off in every process, so the processes reach each other
+only over the links the test gives them (`--connect` to a relay) and never around a cut one.
+Every wait is bounded; processes and relays are removed even when the test fails."""
 from __future__ import annotations
 
 import json
@@ -20,7 +21,7 @@ from pathlib import Path
 
 import pytest
 
-from netns import NetnsStar, netns_usable
+from relay import Relay
 from samples import covered
 from waiting import wait_for
 
@@ -28,7 +29,6 @@ pytestmark = pytest.mark.slow
 
 ROOT = Path(__file__).resolve().parents[1]
 TINY = ROOT / "tests" / "data" / "tiny.json"
-PORT = 7447  # inside the test's own namespace: nothing else listens there
 
 
 class Process:
@@ -69,16 +69,22 @@ class Process:
 
 
 @pytest.fixture
-def star() -> Iterator[NetnsStar]:
-    why = netns_usable()
-    if why is not None:
-        pytest.skip(f"network namespaces unavailable: {why}")
-    net = NetnsStar()
-    try:
-        net.open("i", "j")
-        yield net
-    finally:
-        net.close()
+def relays() -> Iterator[list[Relay]]:
+    """Relays made by the test (append them), closed at teardown."""
+    made: list[Relay] = []
+    yield made
+    for relay in made:
+        relay.close()
+
+
+@pytest.fixture
+def no_gossip(tmp_path: Path) -> Path:
+    """A Zenoh config for every process: our defaults with gossip off (endpoints come from the CLI)."""
+    from common.zenoh_config import ZenohSettings, config_json5
+
+    path = tmp_path / "no-gossip.json5"
+    path.write_text(config_json5(ZenohSettings(gossip=False)))
+    return path
 
 
 def islands_in_checkpoint(out: Path) -> dict[str, dict[str, object]]:
@@ -94,25 +100,26 @@ def islands_in_checkpoint(out: Path) -> dict[str, dict[str, object]]:
 PYTHON = [sys.executable, "-u", "-m", "wrnsga", "-v"]
 
 
-def coordinator_command(star: NetnsStar, out: Path, run_id: str) -> list[str]:
-    """The coordinator in the hub, listening on every spoke's link, stopped by SIGINT or its rule."""
-    listen = [arg for spoke in star.spokes.values() for arg in ("--listen", f"tcp/{spoke.hub_addr}:{PORT}")]
+def coordinator_command(config: Path, port: int, out: Path, run_id: str, islands: int, *extra: str) -> list[str]:
+    """The coordinator on 127.0.0.1:`port`, stopped by SIGINT or its rule."""
     return [
-        *star.exec_prefix(star.hub), *PYTHON, "coordinator", str(TINY), "--out", str(out), "--run-id", run_id, *listen,
-        "--islands", str(len(star.spokes)), "--grace", "60", "--max-generations", "1000000", "--stall-rounds", "1000000",
-        "--time-limit", "120", "--population-size", "12", "--offspring-size", "40", "--checkpoint-every", "1",
+        *PYTHON, "coordinator", str(TINY), "--out", str(out), "--run-id", run_id, "--zenoh-config", str(config),
+        "--listen", f"tcp/127.0.0.1:{port}", "--islands", str(islands), "--grace", "60", "--max-generations", "1000000",
+        "--stall-rounds", "1000000", "--time-limit", "120", "--population-size", "12", "--offspring-size", "40",
+        "--checkpoint-every", "1", *extra,
     ]
 
 
-def island_command(star: NetnsStar, name: str, run_id: str, island_id: str, coordinator_timeout_s: float) -> list[str]:
-    spoke = star.spokes[name]
-    return [*star.exec_prefix(spoke.ns), *PYTHON, "island", "--connect", f"tcp/{spoke.hub_addr}:{PORT}",
-            "--listen", f"tcp/{spoke.addr}:0", "--run-id", run_id, "--island-id", island_id,
-            "--coordinator-timeout", str(coordinator_timeout_s), "--join-timeout", "30"]
+def island_command(config: Path, connect: list[Relay], run_id: str, island_id: str, coordinator_timeout_s: float,
+                   listen_port: int = 0) -> list[str]:
+    endpoints = [arg for relay in connect for arg in ("--connect", relay.endpoint)]
+    return [*PYTHON, "island", *endpoints, "--zenoh-config", str(config), "--listen", f"tcp/127.0.0.1:{listen_port}",
+            "--run-id", run_id, "--island-id", island_id, "--coordinator-timeout", str(coordinator_timeout_s),
+            "--join-timeout", "30"]
 
 
-def start_coordinator(star: NetnsStar, out: Path, run_id: str) -> Process:
-    coordinator = Process(coordinator_command(star, out, run_id))
+def start_coordinator(command: list[str]) -> Process:
+    coordinator = Process(command)
     assert wait_for(lambda: coordinator.count("event=coordinator_ready") > 0 or coordinator.popen.poll() is not None,
                     20.0), coordinator.tail()
     assert coordinator.popen.poll() is None, coordinator.tail()
@@ -124,28 +131,31 @@ def reports(out: Path, island: str) -> int:
     return int(row["reports"]) if row else 0  # type: ignore[call-overload]
 
 
-def test_an_island_cut_off_by_a_network_split_is_lost_and_rejoins(star: NetnsStar, tmp_path: Path, run_id: str) -> None:
-    """Coordinator in namespace C, islands `cut-off` in I and `stays` in J. Once both report,
-    I's veth goes down: the coordinator marks `cut-off` lost within a few seconds (its 2 s
+def test_an_island_cut_off_by_a_network_split_is_lost_and_rejoins(relays: list[Relay], no_gossip: Path,
+                                                                  tmp_path: Path, free_port: int, run_id: str) -> None:
+    """Islands `cut-off` and `stays` reach the coordinator over a relay each. Once both report,
+    cut-off's relay is cut: the coordinator marks `cut-off` lost within a few seconds (its 2 s
     lease) and keeps running on `stays`. The link comes back: `cut-off` rejoins by itself
     (token back, same slot, reports again), and the run ends (SIGINT) with a global front and
     both islands stopped cleanly."""
     out = tmp_path / "run"
+    link, other = Relay(free_port), Relay(free_port)
+    relays += [link, other]
     processes: list[Process] = []
     try:
-        coordinator = start_coordinator(star, out, run_id)
+        coordinator = start_coordinator(coordinator_command(no_gossip, free_port, out, run_id, 2))
         processes.append(coordinator)
-        cut_off = Process(island_command(star, "i", run_id, "cut-off", 60))
-        stays = Process(island_command(star, "j", run_id, "stays", 60))
+        cut_off = Process(island_command(no_gossip, [link], run_id, "cut-off", 60))
+        stays = Process(island_command(no_gossip, [other], run_id, "stays", 60))
         processes += [cut_off, stays]
 
         assert wait_for(lambda: reports(out, "cut-off") >= 2 and reports(out, "stays") >= 2, 40.0), \
-            f"the islands did not report over the veth links\n{coordinator.tail()}\n{cut_off.tail()}"
+            f"the islands did not report over the relays\n{coordinator.tail()}\n{cut_off.tail()}"
         slot = islands_in_checkpoint(out)["cut-off"]["slot"]
         ups = coordinator.count(r"event=island_up island=cut-off\b")
 
         # The split.
-        star.set_link("i", up=False)
+        link.cut()
         cut_at = time.monotonic()
         assert wait_for(lambda: coordinator.count(r"event=island_lost island=cut-off\b") > 0, 15.0), \
             f"the coordinator did not notice the split\n{coordinator.tail()}"
@@ -158,7 +168,7 @@ def test_an_island_cut_off_by_a_network_split_is_lost_and_rejoins(star: NetnsSta
         cut_reports = reports(out, "cut-off")
 
         # The link comes back: the island rejoins by itself, in its old slot, and reports again.
-        star.set_link("i", up=True)
+        link.restore()
         back_at = time.monotonic()
         assert wait_for(lambda: coordinator.count(r"event=island_up island=cut-off\b") > ups, 30.0), \
             f"cut-off did not rejoin\n{coordinator.tail()}\n{cut_off.tail()}"
@@ -189,7 +199,8 @@ def test_an_island_cut_off_by_a_network_split_is_lost_and_rejoins(star: NetnsSta
     print(f"split noticed after {noticed_s:.1f} s, rejoined {rejoin_s:.1f} s after the link came back")
 
 
-def test_every_island_cut_off_at_once_ends_the_run_with_the_front_it_had(star: NetnsStar, tmp_path: Path,
+def test_every_island_cut_off_at_once_ends_the_run_with_the_front_it_had(relays: list[Relay], no_gossip: Path,
+                                                                         tmp_path: Path, free_port: int,
                                                                          run_id: str) -> None:
     """Both links go down for longer than the islands' coordinator timeout (3 s). The
     coordinator marks both lost, waits its last-report grace and stops by itself with "no
@@ -199,18 +210,22 @@ def test_every_island_cut_off_at_once_ends_the_run_with_the_front_it_had(star: N
     from coordinator.checkpoint import read_checkpoint
 
     out = tmp_path / "run"
+    links = {name: Relay(free_port) for name in ("i", "j")}
+    relays += links.values()
     processes: list[Process] = []
     try:
-        coordinator = start_coordinator(star, out, run_id)
-        islands = {name: Process(island_command(star, name, run_id, f"island-{name}", 3)) for name in ("i", "j")}
-        processes += [coordinator, *islands.values()]
+        coordinator = start_coordinator(coordinator_command(no_gossip, free_port, out, run_id, 2))
+        processes.append(coordinator)
+        islands = {name: Process(island_command(no_gossip, [link], run_id, f"island-{name}", 3))
+                   for name, link in links.items()}
+        processes += islands.values()
         assert wait_for(lambda: all(reports(out, f"island-{n}") >= 2 for n in islands), 40.0), \
-            f"the islands did not report over the veth links\n{coordinator.tail()}"
+            f"the islands did not report over the relays\n{coordinator.tail()}"
         checkpointed = read_checkpoint(out).state["front"]
         assert checkpointed is not None
 
-        for name in islands:
-            star.set_link(name, up=False)
+        for link in links.values():
+            link.cut()
         cut_at = time.monotonic()
         assert coordinator.popen.wait(30) == 0, coordinator.tail()
         stopped_s = time.monotonic() - cut_at
@@ -232,3 +247,66 @@ def test_every_island_cut_off_at_once_ends_the_run_with_the_front_it_had(star: N
     before, after = unpack_plans(checkpointed, dims), unpack_plans(read_checkpoint(out).state["front"], dims)
     assert covered(after, before), "plans of the checkpointed front were lost"
     print(f"the coordinator stopped {stopped_s:.1f} s after the cut")
+
+
+def migrants_received(out: Path, island: str) -> int:
+    """The island's count of migrants received, as of its last report in the checkpoint."""
+    from common.wire import unpack_progress
+
+    row = islands_in_checkpoint(out).get(island)
+    return unpack_progress(row["progress"]).migrants_received if row else 0
+
+
+def test_two_islands_cut_off_from_each_other_keep_running_and_migrate_again(
+        relays: list[Relay], no_gossip: Path, tmp_path: Path, free_port_factory, run_id: str) -> None:
+    """Islands `a` and `b` reach the coordinator over a relay each and each other over a third
+    (b connects to a's listener), migrating every generation in a ring. The island link is cut:
+    neither island nor the coordinator counts anyone lost, both keep searching and reporting,
+    and no migrant arrives on either side while the link is down (migration is fire and forget:
+    nothing blocks or piles up). The link comes back: b reconnects by itself and migrants flow
+    both ways again; the run ends (SIGINT) with both islands stopped cleanly."""
+    coordinator_port, a_port = free_port_factory(), free_port_factory()
+    out = tmp_path / "run"
+    to_coordinator = {name: Relay(coordinator_port) for name in ("a", "b")}
+    between = Relay(a_port)
+    relays += [*to_coordinator.values(), between]
+    processes: list[Process] = []
+    try:
+        coordinator = start_coordinator(coordinator_command(no_gossip, coordinator_port, out, run_id, 2,
+                                                            "--migration-interval", "1", "--topology", "ring"))
+        processes.append(coordinator)
+        a = Process(island_command(no_gossip, [to_coordinator["a"]], run_id, "a", 60, listen_port=a_port))
+        b = Process(island_command(no_gossip, [to_coordinator["b"], between], run_id, "b", 60))
+        processes += [a, b]
+        assert wait_for(lambda: migrants_received(out, "a") > 0 and migrants_received(out, "b") > 0, 40.0), \
+            f"no migration over the island link\n{coordinator.tail()}\n{a.tail()}\n{b.tail()}"
+
+        between.cut()
+        # Migrants already on their way when the link went down may still land: wait out the
+        # lease (2 s), then no more may arrive however long the islands go on.
+        time.sleep(3.0)
+        during = {name: migrants_received(out, name) for name in ("a", "b")}
+        reported = {name: reports(out, name) for name in ("a", "b")}
+        assert wait_for(lambda: all(reports(out, n) >= reported[n] + 4 for n in reported), 30.0), \
+            f"the islands stopped reporting when their own link was cut\n{coordinator.tail()}"
+        assert {name: migrants_received(out, name) for name in ("a", "b")} == during
+        assert coordinator.count(r"event=island_lost") == 0, coordinator.tail()
+        assert {row["state"] for row in islands_in_checkpoint(out).values()} == {"running"}
+        assert a.count(r"event=coordinator_lost") == 0 and b.count(r"event=coordinator_lost") == 0
+
+        between.restore()
+        back_at = time.monotonic()
+        assert wait_for(lambda: all(migrants_received(out, n) > during[n] for n in during), 40.0), \
+            f"migration did not resume\n{a.tail()}\n{b.tail()}"
+        resumed_s = time.monotonic() - back_at
+
+        coordinator.popen.send_signal(signal.SIGINT)
+        assert coordinator.popen.wait(40) == 0, coordinator.tail()
+        for island in (a, b):
+            assert island.popen.wait(30) == 0, island.tail()
+    finally:
+        for process in processes:
+            process.kill()
+    summary = json.loads((out / "summary.json").read_text())
+    assert {record["id"]: record["status"] for record in summary["islands"]} == {"a": "stopped", "b": "stopped"}
+    print(f"migration resumed {resumed_s:.1f} s after the island link came back")
