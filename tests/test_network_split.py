@@ -310,3 +310,42 @@ def test_two_islands_cut_off_from_each_other_keep_running_and_migrate_again(
     summary = json.loads((out / "summary.json").read_text())
     assert {record["id"]: record["status"] for record in summary["islands"]} == {"a": "stopped", "b": "stopped"}
     print(f"migration resumed {resumed_s:.1f} s after the island link came back")
+
+
+def test_islands_on_slow_links_join_report_migrate_and_stop_cleanly(relays: list[Relay], no_gossip: Path,
+                                                                    tmp_path: Path, free_port_factory,
+                                                                    run_id: str) -> None:
+    """Every link holds each message 300 ms each way (islands at another site): the islands
+    still join, report, migrate to each other, are never taken for lost, and stop when the
+    coordinator ends the run."""
+    coordinator_port, a_port = free_port_factory(), free_port_factory()
+    out = tmp_path / "run"
+    to_coordinator = {name: Relay(coordinator_port, delay_s=0.3) for name in ("a", "b")}
+    between = Relay(a_port, delay_s=0.3)
+    relays += [*to_coordinator.values(), between]
+    processes: list[Process] = []
+    try:
+        coordinator = start_coordinator(coordinator_command(no_gossip, coordinator_port, out, run_id, 2,
+                                                            "--migration-interval", "1"))
+        processes.append(coordinator)
+        a = Process(island_command(no_gossip, [to_coordinator["a"]], run_id, "a", 60, listen_port=a_port))
+        b = Process(island_command(no_gossip, [to_coordinator["b"], between], run_id, "b", 60))
+        processes += [a, b]
+        began = time.monotonic()
+        assert wait_for(lambda: all(reports(out, n) >= 5 and migrants_received(out, n) > 0 for n in ("a", "b")), 60.0), \
+            f"the islands did not report and migrate over slow links\n{coordinator.tail()}\n{a.tail()}\n{b.tail()}"
+        working_s = time.monotonic() - began
+        assert coordinator.count(r"event=island_lost") == 0, coordinator.tail()
+        assert a.count(r"event=coordinator_lost") == 0 and b.count(r"event=coordinator_lost") == 0
+
+        coordinator.popen.send_signal(signal.SIGINT)
+        assert coordinator.popen.wait(40) == 0, coordinator.tail()
+        for island in (a, b):
+            assert island.popen.wait(30) == 0, island.tail()
+    finally:
+        for process in processes:
+            process.kill()
+    summary = json.loads((out / "summary.json").read_text())
+    assert {record["id"]: record["status"] for record in summary["islands"]} == {"a": "stopped", "b": "stopped"}
+    assert json.loads((out / "front.json").read_text())["plans"]
+    print(f"both islands reported 5 times and migrated {working_s:.1f} s after they started")
