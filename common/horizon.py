@@ -7,6 +7,10 @@ line of sight when its own slope from the antenna reaches the steepest slope of 
 closer than r along its azimuth. This is exact along the bins' centre rays, with azimuth bins
 of 0.5 degree and range steps of 0.25 NM (`TerrainModel.line_of_sight` is the exact reference;
 tests compare the two). Earth curvature is ignored, as MODEL.md words the factor.
+
+Most samples of a plan are far above or below the terrain's horizon in every direction; the
+per-range envelope (lowest and steepest slope over all azimuths) answers those without the
+azimuth, whose atan2 was the costliest step of the risk objective.
 """
 from __future__ import annotations
 
@@ -17,7 +21,7 @@ import numpy as np
 from .jit import njit
 from .terrain import grid_elevation_ft
 
-__all__ = ["HORIZON_AZIMUTHS", "HORIZON_DR_NM", "gcs_horizons", "horizon_visible"]
+__all__ = ["HORIZON_AZIMUTHS", "HORIZON_DR_NM", "gcs_horizons", "horizon_envelope", "horizon_visible"]
 
 HORIZON_AZIMUTHS = 720
 HORIZON_DR_NM = 0.25
@@ -48,10 +52,17 @@ def gcs_horizons(grid: np.ndarray, x0: float, y0: float, dx: float, dy: float,
     return out
 
 
+def horizon_envelope(horizon: np.ndarray) -> np.ndarray:
+    """Per range bin, the lowest and the steepest slope over all azimuths: (A, R) -> (2, R),
+    or (G, A, R) -> (G, 2, R) for a stack of viewsheds."""
+    return np.stack([horizon.min(axis=-2), horizon.max(axis=-2)], axis=-2)
+
+
 @njit
-def horizon_visible(horizon: np.ndarray, dr_nm: float, gx: float, gy: float, gz_ft: float,
+def horizon_visible(horizon: np.ndarray, envelope: np.ndarray, dr_nm: float, gx: float, gy: float, gz_ft: float,
                     x: float, y: float, z_ft: float) -> bool:
-    """Whether a point (x, y NM, z ft) is in line of sight of the antenna behind `horizon`."""
+    """Whether a point (x, y NM, z ft) is in line of sight of the antenna behind `horizon`
+    (`envelope` = `horizon_envelope(horizon)`)."""
     ddx, ddy = x - gx, y - gy
     r = math.hypot(ddx, ddy)
     j = int(r / dr_nm) - 1  # the terrain strictly closer than the target
@@ -60,8 +71,13 @@ def horizon_visible(horizon: np.ndarray, dr_nm: float, gx: float, gy: float, gz_
     n_az, n_r = horizon.shape
     if j >= n_r:
         j = n_r - 1
+    slope = (z_ft - gz_ft) / r
+    if slope >= envelope[1, j]:
+        return True
+    if slope < envelope[0, j]:
+        return False
     theta = math.atan2(ddx, ddy)
     if theta < 0.0:
         theta += 2.0 * math.pi
     a = int(theta / (2.0 * math.pi) * n_az) % n_az
-    return (z_ft - gz_ft) / r >= horizon[a, j]
+    return slope >= horizon[a, j]

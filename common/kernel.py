@@ -686,6 +686,7 @@ def _risk(tb, gcs, seq_len, n_wp, wt, wx, wy, wz, wk, wtask, k_first, k_last, v_
         g = gcs[u]
         # Looked up once per UAV: per sample, the views cost a tenth of the whole risk.
         horizon = tb.horizon_slope[g]
+        envelope = tb.horizon_envelope[g]
         gx = tb.gcs_x[g]
         gy = tb.gcs_y[g]
         gz = tb.gcs_antenna_ft[g]
@@ -708,7 +709,7 @@ def _risk(tb, gcs, seq_len, n_wp, wt, wx, wy, wz, wk, wtask, k_first, k_last, v_
                                                 tb.terrain_dx, tb.terrain_dy, x, y)
                     if z - terrain < tb.risk_ground_clearance_ft:
                         low += 1
-            if not horizon_visible(horizon, tb.horizon_dr_nm, gx, gy, gz, x, y, z):
+            if not horizon_visible(horizon, envelope, tb.horizon_dr_nm, gx, gy, gz, x, y, z):
                 blocked += 1
             if close[u, k]:
                 crowded += 1

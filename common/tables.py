@@ -14,7 +14,7 @@ from .arrays import read_only
 
 from .clearance import path_clear
 from .geometry import MissionGeometry
-from .horizon import HORIZON_AZIMUTHS, HORIZON_DR_NM, gcs_horizons
+from .horizon import HORIZON_AZIMUTHS, HORIZON_DR_NM, gcs_horizons, horizon_envelope
 from .mission import Mission, Relation, Uav, VehicleRelation
 from .routes import RouteMethod, Routes, shortest_routes
 from .space import SearchSpace
@@ -39,7 +39,8 @@ class KernelTables(NamedTuple):
     path_start/count (T,) into tp_frac (share of the task's duration), tp_x, tp_y.
     horizon_slope (G, A, R): per GCS, azimuth bin and range bin, the steepest terrain slope
     (ft per NM) seen from the antenna up to that range: a UAV is in line of sight when its own
-    slope from the antenna is at least that (a viewshed, `common.kernel.gcs_horizons`).
+    slope from the antenna is at least that (a viewshed, `common.horizon.gcs_horizons`).
+    horizon_envelope (G, 2, R): its lowest and steepest slope over the azimuths, per range bin.
     """
 
     n_tasks: int
@@ -97,6 +98,7 @@ class KernelTables(NamedTuple):
     terrain_dy: float
     terrain_max_ft: float
     horizon_slope: np.ndarray
+    horizon_envelope: np.ndarray
     horizon_dr_nm: float
     max_leg_wp: int
     max_task_wp: int
@@ -308,6 +310,7 @@ def build_tables(mission: Mission, space: SearchSpace, geometry: MissionGeometry
         terrain_dy=float(terrain.dy),
         terrain_max_ft=float(np.max(terrain.grid_ft)) if terrain.grid_ft.size else 0.0,
         horizon_slope=read_only(horizons),
+        horizon_envelope=read_only(horizon_envelope(horizons)),
         horizon_dr_nm=HORIZON_DR_NM,
         max_leg_wp=int(wp_count.max()) if wp_count.size else 0,
         max_task_wp=max([len(p) for p in task_paths], default=1),
