@@ -6,8 +6,9 @@ Every run is kept as `DIR/runs/dataset-<id>/<nus>-<dus>-<dgs>/run-RR.json.gz` (g
 figures, its per-generation front size and its valid front's objectives to 7 significant digits); an invocation skips the runs
 already there, so an interrupted study resumes. Runs execute in worker processes (spawn).
 Afterwards, per dataset, the hypervolume of every run is computed on objectives normalised
-with bounds shared by all of that dataset's runs (MODEL.md), and `DIR/tables.md`,
-`DIR/runs.csv` and `DIR/runs.json` are written.
+with bounds shared by all of that dataset's runs (MODEL.md), and `DIR/tables.md`
+(`wrnsga.study_tables`), `DIR/runs.csv` and `DIR/runs.json` are written. The configurations
+are in `wrnsga.study`.
 """
 from __future__ import annotations
 
@@ -30,17 +31,15 @@ import numpy as np
 from common.fitness import OBJECTIVES
 from common.hypervolume import Normalisation, hv_approx, hypervolume, shared_bounds
 from common.output import write_json_atomic, write_text_atomic
-from common.statistics import ALPHA, kruskal_p, pairwise_holm, summarise
-from common.strategies import StrategyKind, StrategyMix
+from common.strategies import StrategyMix
 from island.engine import EngineSettings
+from wrnsga.study import unique_mixes
+from wrnsga.study_tables import tables_markdown
 
 __all__ = [
     "EXPERIMENT_FORMAT",
-    "STUDIES",
-    "Configuration",
     "ExperimentSettings",
     "RunTask",
-    "study_configurations",
     "dataset_path",
     "run_one",
     "run_experiment",
@@ -51,8 +50,6 @@ logger = logging.getLogger(__name__)
 
 EXPERIMENT_FORMAT = "wrnsga-experiment/1"
 RUN_FORMAT = "wrnsga-experiment-run/1"
-STUDIES = ("NUS", "DUS", "DGS")
-KINDS = (StrategyKind.CONSTANT, StrategyKind.ARITHMETIC, StrategyKind.HARMONIC, StrategyKind.GEOMETRIC)
 EXACT_HV_MAX_POINTS = 150  # beyond this, 7-D exact hypervolume takes seconds to minutes
 HV_SAMPLES = 1 << 16
 FRONT_DIGITS = 7  # significant digits kept of each objective in the run files
@@ -61,38 +58,6 @@ REPO = Path(__file__).resolve().parents[1]
 
 class ExperimentMismatch(ValueError):
     """The output directory holds runs made with other settings."""
-
-
-@dataclass(frozen=True, slots=True)
-class Configuration:
-    """One column of the paper's tables: a study (NUS, DUS, DGS or combination), the strategy
-    it varies (for the combination: `combination` or `constant`) and the mix it runs."""
-
-    study: str
-    label: str
-    mix: StrategyMix
-
-
-def study_configurations() -> list[Configuration]:
-    """Tables 2-4 (each function with the four strategies, others constant) and Table 5."""
-    constant = StrategyKind.CONSTANT
-    configurations = []
-    for position, study in enumerate(STUDIES):
-        for kind in KINDS:
-            kinds = [constant, constant, constant]
-            kinds[position] = kind
-            configurations.append(Configuration(study, kind.value, StrategyMix(*kinds)))
-    configurations.append(Configuration("combination", "constant", StrategyMix.constant()))
-    configurations.append(Configuration("combination", "combination", StrategyMix.paper_best()))
-    return configurations
-
-
-def unique_mixes() -> list[StrategyMix]:
-    """The 11 distinct mixes the study runs (all-constant is shared by every table)."""
-    seen: dict[str, StrategyMix] = {}
-    for configuration in study_configurations():
-        seen.setdefault(str(configuration.mix), configuration.mix)
-    return list(seen.values())
 
 
 def dataset_path(spec: str) -> tuple[str, Path]:
@@ -327,145 +292,3 @@ def _runs_csv(rows: Sequence[Mapping[str, object]]) -> str:
     for row in rows:
         writer.writerow({k: ("" if row.get(k) is None else row.get(k)) for k in CSV_COLUMNS})
     return buffer.getvalue()
-
-
-# -- tables -------------------------------------------------------------------------------------
-def _number(value: float) -> str:
-    """The paper's style: two decimals, small values as 1e-3."""
-    if not np.isfinite(value):
-        return "–"
-    if value == 0:
-        return "0"
-    if abs(value) >= 100:
-        return f"{value:.0f}"
-    if abs(value) >= 0.01:
-        return f"{value:.2f}"
-    return f"{value:.0e}".replace("e-0", "e-")
-
-
-def _p(value: float) -> str:
-    if not np.isfinite(value):
-        return "–"
-    text = _number(value)
-    return f"**{text}**" if value < ALPHA else text
-
-
-def _samples(rows: Sequence[Mapping[str, object]], dataset: str, mix: str, key: str) -> list[float]:
-    values = []
-    for row in rows:
-        if row["dataset"] == dataset and row["mix"] == mix and row.get(key) is not None:
-            values.append(float(row[key]))  # type: ignore[arg-type]
-    return values
-
-
-def _mean_std(samples: Sequence[float], bold: bool = False, whole: bool = False) -> str:
-    """`mean ± std` (whole: rounded to integers, for generations and sizes), bold if asked."""
-    summary = summarise(samples)
-    if summary.n == 0:
-        return "–"
-    if whole:
-        text = f"{summary.mean:.0f} ± {summary.std:.0f}"
-    else:
-        text = f"{_number(summary.mean)} ± {_number(summary.std)}"
-    return f"**{text}**" if bold else text
-
-
-def _unique_best(means: Sequence[float], largest: bool) -> int | None:
-    """The index of the best mean, or None when another column ties it (nothing is bold then:
-    a function with nothing to choose on a dataset gives identical columns)."""
-    values = np.asarray(means, dtype=np.float64)
-    if not np.isfinite(values).any():
-        return None
-    values = np.where(np.isfinite(values), values, -np.inf if largest else np.inf)
-    best = values.max() if largest else values.min()
-    winners = np.flatnonzero(values == best)
-    return int(winners[0]) if len(winners) == 1 else None
-
-
-def tables_markdown(result: Mapping[str, object]) -> str:
-    """Tables 2-5 of the paper from runs.json's content, plus p-values, post-hoc tests and
-    the other figures (first valid generation, share of runs with a valid plan, wall time)."""
-    rows: list[Mapping[str, object]] = result["runs"]  # type: ignore[assignment]
-    settings: Mapping[str, object] = result["settings"]  # type: ignore[assignment]
-    datasets = list(dict.fromkeys(str(r["dataset"]) for r in rows))
-    configurations = study_configurations()
-    engine = settings["engine"]
-    hv = settings["hypervolume"]
-    lines = [
-        "# Strategy study (paper section 4)",
-        "",
-        f"{settings['runs']} runs per dataset and configuration; engine {json.dumps(engine)}; "
-        f"hypervolume on objectives normalised per dataset with bounds shared by all its runs, "
-        f"reference point {hv['reference_point']} in every objective (a run without a valid plan scores 0; "  # type: ignore[index]
-        f"exact up to {hv['exact_up_to_points']} points, else {hv['approximation']}). "  # type: ignore[index]
-        f"Mean ± sample standard deviation; best mean per dataset in bold (largest hypervolume, fewest generations). "
-        f"p-values: Kruskal-Wallis, bold when < {ALPHA}.",
-        "",
-    ]
-    titles = {"NUS": "Table 2 (NUS)", "DUS": "Table 3 (DUS)", "DGS": "Table 4 (DGS)"}
-    for study in STUDIES:
-        columns = [c for c in configurations if c.study == study]
-        lines += [f"## {titles[study]}: strategies for {study}, the other functions constant", ""]
-        header = "| Id. | " + " | ".join(f"{c.label.capitalize()} HV | {c.label.capitalize()} gen." for c in columns) + " |"
-        lines += [header, "|" + "---|" * (1 + 2 * len(columns))]
-        for dataset in datasets:
-            hvs = [_samples(rows, dataset, str(c.mix), "hypervolume") for c in columns]
-            gens = [_samples(rows, dataset, str(c.mix), "generations") for c in columns]
-            best_hv = _unique_best([summarise(s).mean for s in hvs], largest=True)
-            best_gen = _unique_best([summarise(s).mean for s in gens], largest=False)
-            cells = []
-            for k in range(len(columns)):
-                cells += [_mean_std(hvs[k], k == best_hv), _mean_std(gens[k], k == best_gen, whole=True)]
-            lines.append(f"| {dataset} | " + " | ".join(cells) + " |")
-        lines += ["", f"Kruskal-Wallis p-values ({study}): all four strategies, and each against constant.", ""]
-        others = columns[1:]
-        lines += ["| Id. | all HV | all gen. | " + " | ".join(f"{c.label} vs const. HV | gen." for c in others) + " |",
-                  "|" + "---|" * (3 + 2 * len(others))]
-        posthoc_lines = []
-        for dataset in datasets:
-            hvs = {c.label: _samples(rows, dataset, str(c.mix), "hypervolume") for c in columns}
-            gens = {c.label: _samples(rows, dataset, str(c.mix), "generations") for c in columns}
-            cells = [_p(kruskal_p(*hvs.values())), _p(kruskal_p(*gens.values()))]
-            for c in others:
-                cells += [_p(kruskal_p(hvs["constant"], hvs[c.label])), _p(kruskal_p(gens["constant"], gens[c.label]))]
-            lines.append(f"| {dataset} | " + " | ".join(cells) + " |")
-            for metric, groups in (("HV", hvs), ("gen.", gens)):
-                significant = [f"{a}–{b} {_number(p)}" for (a, b), p in pairwise_holm(groups).items() if p < ALPHA]
-                if significant:
-                    posthoc_lines.append(f"- dataset {dataset}, {metric}: " + ", ".join(significant))
-        lines += ["", f"Post-hoc pairwise Mann-Whitney U, Holm-corrected over the 6 pairs, pairs with p < {ALPHA}:", ""]
-        lines += posthoc_lines or ["- none"]
-        lines.append("")
-    combination = [c for c in configurations if c.study == "combination"]
-    constant_mix, best_mix = str(combination[0].mix), str(combination[1].mix)
-    lines += [f"## Table 5: the combination ({best_mix}) against constant", "",
-              "Mean / std / Kruskal-Wallis p-value against all-constant.", "",
-              "| Id. | Hypervolume | No. generations | constant HV | constant gen. |", "|---|---|---|---|---|"]
-    for dataset in datasets:
-        cells = []
-        for key in ("hypervolume", "generations"):
-            best = _samples(rows, dataset, best_mix, key)
-            base = _samples(rows, dataset, constant_mix, key)
-            s = summarise(best)
-            mean, std = (f"{s.mean:.0f}", f"{s.std:.0f}") if key == "generations" else (_number(s.mean), _number(s.std))
-            cells.append(f"{mean} / {std} / {_p(kruskal_p(best, base))}")
-        cells += [_mean_std(_samples(rows, dataset, constant_mix, "hypervolume")),
-                  _mean_std(_samples(rows, dataset, constant_mix, "generations"), whole=True)]
-        lines.append(f"| {dataset} | " + " | ".join(cells) + " |")
-    lines += ["", "## Other figures per configuration", "",
-              "First valid generation (mean ± std over runs that found one), share of runs with a valid plan, "
-              "front size and wall time per run (s).", "",
-              "| Id. | mix (nus,dus,dgs) | first valid gen. | valid runs | front size | wall time (s) |",
-              "|---|---|---|---|---|---|"]
-    for dataset in datasets:
-        for mix in unique_mixes():
-            valid = _samples(rows, dataset, str(mix), "valid")
-            share = f"{sum(valid):.0f}/{len(valid)}"
-            lines.append(
-                f"| {dataset} | {mix} | {_mean_std(_samples(rows, dataset, str(mix), 'first_valid_generation'), whole=True)} | "
-                f"{share} | {_mean_std(_samples(rows, dataset, str(mix), 'front_size'), whole=True)} | "
-                f"{_mean_std(_samples(rows, dataset, str(mix), 'wall_time_s'))} |"
-            )
-    machine = result.get("machine", {})
-    lines += ["", f"Machine: {json.dumps(machine)}.", ""]
-    return "\n".join(lines)

@@ -8,7 +8,7 @@ from pathlib import Path
 from typer.testing import CliRunner
 
 from wrnsga.cli import app
-from wrnsga.experiment import study_configurations, unique_mixes
+from wrnsga.study import study_configurations, unique_mixes
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 
@@ -45,6 +45,7 @@ def test_tiny_experiment_writes_files_and_resumes(tmp_path: Path) -> None:
     for heading in ("Table 2 (NUS)", "Table 3 (DUS)", "Table 4 (DGS)", "Table 5"):
         assert heading in tables
     assert "| tiny |" in tables
+    assert "Next to the paper" not in tables  # the paper has no such dataset
     stamps = {p: p.stat().st_mtime_ns for p in (out / "runs").rglob("run-*.json.gz")}
     assert len(stamps) == 22
     second = CliRunner().invoke(app, args, catch_exceptions=False)
@@ -72,7 +73,7 @@ def test_dataset_ranges_expand() -> None:
 def test_tables_bold_only_a_unique_best() -> None:
     """Identical columns (a function with nothing to choose) have no bold cell; a single best
     mean is bold, in hypervolume (largest) and generations (fewest)."""
-    from wrnsga.experiment import tables_markdown
+    from wrnsga.study_tables import tables_markdown
 
     rows = []
     for mix in unique_mixes():
@@ -93,3 +94,32 @@ def test_tables_bold_only_a_unique_best() -> None:
     cells = [c.strip() for c in peak.strip("|").split("|")]
     assert cells[7:9] == ["**0.70 ± 0**", "**500 ± 0**"]  # geometric HV and generations
     assert "**" not in "".join(cells[1:7])
+
+
+def test_bundled_datasets_are_tabled_next_to_the_papers_figures() -> None:
+    """A bundled dataset (missions/dataset-04.json) gets the paper's Table 2 and 5 figures for
+    its id beside ours; a mission file of another name does not, even under a number."""
+    from wrnsga.paper import paper_dataset
+    from wrnsga.study_tables import tables_markdown
+
+    assert paper_dataset("4", "/any/where/missions/dataset-04.json") == 4
+    assert paper_dataset("4", "mine.json") is None and paper_dataset("dataset-04", "dataset-04.json") is None
+    assert paper_dataset("17", "missions/dataset-17.json") is None
+    rows = []
+    for dataset, mission_file in (("4", "missions/dataset-04.json"), ("tiny", "tests/data/tiny.json")):
+        for mix in unique_mixes():
+            for run in range(3):
+                best = str(mix) == "geometric,harmonic,harmonic"
+                rows.append({"dataset": dataset, "mission_file": mission_file, "mix": str(mix), "run": run,
+                             "hypervolume": (0.9 if best else 0.5) + 0.01 * run, "generations": 1000,
+                             "first_valid_generation": 2 if best else 6, "valid": True, "front_size": 10,
+                             "wall_time_s": 1.0})
+    result = {"runs": rows, "settings": {"runs": 3, "engine": {}, "hypervolume": {
+        "reference_point": 1.0, "exact_up_to_points": 150, "approximation": "x"}}}
+    section = tables_markdown(result).split("## Next to the paper")[1].split("## Other figures")[0]
+    lines = [line for line in section.splitlines() if line.startswith("| ") and not line.startswith("| Id.")]
+    assert len(lines) == 1
+    cells = [c.strip() for c in lines[0].strip("|").split("|")]
+    assert cells[:5] == ["4", "0.74 ± 0.02", "0.51 ± 0.01", "0.74 ± 0.02", "0.91 ± 0.01"]
+    assert cells[6:10] == ["593 ± 46", "1000 ± 0", "486 ± 24", "1000 ± 0"]
+    assert cells[11] == "6 ± 0 / 2 ± 0"

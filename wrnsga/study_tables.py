@@ -1,0 +1,196 @@
+"""`DIR/tables.md` of a study: the paper's Tables 2-5 laid out as in the paper, Kruskal-Wallis
+p-values and post-hoc tests, the paper's own figures next to ours for its datasets, and the
+other figures per configuration."""
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from common.statistics import ALPHA, kruskal_p, pairwise_holm, summarise
+from wrnsga.paper import COMBINATION, CONSTANT, PaperFigures, paper_dataset
+from wrnsga.study import STUDIES, study_configurations, unique_mixes
+
+__all__ = ["tables_markdown"]
+
+
+def _number(value: float) -> str:
+    """The paper's style: two decimals, small values as 1e-3."""
+    if not np.isfinite(value):
+        return "–"
+    if value == 0:
+        return "0"
+    if abs(value) >= 100:
+        return f"{value:.0f}"
+    if abs(value) >= 0.01:
+        return f"{value:.2f}"
+    return f"{value:.0e}".replace("e-0", "e-")
+
+
+def _p(value: float) -> str:
+    if not np.isfinite(value):
+        return "–"
+    text = _number(value)
+    return f"**{text}**" if value < ALPHA else text
+
+
+def _samples(rows: Sequence[Mapping[str, object]], dataset: str, mix: str, key: str) -> list[float]:
+    values = []
+    for row in rows:
+        if row["dataset"] == dataset and row["mix"] == mix and row.get(key) is not None:
+            values.append(float(row[key]))  # type: ignore[arg-type]
+    return values
+
+
+def _mean_std(samples: Sequence[float], bold: bool = False, whole: bool = False) -> str:
+    """`mean ± std` (whole: rounded to integers, for generations and sizes), bold if asked."""
+    summary = summarise(samples)
+    if summary.n == 0:
+        return "–"
+    if whole:
+        text = f"{summary.mean:.0f} ± {summary.std:.0f}"
+    else:
+        text = f"{_number(summary.mean)} ± {_number(summary.std)}"
+    return f"**{text}**" if bold else text
+
+
+def _unique_best(means: Sequence[float], largest: bool) -> int | None:
+    """The index of the best mean, or None when another column ties it (nothing is bold then:
+    a function with nothing to choose on a dataset gives identical columns)."""
+    values = np.asarray(means, dtype=np.float64)
+    if not np.isfinite(values).any():
+        return None
+    values = np.where(np.isfinite(values), values, -np.inf if largest else np.inf)
+    best = values.max() if largest else values.min()
+    winners = np.flatnonzero(values == best)
+    return int(winners[0]) if len(winners) == 1 else None
+
+
+def tables_markdown(result: Mapping[str, object]) -> str:
+    """Tables 2-5 of the paper from runs.json's content, plus p-values, post-hoc tests and
+    the other figures (first valid generation, share of runs with a valid plan, wall time)."""
+    rows: list[Mapping[str, object]] = result["runs"]  # type: ignore[assignment]
+    settings: Mapping[str, object] = result["settings"]  # type: ignore[assignment]
+    datasets = list(dict.fromkeys(str(r["dataset"]) for r in rows))
+    configurations = study_configurations()
+    engine = settings["engine"]
+    hv = settings["hypervolume"]
+    lines = [
+        "# Strategy study (paper section 4)",
+        "",
+        f"{settings['runs']} runs per dataset and configuration; engine {json.dumps(engine)}; "
+        f"hypervolume on objectives normalised per dataset with bounds shared by all its runs, "
+        f"reference point {hv['reference_point']} in every objective (a run without a valid plan scores 0; "  # type: ignore[index]
+        f"exact up to {hv['exact_up_to_points']} points, else {hv['approximation']}). "  # type: ignore[index]
+        f"Mean ± sample standard deviation; best mean per dataset in bold (largest hypervolume, fewest generations). "
+        f"p-values: Kruskal-Wallis, bold when < {ALPHA}.",
+        "",
+    ]
+    titles = {"NUS": "Table 2 (NUS)", "DUS": "Table 3 (DUS)", "DGS": "Table 4 (DGS)"}
+    for study in STUDIES:
+        columns = [c for c in configurations if c.study == study]
+        lines += [f"## {titles[study]}: strategies for {study}, the other functions constant", ""]
+        header = "| Id. | " + " | ".join(f"{c.label.capitalize()} HV | {c.label.capitalize()} gen." for c in columns) + " |"
+        lines += [header, "|" + "---|" * (1 + 2 * len(columns))]
+        for dataset in datasets:
+            hvs = [_samples(rows, dataset, str(c.mix), "hypervolume") for c in columns]
+            gens = [_samples(rows, dataset, str(c.mix), "generations") for c in columns]
+            best_hv = _unique_best([summarise(s).mean for s in hvs], largest=True)
+            best_gen = _unique_best([summarise(s).mean for s in gens], largest=False)
+            cells = []
+            for k in range(len(columns)):
+                cells += [_mean_std(hvs[k], k == best_hv), _mean_std(gens[k], k == best_gen, whole=True)]
+            lines.append(f"| {dataset} | " + " | ".join(cells) + " |")
+        lines += ["", f"Kruskal-Wallis p-values ({study}): all four strategies, and each against constant.", ""]
+        others = columns[1:]
+        lines += ["| Id. | all HV | all gen. | " + " | ".join(f"{c.label} vs const. HV | gen." for c in others) + " |",
+                  "|" + "---|" * (3 + 2 * len(others))]
+        posthoc_lines = []
+        for dataset in datasets:
+            hvs = {c.label: _samples(rows, dataset, str(c.mix), "hypervolume") for c in columns}
+            gens = {c.label: _samples(rows, dataset, str(c.mix), "generations") for c in columns}
+            cells = [_p(kruskal_p(*hvs.values())), _p(kruskal_p(*gens.values()))]
+            for c in others:
+                cells += [_p(kruskal_p(hvs["constant"], hvs[c.label])), _p(kruskal_p(gens["constant"], gens[c.label]))]
+            lines.append(f"| {dataset} | " + " | ".join(cells) + " |")
+            for metric, groups in (("HV", hvs), ("gen.", gens)):
+                significant = [f"{a}–{b} {_number(p)}" for (a, b), p in pairwise_holm(groups).items() if p < ALPHA]
+                if significant:
+                    posthoc_lines.append(f"- dataset {dataset}, {metric}: " + ", ".join(significant))
+        lines += ["", f"Post-hoc pairwise Mann-Whitney U, Holm-corrected over the 6 pairs, pairs with p < {ALPHA}:", ""]
+        lines += posthoc_lines or ["- none"]
+        lines.append("")
+    combination = [c for c in configurations if c.study == "combination"]
+    constant_mix, best_mix = str(combination[0].mix), str(combination[1].mix)
+    lines += [f"## Table 5: the combination ({best_mix}) against constant", "",
+              "Mean / std / Kruskal-Wallis p-value against all-constant.", "",
+              "| Id. | Hypervolume | No. generations | constant HV | constant gen. |", "|---|---|---|---|---|"]
+    for dataset in datasets:
+        cells = []
+        for key in ("hypervolume", "generations"):
+            best = _samples(rows, dataset, best_mix, key)
+            base = _samples(rows, dataset, constant_mix, key)
+            s = summarise(best)
+            mean, std = (f"{s.mean:.0f}", f"{s.std:.0f}") if key == "generations" else (_number(s.mean), _number(s.std))
+            cells.append(f"{mean} / {std} / {_p(kruskal_p(best, base))}")
+        cells += [_mean_std(_samples(rows, dataset, constant_mix, "hypervolume")),
+                  _mean_std(_samples(rows, dataset, constant_mix, "generations"), whole=True)]
+        lines.append(f"| {dataset} | " + " | ".join(cells) + " |")
+    lines += _next_to_the_paper(rows, datasets, constant_mix, best_mix)
+    lines += ["", "## Other figures per configuration", "",
+              "First valid generation (mean ± std over runs that found one), share of runs with a valid plan, "
+              "front size and wall time per run (s).", "",
+              "| Id. | mix (nus,dus,dgs) | first valid gen. | valid runs | front size | wall time (s) |",
+              "|---|---|---|---|---|---|"]
+    for dataset in datasets:
+        for mix in unique_mixes():
+            valid = _samples(rows, dataset, str(mix), "valid")
+            share = f"{sum(valid):.0f}/{len(valid)}"
+            lines.append(
+                f"| {dataset} | {mix} | {_mean_std(_samples(rows, dataset, str(mix), 'first_valid_generation'), whole=True)} | "
+                f"{share} | {_mean_std(_samples(rows, dataset, str(mix), 'front_size'), whole=True)} | "
+                f"{_mean_std(_samples(rows, dataset, str(mix), 'wall_time_s'))} |"
+            )
+    machine = result.get("machine", {})
+    lines += ["", f"Machine: {json.dumps(machine)}.", ""]
+    return "\n".join(lines)
+
+
+def _paper(figures: PaperFigures, key: str) -> str:
+    if key == "generations":
+        return f"{figures.generations:.0f} ± {figures.generations_std:.0f}"
+    return f"{_number(figures.hypervolume)} ± {_number(figures.hypervolume_std)}"
+
+
+def _next_to_the_paper(rows: Sequence[Mapping[str, object]], datasets: Sequence[str], constant_mix: str,
+                       best_mix: str) -> list[str]:
+    """Table 5 with the paper's figures beside ours, for the bundled datasets (the paper's ids)."""
+    ids = {}
+    for row in rows:
+        number = paper_dataset(str(row["dataset"]), str(row.get("mission_file", "")))
+        if number is not None:
+            ids[str(row["dataset"])] = number
+    if not ids:
+        return []
+    lines = ["", "## Next to the paper (its Tables 2 and 5)", "",
+             "The paper's figures are on its own missions, fronts and normalisation: compare directions "
+             "(which mix is ahead, by how much in its spread), not values. p: Kruskal-Wallis, combination against "
+             "constant (ours).", "",
+             "| Id. | HV const. (paper) | HV const. (ours) | HV comb. (paper) | HV comb. (ours) | p HV "
+             "| gen. const. (paper) | gen. const. (ours) | gen. comb. (paper) | gen. comb. (ours) | p gen. "
+             "| first valid gen. const. / comb. (ours) |",
+             "|" + "---|" * 12]
+    for dataset in datasets:
+        if dataset not in ids:
+            continue
+        cells = []
+        for key in ("hypervolume", "generations"):
+            base, best = (_samples(rows, dataset, mix, key) for mix in (constant_mix, best_mix))
+            whole = key == "generations"
+            cells += [_paper(CONSTANT[ids[dataset]], key), _mean_std(base, whole=whole),
+                      _paper(COMBINATION[ids[dataset]], key), _mean_std(best, whole=whole), _p(kruskal_p(base, best))]
+        first = [_mean_std(_samples(rows, dataset, mix, "first_valid_generation"), whole=True)
+                 for mix in (constant_mix, best_mix)]
+        lines.append(f"| {ids[dataset]} | " + " | ".join(cells) + f" | {first[0]} / {first[1]} |")
+    return lines
