@@ -140,16 +140,18 @@ def tables_markdown(result: Mapping[str, object]) -> str:
     lines += _next_to_the_paper(rows, datasets, constant_mix, best_mix)
     lines += ["", "## Other figures per configuration", "",
               "First valid generation (mean ± std over runs that found one), share of runs with a valid plan, "
+              "share of runs that the stopping rule ended before the generation limit, "
               "front size and wall time per run (s).", "",
-              "| Id. | mix (nus,dus,dgs) | first valid gen. | valid runs | front size | wall time (s) |",
-              "|---|---|---|---|---|---|"]
+              "| Id. | mix (nus,dus,dgs) | first valid gen. | valid runs | converged runs | front size | wall time (s) |",
+              "|---|---|---|---|---|---|---|"]
     for dataset in datasets:
         for mix in unique_mixes():
             valid = _samples(rows, dataset, str(mix), "valid")
-            share = f"{sum(valid):.0f}/{len(valid)}"
+            converged = _samples(rows, dataset, str(mix), "converged")
             lines.append(
                 f"| {dataset} | {mix} | {_mean_std(_samples(rows, dataset, str(mix), 'first_valid_generation'), whole=True)} | "
-                f"{share} | {_mean_std(_samples(rows, dataset, str(mix), 'front_size'), whole=True)} | "
+                f"{sum(valid):.0f}/{len(valid)} | {sum(converged):.0f}/{len(converged)} | "
+                f"{_mean_std(_samples(rows, dataset, str(mix), 'front_size'), whole=True)} | "
                 f"{_mean_std(_samples(rows, dataset, str(mix), 'wall_time_s'))} |"
             )
     machine = result.get("machine", {})

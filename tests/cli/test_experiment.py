@@ -112,14 +112,18 @@ def test_bundled_datasets_are_tabled_next_to_the_papers_figures() -> None:
                 best = str(mix) == "geometric,harmonic,harmonic"
                 rows.append({"dataset": dataset, "mission_file": mission_file, "mix": str(mix), "run": run,
                              "hypervolume": (0.9 if best else 0.5) + 0.01 * run, "generations": 1000,
-                             "first_valid_generation": 2 if best else 6, "valid": True, "front_size": 10,
-                             "wall_time_s": 1.0})
+                             "first_valid_generation": 2 if best else 6, "valid": True, "converged": best,
+                             "front_size": 10, "wall_time_s": 1.0})
     result = {"runs": rows, "settings": {"runs": 3, "engine": {}, "hypervolume": {
         "reference_point": 1.0, "exact_up_to_points": 150, "approximation": "x"}}}
-    section = tables_markdown(result).split("## Next to the paper")[1].split("## Other figures")[0]
+    tables = tables_markdown(result)
+    section = tables.split("## Next to the paper")[1].split("## Other figures")[0]
     lines = [line for line in section.splitlines() if line.startswith("| ") and not line.startswith("| Id.")]
     assert len(lines) == 1
     cells = [c.strip() for c in lines[0].strip("|").split("|")]
     assert cells[:5] == ["4", "0.74 ± 0.02", "0.51 ± 0.01", "0.74 ± 0.02", "0.91 ± 0.01"]
     assert cells[6:10] == ["593 ± 46", "1000 ± 0", "486 ± 24", "1000 ± 0"]
     assert cells[11] == "6 ± 0 / 2 ± 0"
+    others = tables.split("## Other figures")[1]
+    assert "| 4 | geometric,harmonic,harmonic | 2 ± 0 | 3/3 | 3/3 | 10 ± 0 |" in others
+    assert "| 4 | constant,constant,constant | 6 ± 0 | 3/3 | 0/3 | 10 ± 0 |" in others
