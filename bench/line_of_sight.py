@@ -12,7 +12,6 @@ import argparse
 import dataclasses
 import json
 import os
-import statistics
 import sys
 import time
 from pathlib import Path
@@ -64,7 +63,8 @@ def measure(path: Path, generations: int, repeats: int, seed: int) -> dict[str, 
     for _ in range(repeats):
         t_fast.append(seconds(fast, plans))
         t_slow.append(seconds(slow, plans))
-    fast_rate, slow_rate = len(plans) / statistics.median(t_fast), len(plans) / statistics.median(t_slow)
+    # The fastest of each: on this shared VM interference only ever slows a run down.
+    fast_rate, slow_rate = len(plans) / min(t_fast), len(plans) / min(t_slow)
     return {"plans": len(plans), "azimuth_every_sample_per_s": slow_rate, "envelope_per_s": fast_rate,
             "speedup": fast_rate / slow_rate}
 
@@ -74,7 +74,7 @@ def main() -> None:
     parser.add_argument("--json", type=Path, help="write the figures to this file")
     parser.add_argument("--datasets", default="1,3,8,10", help="comma-separated ids")
     parser.add_argument("--generations", type=int, default=60, help="generations of the run that makes the plans")
-    parser.add_argument("--repeats", type=int, default=7, help="timed evaluations of each kind (median)")
+    parser.add_argument("--repeats", type=int, default=7, help="timed evaluations of each kind (the fastest counts)")
     parser.add_argument("--seed", type=int, default=1)
     args = parser.parse_args()
     results: dict[str, dict[str, float]] = {}

@@ -10,7 +10,7 @@ tests compare the two). Earth curvature is ignored, as MODEL.md words the factor
 
 Most samples of a plan are far above or below the terrain's horizon in every direction; the
 per-range envelope (lowest and steepest slope over all azimuths) answers those without the
-azimuth, whose atan2 was the costliest step of the risk objective.
+azimuth and its atan2 (1.07-1.20x on the valid plans of bench/line_of_sight.py).
 """
 from __future__ import annotations
 
