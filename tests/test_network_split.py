@@ -181,11 +181,7 @@ def test_an_island_cut_off_by_a_network_split_is_lost_and_rejoins(relays: list[R
         # The island saw the coordinator go and come back (so it resends its whole front).
         assert cut_off.count(r"event=coordinator_lost") >= 1 and cut_off.count(r"event=coordinator_back") >= 1, cut_off.tail()
 
-        # End the run (as Ctrl-C would): outputs written, both islands stopped by the coordinator.
-        coordinator.popen.send_signal(signal.SIGINT)
-        assert coordinator.popen.wait(40) == 0, coordinator.tail()
-        for island in (cut_off, stays):
-            assert island.popen.wait(30) == 0, island.tail()
+        end_the_run(coordinator, [cut_off, stays])
     finally:
         for process in processes:
             process.kill()
@@ -257,6 +253,30 @@ def migrants_received(out: Path, island: str) -> int:
     return unpack_progress(row["progress"]).migrants_received if row else 0
 
 
+def end_the_run(coordinator: Process, islands: list[Process]) -> None:
+    """SIGINT to the coordinator, as Ctrl-C would: it writes its outputs and stops every island."""
+    coordinator.popen.send_signal(signal.SIGINT)
+    assert coordinator.popen.wait(40) == 0, coordinator.tail()
+    for island in islands:
+        assert island.popen.wait(30) == 0, island.tail()
+
+
+def start_two_linked_islands(processes: list[Process], relays: list[Relay], config: Path, out: Path, run_id: str,
+                             ports: tuple[int, int], delay_s: float = 0.0, *coordinator_options: str) -> Relay:
+    """The coordinator on ports[0] and islands `a` (listening on ports[1]) and `b`, each linked
+    to the coordinator by a relay and b to a by a third, which is returned. Migration every
+    generation. The processes are appended to `processes`, coordinator first."""
+    coordinator_port, a_port = ports
+    to_coordinator = {name: Relay(coordinator_port, delay_s) for name in ("a", "b")}
+    between = Relay(a_port, delay_s)
+    relays += [*to_coordinator.values(), between]
+    processes.append(start_coordinator(coordinator_command(config, coordinator_port, out, run_id, 2,
+                                                           "--migration-interval", "1", *coordinator_options)))
+    processes.append(Process(island_command(config, [to_coordinator["a"]], run_id, "a", 60, listen_port=a_port)))
+    processes.append(Process(island_command(config, [to_coordinator["b"], between], run_id, "b", 60)))
+    return between
+
+
 def test_two_islands_cut_off_from_each_other_keep_running_and_migrate_again(
         relays: list[Relay], no_gossip: Path, tmp_path: Path, free_port_factory, run_id: str) -> None:
     """Islands `a` and `b` reach the coordinator over a relay each and each other over a third
@@ -265,19 +285,12 @@ def test_two_islands_cut_off_from_each_other_keep_running_and_migrate_again(
     and no migrant arrives on either side while the link is down (migration is fire and forget:
     nothing blocks or piles up). The link comes back: b reconnects by itself and migrants flow
     both ways again; the run ends (SIGINT) with both islands stopped cleanly."""
-    coordinator_port, a_port = free_port_factory(), free_port_factory()
     out = tmp_path / "run"
-    to_coordinator = {name: Relay(coordinator_port) for name in ("a", "b")}
-    between = Relay(a_port)
-    relays += [*to_coordinator.values(), between]
     processes: list[Process] = []
     try:
-        coordinator = start_coordinator(coordinator_command(no_gossip, coordinator_port, out, run_id, 2,
-                                                            "--migration-interval", "1", "--topology", "ring"))
-        processes.append(coordinator)
-        a = Process(island_command(no_gossip, [to_coordinator["a"]], run_id, "a", 60, listen_port=a_port))
-        b = Process(island_command(no_gossip, [to_coordinator["b"], between], run_id, "b", 60))
-        processes += [a, b]
+        between = start_two_linked_islands(processes, relays, no_gossip, out, run_id,
+                                           (free_port_factory(), free_port_factory()), 0.0, "--topology", "ring")
+        coordinator, a, b = processes
         assert wait_for(lambda: migrants_received(out, "a") > 0 and migrants_received(out, "b") > 0, 40.0), \
             f"no migration over the island link\n{coordinator.tail()}\n{a.tail()}\n{b.tail()}"
 
@@ -300,10 +313,7 @@ def test_two_islands_cut_off_from_each_other_keep_running_and_migrate_again(
             f"migration did not resume\n{a.tail()}\n{b.tail()}"
         resumed_s = time.monotonic() - back_at
 
-        coordinator.popen.send_signal(signal.SIGINT)
-        assert coordinator.popen.wait(40) == 0, coordinator.tail()
-        for island in (a, b):
-            assert island.popen.wait(30) == 0, island.tail()
+        end_the_run(coordinator, [a, b])
     finally:
         for process in processes:
             process.kill()
@@ -318,19 +328,12 @@ def test_islands_on_slow_links_join_report_migrate_and_stop_cleanly(relays: list
     """Every link holds each message 300 ms each way (islands at another site): the islands
     still join, report, migrate to each other, are never taken for lost, and stop when the
     coordinator ends the run."""
-    coordinator_port, a_port = free_port_factory(), free_port_factory()
     out = tmp_path / "run"
-    to_coordinator = {name: Relay(coordinator_port, delay_s=0.3) for name in ("a", "b")}
-    between = Relay(a_port, delay_s=0.3)
-    relays += [*to_coordinator.values(), between]
     processes: list[Process] = []
     try:
-        coordinator = start_coordinator(coordinator_command(no_gossip, coordinator_port, out, run_id, 2,
-                                                            "--migration-interval", "1"))
-        processes.append(coordinator)
-        a = Process(island_command(no_gossip, [to_coordinator["a"]], run_id, "a", 60, listen_port=a_port))
-        b = Process(island_command(no_gossip, [to_coordinator["b"], between], run_id, "b", 60))
-        processes += [a, b]
+        start_two_linked_islands(processes, relays, no_gossip, out, run_id, (free_port_factory(), free_port_factory()),
+                                 0.3)
+        coordinator, a, b = processes
         began = time.monotonic()
         assert wait_for(lambda: all(reports(out, n) >= 5 and migrants_received(out, n) > 0 for n in ("a", "b")), 60.0), \
             f"the islands did not report and migrate over slow links\n{coordinator.tail()}\n{a.tail()}\n{b.tail()}"
@@ -338,10 +341,7 @@ def test_islands_on_slow_links_join_report_migrate_and_stop_cleanly(relays: list
         assert coordinator.count(r"event=island_lost") == 0, coordinator.tail()
         assert a.count(r"event=coordinator_lost") == 0 and b.count(r"event=coordinator_lost") == 0
 
-        coordinator.popen.send_signal(signal.SIGINT)
-        assert coordinator.popen.wait(40) == 0, coordinator.tail()
-        for island in (a, b):
-            assert island.popen.wait(30) == 0, island.tail()
+        end_the_run(coordinator, [a, b])
     finally:
         for process in processes:
             process.kill()
