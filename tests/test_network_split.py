@@ -69,6 +69,15 @@ class Process:
 
 
 @pytest.fixture
+def processes() -> Iterator[list[Process]]:
+    """Processes started by the test (append them), killed at teardown if still running."""
+    started: list[Process] = []
+    yield started
+    for process in started:
+        process.kill()
+
+
+@pytest.fixture
 def relays() -> Iterator[list[Relay]]:
     """Relays made by the test (append them), closed at teardown."""
     made: list[Relay] = []
@@ -131,8 +140,9 @@ def reports(out: Path, island: str) -> int:
     return int(row["reports"]) if row else 0  # type: ignore[call-overload]
 
 
-def test_an_island_cut_off_by_a_network_split_is_lost_and_rejoins(relays: list[Relay], no_gossip: Path,
-                                                                  tmp_path: Path, free_port: int, run_id: str) -> None:
+def test_an_island_cut_off_by_a_network_split_is_lost_and_rejoins(
+        processes: list[Process], relays: list[Relay], no_gossip: Path, tmp_path: Path, free_port: int,
+        run_id: str) -> None:
     """Islands `cut-off` and `stays` reach the coordinator over a relay each. Once both report,
     cut-off's relay is cut: the coordinator marks `cut-off` lost within a few seconds (its 2 s
     lease) and keeps running on `stays`. The link comes back: `cut-off` rejoins by itself
@@ -141,50 +151,45 @@ def test_an_island_cut_off_by_a_network_split_is_lost_and_rejoins(relays: list[R
     out = tmp_path / "run"
     link, other = Relay(free_port), Relay(free_port)
     relays += [link, other]
-    processes: list[Process] = []
-    try:
-        coordinator = start_coordinator(coordinator_command(no_gossip, free_port, out, run_id, 2))
-        processes.append(coordinator)
-        cut_off = Process(island_command(no_gossip, [link], run_id, "cut-off", 60))
-        stays = Process(island_command(no_gossip, [other], run_id, "stays", 60))
-        processes += [cut_off, stays]
+    coordinator = start_coordinator(coordinator_command(no_gossip, free_port, out, run_id, 2))
+    processes.append(coordinator)
+    cut_off = Process(island_command(no_gossip, [link], run_id, "cut-off", 60))
+    stays = Process(island_command(no_gossip, [other], run_id, "stays", 60))
+    processes += [cut_off, stays]
 
-        assert wait_for(lambda: reports(out, "cut-off") >= 2 and reports(out, "stays") >= 2, 40.0), \
-            f"the islands did not report over the relays\n{coordinator.tail()}\n{cut_off.tail()}"
-        slot = islands_in_checkpoint(out)["cut-off"]["slot"]
-        ups = coordinator.count(r"event=island_up island=cut-off\b")
+    assert wait_for(lambda: reports(out, "cut-off") >= 2 and reports(out, "stays") >= 2, 40.0), \
+        f"the islands did not report over the relays\n{coordinator.tail()}\n{cut_off.tail()}"
+    slot = islands_in_checkpoint(out)["cut-off"]["slot"]
+    ups = coordinator.count(r"event=island_up island=cut-off\b")
 
-        # The split.
-        link.cut()
-        cut_at = time.monotonic()
-        assert wait_for(lambda: coordinator.count(r"event=island_lost island=cut-off\b") > 0, 15.0), \
-            f"the coordinator did not notice the split\n{coordinator.tail()}"
-        noticed_s = time.monotonic() - cut_at
-        assert noticed_s < 10.0
-        stays_before = reports(out, "stays")
-        assert wait_for(lambda: reports(out, "stays") >= stays_before + 2, 15.0), "the run did not go on without cut-off"
-        assert coordinator.popen.poll() is None and cut_off.popen.poll() is None and stays.popen.poll() is None
-        assert islands_in_checkpoint(out)["cut-off"]["state"] == "lost"
-        cut_reports = reports(out, "cut-off")
+    # The split.
+    link.cut()
+    cut_at = time.monotonic()
+    assert wait_for(lambda: coordinator.count(r"event=island_lost island=cut-off\b") > 0, 15.0), \
+        f"the coordinator did not notice the split\n{coordinator.tail()}"
+    noticed_s = time.monotonic() - cut_at
+    assert noticed_s < 10.0
+    stays_before = reports(out, "stays")
+    assert wait_for(lambda: reports(out, "stays") >= stays_before + 2, 15.0), "the run did not go on without cut-off"
+    assert coordinator.popen.poll() is None and cut_off.popen.poll() is None and stays.popen.poll() is None
+    assert islands_in_checkpoint(out)["cut-off"]["state"] == "lost"
+    cut_reports = reports(out, "cut-off")
 
-        # The link comes back: the island rejoins by itself, in its old slot, and reports again.
-        link.restore()
-        back_at = time.monotonic()
-        assert wait_for(lambda: coordinator.count(r"event=island_up island=cut-off\b") > ups, 30.0), \
-            f"cut-off did not rejoin\n{coordinator.tail()}\n{cut_off.tail()}"
-        rejoin_s = time.monotonic() - back_at
-        assert wait_for(lambda: reports(out, "cut-off") >= cut_reports + 2, 20.0), \
-            f"cut-off did not report again\n{coordinator.tail()}\n{cut_off.tail()}"
-        row = islands_in_checkpoint(out)["cut-off"]
-        assert row["slot"] == slot and row["state"] == "running"
-        assert coordinator.count(r"event=slot_shared") == 0
-        # The island saw the coordinator go and come back (so it resends its whole front).
-        assert cut_off.count(r"event=coordinator_lost") >= 1 and cut_off.count(r"event=coordinator_back") >= 1, cut_off.tail()
+    # The link comes back: the island rejoins by itself, in its old slot, and reports again.
+    link.restore()
+    back_at = time.monotonic()
+    assert wait_for(lambda: coordinator.count(r"event=island_up island=cut-off\b") > ups, 30.0), \
+        f"cut-off did not rejoin\n{coordinator.tail()}\n{cut_off.tail()}"
+    rejoin_s = time.monotonic() - back_at
+    assert wait_for(lambda: reports(out, "cut-off") >= cut_reports + 2, 20.0), \
+        f"cut-off did not report again\n{coordinator.tail()}\n{cut_off.tail()}"
+    row = islands_in_checkpoint(out)["cut-off"]
+    assert row["slot"] == slot and row["state"] == "running"
+    assert coordinator.count(r"event=slot_shared") == 0
+    # The island saw the coordinator go and come back (so it resends its whole front).
+    assert cut_off.count(r"event=coordinator_lost") >= 1 and cut_off.count(r"event=coordinator_back") >= 1, cut_off.tail()
 
-        end_the_run(coordinator, [cut_off, stays])
-    finally:
-        for process in processes:
-            process.kill()
+    end_the_run(coordinator, [cut_off, stays])
     summary = json.loads((out / "summary.json").read_text())
     assert summary["run_id"] == run_id
     by_id = {record["id"]: record for record in summary["islands"]}
@@ -195,9 +200,9 @@ def test_an_island_cut_off_by_a_network_split_is_lost_and_rejoins(relays: list[R
     print(f"split noticed after {noticed_s:.1f} s, rejoined {rejoin_s:.1f} s after the link came back")
 
 
-def test_every_island_cut_off_at_once_ends_the_run_with_the_front_it_had(relays: list[Relay], no_gossip: Path,
-                                                                         tmp_path: Path, free_port: int,
-                                                                         run_id: str) -> None:
+def test_every_island_cut_off_at_once_ends_the_run_with_the_front_it_had(
+        processes: list[Process], relays: list[Relay], no_gossip: Path, tmp_path: Path, free_port: int,
+        run_id: str) -> None:
     """Both links go down for longer than the islands' coordinator timeout (3 s). The
     coordinator marks both lost, waits its last-report grace and stops by itself with "no
     island left running", writing the global front it had (every plan of its last checkpoint
@@ -208,29 +213,24 @@ def test_every_island_cut_off_at_once_ends_the_run_with_the_front_it_had(relays:
     out = tmp_path / "run"
     links = {name: Relay(free_port) for name in ("i", "j")}
     relays += links.values()
-    processes: list[Process] = []
-    try:
-        coordinator = start_coordinator(coordinator_command(no_gossip, free_port, out, run_id, 2))
-        processes.append(coordinator)
-        islands = {name: Process(island_command(no_gossip, [link], run_id, f"island-{name}", 3))
-                   for name, link in links.items()}
-        processes += islands.values()
-        assert wait_for(lambda: all(reports(out, f"island-{n}") >= 2 for n in islands), 40.0), \
-            f"the islands did not report over the relays\n{coordinator.tail()}"
-        checkpointed = read_checkpoint(out).state["front"]
-        assert checkpointed is not None
+    coordinator = start_coordinator(coordinator_command(no_gossip, free_port, out, run_id, 2))
+    processes.append(coordinator)
+    islands = {name: Process(island_command(no_gossip, [link], run_id, f"island-{name}", 3))
+               for name, link in links.items()}
+    processes += islands.values()
+    assert wait_for(lambda: all(reports(out, f"island-{n}") >= 2 for n in islands), 40.0), \
+        f"the islands did not report over the relays\n{coordinator.tail()}"
+    checkpointed = read_checkpoint(out).state["front"]
+    assert checkpointed is not None
 
-        for link in links.values():
-            link.cut()
-        cut_at = time.monotonic()
-        assert coordinator.popen.wait(30) == 0, coordinator.tail()
-        stopped_s = time.monotonic() - cut_at
-        for name, island in islands.items():
-            assert island.popen.wait(30) == 0, island.tail()
-            assert island.count(r"event=island_left .*reason='coordinator gone'") == 1, island.tail()
-    finally:
-        for process in processes:
-            process.kill()
+    for link in links.values():
+        link.cut()
+    cut_at = time.monotonic()
+    assert coordinator.popen.wait(30) == 0, coordinator.tail()
+    stopped_s = time.monotonic() - cut_at
+    for name, island in islands.items():
+        assert island.popen.wait(30) == 0, island.tail()
+        assert island.count(r"event=island_left .*reason='coordinator gone'") == 1, island.tail()
     summary = json.loads((out / "summary.json").read_text())
     assert summary["stopped_by"] == "no island left running"
     assert {record["status"] for record in summary["islands"]} == {"lost"}
@@ -278,7 +278,8 @@ def start_two_linked_islands(processes: list[Process], relays: list[Relay], conf
 
 
 def test_two_islands_cut_off_from_each_other_keep_running_and_migrate_again(
-        relays: list[Relay], no_gossip: Path, tmp_path: Path, free_port_factory, run_id: str) -> None:
+        processes: list[Process], relays: list[Relay], no_gossip: Path, tmp_path: Path, free_port_factory,
+        run_id: str) -> None:
     """Islands `a` and `b` reach the coordinator over a relay each and each other over a third
     (b connects to a's listener), migrating every generation in a ring. The island link is cut:
     neither island nor the coordinator counts anyone lost, both keep searching and reporting,
@@ -286,65 +287,55 @@ def test_two_islands_cut_off_from_each_other_keep_running_and_migrate_again(
     nothing blocks or piles up). The link comes back: b reconnects by itself and migrants flow
     both ways again; the run ends (SIGINT) with both islands stopped cleanly."""
     out = tmp_path / "run"
-    processes: list[Process] = []
-    try:
-        between = start_two_linked_islands(processes, relays, no_gossip, out, run_id,
-                                           (free_port_factory(), free_port_factory()), 0.0, "--topology", "ring")
-        coordinator, a, b = processes
-        assert wait_for(lambda: migrants_received(out, "a") > 0 and migrants_received(out, "b") > 0, 40.0), \
-            f"no migration over the island link\n{coordinator.tail()}\n{a.tail()}\n{b.tail()}"
+    between = start_two_linked_islands(processes, relays, no_gossip, out, run_id,
+                                       (free_port_factory(), free_port_factory()), 0.0, "--topology", "ring")
+    coordinator, a, b = processes
+    assert wait_for(lambda: migrants_received(out, "a") > 0 and migrants_received(out, "b") > 0, 40.0), \
+        f"no migration over the island link\n{coordinator.tail()}\n{a.tail()}\n{b.tail()}"
 
-        between.cut()
-        # Migrants already on their way when the link went down may still land: wait out the
-        # lease (2 s), then no more may arrive however long the islands go on.
-        time.sleep(3.0)
-        during = {name: migrants_received(out, name) for name in ("a", "b")}
-        reported = {name: reports(out, name) for name in ("a", "b")}
-        assert wait_for(lambda: all(reports(out, n) >= reported[n] + 4 for n in reported), 30.0), \
-            f"the islands stopped reporting when their own link was cut\n{coordinator.tail()}"
-        assert {name: migrants_received(out, name) for name in ("a", "b")} == during
-        assert coordinator.count(r"event=island_lost") == 0, coordinator.tail()
-        assert {row["state"] for row in islands_in_checkpoint(out).values()} == {"running"}
-        assert a.count(r"event=coordinator_lost") == 0 and b.count(r"event=coordinator_lost") == 0
+    between.cut()
+    # Migrants already on their way when the link went down may still land: wait out the
+    # lease (2 s), then no more may arrive however long the islands go on.
+    time.sleep(3.0)
+    during = {name: migrants_received(out, name) for name in ("a", "b")}
+    reported = {name: reports(out, name) for name in ("a", "b")}
+    assert wait_for(lambda: all(reports(out, n) >= reported[n] + 4 for n in reported), 30.0), \
+        f"the islands stopped reporting when their own link was cut\n{coordinator.tail()}"
+    assert {name: migrants_received(out, name) for name in ("a", "b")} == during
+    assert coordinator.count(r"event=island_lost") == 0, coordinator.tail()
+    assert {row["state"] for row in islands_in_checkpoint(out).values()} == {"running"}
+    assert a.count(r"event=coordinator_lost") == 0 and b.count(r"event=coordinator_lost") == 0
 
-        between.restore()
-        back_at = time.monotonic()
-        assert wait_for(lambda: all(migrants_received(out, n) > during[n] for n in during), 40.0), \
-            f"migration did not resume\n{a.tail()}\n{b.tail()}"
-        resumed_s = time.monotonic() - back_at
+    between.restore()
+    back_at = time.monotonic()
+    assert wait_for(lambda: all(migrants_received(out, n) > during[n] for n in during), 40.0), \
+        f"migration did not resume\n{a.tail()}\n{b.tail()}"
+    resumed_s = time.monotonic() - back_at
 
-        end_the_run(coordinator, [a, b])
-    finally:
-        for process in processes:
-            process.kill()
+    end_the_run(coordinator, [a, b])
     summary = json.loads((out / "summary.json").read_text())
     assert {record["id"]: record["status"] for record in summary["islands"]} == {"a": "stopped", "b": "stopped"}
     print(f"migration resumed {resumed_s:.1f} s after the island link came back")
 
 
-def test_islands_on_slow_links_join_report_migrate_and_stop_cleanly(relays: list[Relay], no_gossip: Path,
-                                                                    tmp_path: Path, free_port_factory,
-                                                                    run_id: str) -> None:
+def test_islands_on_slow_links_join_report_migrate_and_stop_cleanly(
+        processes: list[Process], relays: list[Relay], no_gossip: Path, tmp_path: Path, free_port_factory,
+        run_id: str) -> None:
     """Every link holds each message 300 ms each way (islands at another site): the islands
     still join, report, migrate to each other, are never taken for lost, and stop when the
     coordinator ends the run."""
     out = tmp_path / "run"
-    processes: list[Process] = []
-    try:
-        start_two_linked_islands(processes, relays, no_gossip, out, run_id, (free_port_factory(), free_port_factory()),
-                                 0.3)
-        coordinator, a, b = processes
-        began = time.monotonic()
-        assert wait_for(lambda: all(reports(out, n) >= 5 and migrants_received(out, n) > 0 for n in ("a", "b")), 60.0), \
-            f"the islands did not report and migrate over slow links\n{coordinator.tail()}\n{a.tail()}\n{b.tail()}"
-        working_s = time.monotonic() - began
-        assert coordinator.count(r"event=island_lost") == 0, coordinator.tail()
-        assert a.count(r"event=coordinator_lost") == 0 and b.count(r"event=coordinator_lost") == 0
+    start_two_linked_islands(processes, relays, no_gossip, out, run_id, (free_port_factory(), free_port_factory()),
+                             0.3)
+    coordinator, a, b = processes
+    began = time.monotonic()
+    assert wait_for(lambda: all(reports(out, n) >= 5 and migrants_received(out, n) > 0 for n in ("a", "b")), 60.0), \
+        f"the islands did not report and migrate over slow links\n{coordinator.tail()}\n{a.tail()}\n{b.tail()}"
+    working_s = time.monotonic() - began
+    assert coordinator.count(r"event=island_lost") == 0, coordinator.tail()
+    assert a.count(r"event=coordinator_lost") == 0 and b.count(r"event=coordinator_lost") == 0
 
-        end_the_run(coordinator, [a, b])
-    finally:
-        for process in processes:
-            process.kill()
+    end_the_run(coordinator, [a, b])
     summary = json.loads((out / "summary.json").read_text())
     assert {record["id"]: record["status"] for record in summary["islands"]} == {"a": "stopped", "b": "stopped"}
     assert json.loads((out / "front.json").read_text())["plans"]
