@@ -28,12 +28,16 @@ from common.uniform import uniform_genomes  # noqa: E402
 
 
 def _rate(fitness: Fitness, genomes: Genomes, min_seconds: float = 1.0) -> float:
+    """Plans per second of the fastest batch evaluated within about `min_seconds` (at least 3):
+    on a shared VM interference only ever slows a batch down."""
     fitness.evaluate(genomes.take(slice(0, 2)))  # compile / warm up
-    done, began = 0, time.perf_counter()
-    while time.perf_counter() - began < min_seconds:
+    fastest, began, batches = float("inf"), time.perf_counter(), 0
+    while batches < 3 or time.perf_counter() - began < min_seconds:
+        start = time.perf_counter()
         fitness.evaluate(genomes)
-        done += len(genomes)
-    return done / (time.perf_counter() - began)
+        fastest = min(fastest, time.perf_counter() - start)
+        batches += 1
+    return len(genomes) / fastest
 
 
 def measure(mission_path: Path, n_plans: int, seed: int) -> dict[str, float]:
