@@ -7,7 +7,8 @@ figures, its per-generation front size and its valid front's objectives to 7 sig
 already there, so an interrupted study resumes. Runs execute in worker processes (spawn).
 Afterwards, per dataset, the hypervolume of every run is computed on objectives normalised
 with bounds shared by all of that dataset's runs (MODEL.md), and `DIR/tables.md`
-(`wrnsga.study_tables`), `DIR/runs.csv` and `DIR/runs.json` are written. The configurations
+(`wrnsga.study_tables`), `DIR/runs.csv`, `DIR/runs.json` and `DIR/study.png`/`.svg`
+(`wrnsga.study_plots`) are written. The configurations
 are in `wrnsga.study`.
 """
 from __future__ import annotations
@@ -207,7 +208,7 @@ def run_experiment(
     on_progress: Callable[[int, int, int], None] | None = None,
 ) -> dict[str, object]:
     """Run every missing run (skipping those kept in `out_dir`), then write tables.md,
-    runs.csv and runs.json. `on_progress(done, total, skipped)` is called after each run.
+    runs.csv, runs.json and study.png/.svg. `on_progress(done, total, skipped)` is called after each run.
     Returns runs.json's content."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -236,6 +237,9 @@ def run_experiment(
     write_json_atomic(out_dir / "runs.json", result)
     write_text_atomic(out_dir / "runs.csv", _runs_csv(result["runs"]))  # type: ignore[arg-type]
     write_text_atomic(out_dir / "tables.md", tables_markdown(result))
+    from wrnsga.study_plots import write_study_figure  # matplotlib only once there is a result
+
+    write_study_figure(result, out_dir)
     return result
 
 

@@ -3,11 +3,12 @@ strategies, the other two constant (Tables 2-4), then all-constant against the p
 combination (Table 5)."""
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 from common.strategies import StrategyKind, StrategyMix
 
-__all__ = ["STUDIES", "KINDS", "Configuration", "study_configurations", "unique_mixes"]
+__all__ = ["STUDIES", "KINDS", "Configuration", "study_configurations", "unique_mixes", "run_values"]
 
 STUDIES = ("NUS", "DUS", "DGS")
 KINDS = (StrategyKind.CONSTANT, StrategyKind.ARITHMETIC, StrategyKind.HARMONIC, StrategyKind.GEOMETRIC)
@@ -43,3 +44,12 @@ def unique_mixes() -> list[StrategyMix]:
     for configuration in study_configurations():
         seen.setdefault(str(configuration.mix), configuration.mix)
     return list(seen.values())
+
+
+def run_values(rows: Sequence[Mapping[str, object]], dataset: str, mix: str, key: str) -> list[float]:
+    """`key` of every run of `dataset` and `mix` in runs.json's rows, runs without it left out."""
+    values = []
+    for row in rows:
+        if row["dataset"] == dataset and row["mix"] == mix and row.get(key) is not None:
+            values.append(float(row[key]))  # type: ignore[arg-type]
+    return values

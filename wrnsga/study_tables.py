@@ -10,7 +10,7 @@ import numpy as np
 
 from common.statistics import ALPHA, kruskal_p, pairwise_holm, summarise
 from wrnsga.paper import COMBINATION, CONSTANT, PaperFigures, paper_dataset
-from wrnsga.study import STUDIES, study_configurations, unique_mixes
+from wrnsga.study import STUDIES, run_values, study_configurations, unique_mixes
 
 __all__ = ["tables_markdown"]
 
@@ -33,14 +33,6 @@ def _p(value: float) -> str:
         return "–"
     text = _number(value)
     return f"**{text}**" if value < ALPHA else text
-
-
-def _samples(rows: Sequence[Mapping[str, object]], dataset: str, mix: str, key: str) -> list[float]:
-    values = []
-    for row in rows:
-        if row["dataset"] == dataset and row["mix"] == mix and row.get(key) is not None:
-            values.append(float(row[key]))  # type: ignore[arg-type]
-    return values
 
 
 def _mean_std(samples: Sequence[float], bold: bool = False, whole: bool = False) -> str:
@@ -94,8 +86,8 @@ def tables_markdown(result: Mapping[str, object]) -> str:
         header = "| Id. | " + " | ".join(f"{c.label.capitalize()} HV | {c.label.capitalize()} gen." for c in columns) + " |"
         lines += [header, "|" + "---|" * (1 + 2 * len(columns))]
         for dataset in datasets:
-            hvs = [_samples(rows, dataset, str(c.mix), "hypervolume") for c in columns]
-            gens = [_samples(rows, dataset, str(c.mix), "generations") for c in columns]
+            hvs = [run_values(rows, dataset, str(c.mix), "hypervolume") for c in columns]
+            gens = [run_values(rows, dataset, str(c.mix), "generations") for c in columns]
             best_hv = _unique_best([summarise(s).mean for s in hvs], largest=True)
             best_gen = _unique_best([summarise(s).mean for s in gens], largest=False)
             cells = []
@@ -108,8 +100,8 @@ def tables_markdown(result: Mapping[str, object]) -> str:
                   "|" + "---|" * (3 + 2 * len(others))]
         posthoc_lines = []
         for dataset in datasets:
-            hvs = {c.label: _samples(rows, dataset, str(c.mix), "hypervolume") for c in columns}
-            gens = {c.label: _samples(rows, dataset, str(c.mix), "generations") for c in columns}
+            hvs = {c.label: run_values(rows, dataset, str(c.mix), "hypervolume") for c in columns}
+            gens = {c.label: run_values(rows, dataset, str(c.mix), "generations") for c in columns}
             cells = [_p(kruskal_p(*hvs.values())), _p(kruskal_p(*gens.values()))]
             for c in others:
                 cells += [_p(kruskal_p(hvs["constant"], hvs[c.label])), _p(kruskal_p(gens["constant"], gens[c.label]))]
@@ -129,13 +121,13 @@ def tables_markdown(result: Mapping[str, object]) -> str:
     for dataset in datasets:
         cells = []
         for key in ("hypervolume", "generations"):
-            best = _samples(rows, dataset, best_mix, key)
-            base = _samples(rows, dataset, constant_mix, key)
+            best = run_values(rows, dataset, best_mix, key)
+            base = run_values(rows, dataset, constant_mix, key)
             s = summarise(best)
             mean, std = (f"{s.mean:.0f}", f"{s.std:.0f}") if key == "generations" else (_number(s.mean), _number(s.std))
             cells.append(f"{mean} / {std} / {_p(kruskal_p(best, base))}")
-        cells += [_mean_std(_samples(rows, dataset, constant_mix, "hypervolume")),
-                  _mean_std(_samples(rows, dataset, constant_mix, "generations"), whole=True)]
+        cells += [_mean_std(run_values(rows, dataset, constant_mix, "hypervolume")),
+                  _mean_std(run_values(rows, dataset, constant_mix, "generations"), whole=True)]
         lines.append(f"| {dataset} | " + " | ".join(cells) + " |")
     lines += _next_to_the_paper(rows, datasets, constant_mix, best_mix)
     lines += ["", "## Other figures per configuration", "",
@@ -146,13 +138,13 @@ def tables_markdown(result: Mapping[str, object]) -> str:
               "|---|---|---|---|---|---|---|"]
     for dataset in datasets:
         for mix in unique_mixes():
-            valid = _samples(rows, dataset, str(mix), "valid")
-            converged = _samples(rows, dataset, str(mix), "converged")
+            valid = run_values(rows, dataset, str(mix), "valid")
+            converged = run_values(rows, dataset, str(mix), "converged")
             lines.append(
-                f"| {dataset} | {mix} | {_mean_std(_samples(rows, dataset, str(mix), 'first_valid_generation'), whole=True)} | "
+                f"| {dataset} | {mix} | {_mean_std(run_values(rows, dataset, str(mix), 'first_valid_generation'), whole=True)} | "
                 f"{sum(valid):.0f}/{len(valid)} | {sum(converged):.0f}/{len(converged)} | "
-                f"{_mean_std(_samples(rows, dataset, str(mix), 'front_size'), whole=True)} | "
-                f"{_mean_std(_samples(rows, dataset, str(mix), 'wall_time_s'))} |"
+                f"{_mean_std(run_values(rows, dataset, str(mix), 'front_size'), whole=True)} | "
+                f"{_mean_std(run_values(rows, dataset, str(mix), 'wall_time_s'))} |"
             )
     machine = result.get("machine", {})
     lines += ["", f"Machine: {json.dumps(machine)}.", ""]
@@ -188,11 +180,11 @@ def _next_to_the_paper(rows: Sequence[Mapping[str, object]], datasets: Sequence[
             continue
         cells = []
         for key in ("hypervolume", "generations"):
-            base, best = (_samples(rows, dataset, mix, key) for mix in (constant_mix, best_mix))
+            base, best = (run_values(rows, dataset, mix, key) for mix in (constant_mix, best_mix))
             whole = key == "generations"
             cells += [_paper(CONSTANT[ids[dataset]], key), _mean_std(base, whole=whole),
                       _paper(COMBINATION[ids[dataset]], key), _mean_std(best, whole=whole), _p(kruskal_p(base, best))]
-        first = [_mean_std(_samples(rows, dataset, mix, "first_valid_generation"), whole=True)
+        first = [_mean_std(run_values(rows, dataset, mix, "first_valid_generation"), whole=True)
                  for mix in (constant_mix, best_mix)]
         lines.append(f"| {ids[dataset]} | " + " | ".join(cells) + f" | {first[0]} / {first[1]} |")
     return lines

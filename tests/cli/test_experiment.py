@@ -10,6 +10,8 @@ from typer.testing import CliRunner
 from wrnsga.cli import app
 from wrnsga.study import study_configurations, unique_mixes
 
+from images import assert_not_blank
+
 DATA = Path(__file__).resolve().parents[1] / "data"
 
 
@@ -46,6 +48,8 @@ def test_tiny_experiment_writes_files_and_resumes(tmp_path: Path) -> None:
         assert heading in tables
     assert "| tiny |" in tables
     assert "Next to the paper" not in tables  # the paper has no such dataset
+    assert (out / "study.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (out / "study.svg").read_text().lstrip().startswith("<?xml")
     stamps = {p: p.stat().st_mtime_ns for p in (out / "runs").rglob("run-*.json.gz")}
     assert len(stamps) == 22
     second = CliRunner().invoke(app, args, catch_exceptions=False)
@@ -127,3 +131,27 @@ def test_bundled_datasets_are_tabled_next_to_the_papers_figures() -> None:
     others = tables.split("## Other figures")[1]
     assert "| 4 | geometric,harmonic,harmonic | 2 ± 0 | 3/3 | 3/3 | 10 ± 0 |" in others
     assert "| 4 | constant,constant,constant | 6 ± 0 | 3/3 | 0/3 | 10 ± 0 |" in others
+
+
+def test_the_study_figure_draws_every_dataset(tmp_path: Path) -> None:
+    """Runs with spread give a figure with content (boxes and dots of both mixes), and a
+    dataset where some runs found no valid plan is drawn too, with their count noted."""
+    import numpy as np
+
+    from wrnsga.study_plots import study_figure, write_study_figure
+
+    rng = np.random.default_rng(3)
+    rows = []
+    for dataset in ("1", "2", "3"):
+        for mix in unique_mixes():
+            for run in range(10):
+                found = not (dataset == "3" and run < 4)
+                rows.append({"dataset": dataset, "mix": str(mix), "run": run, "hypervolume": float(rng.uniform(0.2, 0.8)),
+                             "first_valid_generation": int(rng.integers(0, 300)) if found else None, "valid": found})
+    paths = write_study_figure({"runs": rows}, tmp_path)
+    assert [p.name for p in paths] == ["study.png", "study.svg"]
+    assert_not_blank(tmp_path / "study.png")
+    figure = study_figure(rows, ["1", "2", "3"])
+    notes = [t.get_text() for t in figure.axes[1].texts]
+    assert notes == ["4 none", "4 none"]  # dataset 3, both mixes
+    assert [t.get_text() for t in figure.axes[1].get_xticklabels()] == ["1", "2", "3"]

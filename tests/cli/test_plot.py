@@ -4,7 +4,6 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import matplotlib.image as mpimg
 import numpy as np
 import pytest
 from typer.testing import CliRunner
@@ -15,6 +14,8 @@ from wrnsga import plots
 from wrnsga.cli import app
 from wrnsga.commands.solve import solve_single_island
 
+from images import assert_not_blank
+
 DATA = Path(__file__).resolve().parents[1] / "data"
 
 
@@ -23,18 +24,6 @@ def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("run")
     solve_single_island(DATA / "tiny.json", out, StrategyMix(), EngineSettings(max_generations=40), seed=1)
     return out
-
-
-def _assert_not_blank(path: Path) -> None:
-    """The PNG has real content: pixel variance well above zero, over 1 % of its pixels differ
-    from the white background and over 0.3 % are coloured (data, not just black axes and text)."""
-    image = mpimg.imread(path)[..., :3]
-    assert image.shape[0] > 100 and image.shape[1] > 100
-    assert float(image.var()) > 1e-3
-    non_background = np.any(np.abs(image - 1.0) > 0.05, axis=-1).mean()
-    assert non_background > 0.01, f"{path.name}: only {non_background:.1%} non-white"
-    coloured = ((image.max(axis=-1) - image.min(axis=-1)) > 0.2).mean()
-    assert coloured > 0.003, f"{path.name}: only {coloured:.2%} coloured"
 
 
 def test_plot_writes_every_figure(run_dir: Path, tmp_path: Path) -> None:
@@ -49,7 +38,7 @@ def test_plot_writes_every_figure(run_dir: Path, tmp_path: Path) -> None:
     assert result.exit_code == 0, result.output
     for stem in ("front_parallel", "front_radviz", "map", "gantt"):
         assert (out / f"{stem}.svg").stat().st_size > 1000
-        _assert_not_blank(out / f"{stem}.png")
+        assert_not_blank(out / f"{stem}.png")
     assert not (out / "convergence.png").exists()
     assert "convergence curves skipped" in result.output
 
@@ -66,7 +55,7 @@ def test_plot_draws_convergence_when_history_exists(run_dir: Path, tmp_path: Pat
     out = tmp_path / "fig"
     result = CliRunner().invoke(app, ["plot", str(run), "--out", str(out), "--plan", "0"])
     assert result.exit_code == 0, result.output
-    _assert_not_blank(out / "convergence.png")
+    assert_not_blank(out / "convergence.png")
 
 
 def test_plot_draws_convergence_of_a_solved_run(run_dir: Path, tmp_path: Path) -> None:
@@ -78,7 +67,7 @@ def test_plot_draws_convergence_of_a_solved_run(run_dir: Path, tmp_path: Path) -
     assert result.exit_code == 0, result.output
     assert "convergence curves skipped" not in result.output
     assert (out / "convergence.svg").stat().st_size > 1000
-    _assert_not_blank(out / "convergence.png")
+    assert_not_blank(out / "convergence.png")
 
 
 def test_unmeasured_hypervolume_rows_are_not_drawn_as_zero() -> None:

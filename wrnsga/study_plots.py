@@ -1,0 +1,72 @@
+"""The figure of a study (`DIR/study.png` and `.svg`): per dataset, plain NSGA-II (all
+constant) against the paper's best combination, one box and the runs' dots each, for the
+hypervolume and for the generation of the first valid plan (the figure the paper's claim of a
+guided start rests on; symmetric log scale, since it spans 0 to several hundred). Runs without
+a valid plan have no first generation: their count is written above the dataset."""
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from wrnsga.plots import plt, save_figure
+from wrnsga.study import run_values, study_configurations
+
+__all__ = ["study_figure", "write_study_figure"]
+
+_SERIES = (("constant", "#7f7f7f"), ("combination", "#d62728"))
+_JITTER_SEED = 7
+
+
+def _box(ax, values: Sequence[Sequence[float]], positions: np.ndarray, colour: str, rng: np.random.Generator) -> None:
+    drawn = [(p, v) for p, v in zip(positions, values) if v]
+    if not drawn:
+        return
+    parts = ax.boxplot([v for _, v in drawn], positions=[p for p, _ in drawn], widths=0.32, patch_artist=True,
+                       showfliers=False, manage_ticks=False)
+    for patch in parts["boxes"]:
+        patch.set(facecolor=colour, alpha=0.35, edgecolor=colour)
+    for key in ("whiskers", "caps", "medians"):
+        for line in parts[key]:
+            line.set(color=colour)
+    for position, v in drawn:
+        ax.scatter(position + rng.uniform(-0.08, 0.08, len(v)), v, s=9, color=colour, zorder=3)
+
+
+def study_figure(rows: Sequence[Mapping[str, object]], datasets: Sequence[str]):
+    """The figure for runs.json's rows, datasets in the given order."""
+    combination = [c for c in study_configurations() if c.study == "combination"]
+    mixes = {c.label: str(c.mix) for c in combination}
+    rng = np.random.default_rng(_JITTER_SEED)
+    x = np.arange(len(datasets), dtype=float)
+    figure, (ax_hv, ax_first) = plt.subplots(2, 1, figsize=(max(6.0, 0.8 * len(datasets) + 2.0), 7.0), sharex=True)
+    for k, (label, colour) in enumerate(_SERIES):
+        positions = x + (k - 0.5) * 0.38
+        _box(ax_hv, [run_values(rows, d, mixes[label], "hypervolume") for d in datasets], positions, colour, rng)
+        firsts = [run_values(rows, d, mixes[label], "first_valid_generation") for d in datasets]
+        _box(ax_first, firsts, positions, colour, rng)
+        for position, dataset, found in zip(positions, datasets, firsts):
+            missing = len(run_values(rows, dataset, mixes[label], "valid")) - len(found)
+            if missing:
+                ax_first.annotate(f"{missing} none", (position, 1.0), xycoords=("data", "axes fraction"),
+                                  ha="center", va="bottom", fontsize=7, color=colour)
+    ax_hv.set_ylabel("hypervolume\n(normalised per dataset)")
+    ax_first.set_ylabel("generation of the\nfirst valid plan")
+    ax_first.set_yscale("symlog", linthresh=10)
+    ax_first.set_xticks(x, labels=list(datasets))
+    ax_first.set_xlabel("dataset")
+    for ax in (ax_hv, ax_first):
+        ax.grid(axis="y", alpha=0.3)
+    handles = [plt.Rectangle((0, 0), 1, 1, facecolor=c, alpha=0.5, edgecolor=c) for _, c in _SERIES]
+    ax_hv.legend(handles, [f"constant ({mixes['constant']})", f"combination ({mixes['combination']})"],
+                 loc="upper right", fontsize=8)
+    ax_hv.set_title("Plain NSGA-II against the paper's best combination, every run")
+    figure.tight_layout()
+    return figure
+
+
+def write_study_figure(result: Mapping[str, object], out_dir) -> list:
+    """DIR/study.png and DIR/study.svg from runs.json's content."""
+    rows: Sequence[Mapping[str, object]] = result["runs"]  # type: ignore[assignment]
+    datasets = list(dict.fromkeys(str(r["dataset"]) for r in rows))
+    return save_figure(study_figure(rows, datasets), out_dir, "study")
