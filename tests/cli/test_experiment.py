@@ -5,6 +5,7 @@ import csv
 import json
 from pathlib import Path
 
+import pytest
 from typer.testing import CliRunner
 
 from wrnsga.cli import app
@@ -155,3 +156,25 @@ def test_the_study_figure_draws_every_dataset(tmp_path: Path) -> None:
     notes = [t.get_text() for t in figure.axes[1].texts]
     assert notes == ["4 none", "4 none"]  # dataset 3, both mixes
     assert [t.get_text() for t in figure.axes[1].get_xticklabels()] == ["1", "2", "3"]
+
+
+@pytest.mark.slow
+def test_quick_experiment_runs_the_bundled_datasets(tmp_path: Path) -> None:
+    """`wrnsga experiment --quick --out DIR`, as README gives it: datasets 1 and 2, 2 runs of
+    each of the 11 mixes, 30 generations at most; every file written, the bundled datasets
+    tabled next to the paper's figures, common seeds across mixes (1000 d + r)."""
+    out = tmp_path / "quick"
+    result = CliRunner().invoke(app, ["experiment", "--quick", "--out", str(out)], catch_exceptions=False)
+    assert result.exit_code == 0, result.output
+    rows = list(csv.DictReader((out / "runs.csv").open()))
+    assert len(rows) == 2 * 11 * 2
+    assert {r["dataset"] for r in rows} == {"1", "2"}
+    assert all(int(r["generations"]) <= 30 and r["valid"] == "True" for r in rows)
+    assert {(r["dataset"], r["run"], r["seed"]) for r in rows} == {
+        (d, str(run), str(1000 * int(d) + run)) for d in ("1", "2") for run in range(2)}
+    data = json.loads((out / "runs.json").read_text())
+    assert data["settings"]["engine"]["max_generations"] == 30 and len(data["runs"]) == 44
+    tables = (out / "tables.md").read_text()
+    paper = tables.split("## Next to the paper")[1].split("## Other figures")[0]
+    assert "| 1 | 0.80 ± 1e-6 |" in paper and "| 2 | 0.72 ± 1e-3 |" in paper
+    assert (out / "study.png").stat().st_size > 10_000 and (out / "study.svg").exists()
