@@ -3,13 +3,12 @@
 against plain NSGA-II (all constant); R runs per dataset and configuration.
 
 Every run is kept as `DIR/runs/dataset-<id>/<nus>-<dus>-<dgs>/run-RR.json.gz` (gzip JSON: its
-figures, its per-generation front size and its valid front's objectives to 7 significant digits); an invocation skips the runs
-already there, so an interrupted study resumes. Runs execute in worker processes (spawn).
+figures, its per-generation front size and its valid front's objectives to 7 significant
+digits); an invocation skips the runs already there, so an interrupted study resumes. Runs execute in worker processes (spawn).
 Afterwards, per dataset, the hypervolume of every run is computed on objectives normalised
 with bounds shared by all of that dataset's runs (MODEL.md), and `DIR/tables.md`
 (`wrnsga.study_tables`), `DIR/runs.csv`, `DIR/runs.json` and `DIR/study.png`/`.svg`
-(`wrnsga.study_plots`) are written. The configurations
-are in `wrnsga.study`.
+(`wrnsga.study_plots`) are written. The configurations are in `wrnsga.study`.
 """
 from __future__ import annotations
 
@@ -208,7 +207,8 @@ def run_experiment(
     on_progress: Callable[[int, int, int], None] | None = None,
 ) -> dict[str, object]:
     """Run every missing run (skipping those kept in `out_dir`), then write tables.md,
-    runs.csv, runs.json and study.png/.svg. `on_progress(done, total, skipped)` is called after each run.
+    runs.csv, runs.json and study.png/.svg. `on_progress(done, total, skipped)` is called
+    after each run.
     Returns runs.json's content."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)

@@ -1,13 +1,16 @@
 """The figure of a study (`DIR/study.png` and `.svg`): per dataset, plain NSGA-II (all
 constant) against the paper's best combination, one box and the runs' dots each, for the
-hypervolume and for the generation of the first valid plan (the figure the paper's claim of a
-guided start rests on; symmetric log scale, since it spans 0 to several hundred). Runs without
-a valid plan have no first generation: their count is written above the dataset."""
+hypervolume and for the generation of the first valid plan (where the weighted start shows in
+our study; symmetric log scale, since it spans 0 to several hundred). Runs without a valid plan
+have no first generation: their count is written above the dataset."""
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 
 import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
 
 from wrnsga.plots import plt, save_figure
 from wrnsga.study import run_values, study_configurations
@@ -18,7 +21,7 @@ _SERIES = (("constant", "#7f7f7f"), ("combination", "#d62728"))
 _JITTER_SEED = 7
 
 
-def _box(ax, values: Sequence[Sequence[float]], positions: np.ndarray, colour: str, rng: np.random.Generator) -> None:
+def _box(ax: Axes, values: Sequence[Sequence[float]], positions: np.ndarray, colour: str, rng: np.random.Generator) -> None:
     drawn = [(p, v) for p, v in zip(positions, values) if v]
     if not drawn:
         return
@@ -33,7 +36,7 @@ def _box(ax, values: Sequence[Sequence[float]], positions: np.ndarray, colour: s
         ax.scatter(position + rng.uniform(-0.08, 0.08, len(v)), v, s=9, color=colour, zorder=3)
 
 
-def study_figure(rows: Sequence[Mapping[str, object]], datasets: Sequence[str]):
+def study_figure(rows: Sequence[Mapping[str, object]], datasets: Sequence[str]) -> Figure:
     """The figure for runs.json's rows, datasets in the given order."""
     combination = [c for c in study_configurations() if c.study == "combination"]
     mixes = {c.label: str(c.mix) for c in combination}
@@ -65,7 +68,7 @@ def study_figure(rows: Sequence[Mapping[str, object]], datasets: Sequence[str]):
     return figure
 
 
-def write_study_figure(result: Mapping[str, object], out_dir) -> list:
+def write_study_figure(result: Mapping[str, object], out_dir: Path) -> list[Path]:
     """DIR/study.png and DIR/study.svg from runs.json's content."""
     rows: Sequence[Mapping[str, object]] = result["runs"]  # type: ignore[assignment]
     datasets = list(dict.fromkeys(str(r["dataset"]) for r in rows))

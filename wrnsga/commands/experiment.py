@@ -88,4 +88,4 @@ def experiment(
         raise typer.Exit(EXIT_INVALID_INPUT) from None
     total = len(result["runs"])  # type: ignore[arg-type]
     typer.echo(f"{total} runs ({result['skipped_runs']} kept from earlier) in {result['wall_time_s']:.1f} s; "
-               f"wrote {out / 'tables.md'}, {out / 'runs.csv'}, {out / 'runs.json'}")
+               f"wrote {out / 'tables.md'}, {out / 'runs.csv'}, {out / 'runs.json'}, {out / 'study.png'}")
