@@ -12,16 +12,6 @@ from common.terrain import TerrainModel
 from test_terrain import generated_terrain
 
 
-def _per_azimuth(horizon: np.ndarray, gx: float, gy: float, gz: float, x: float, y: float, z: float) -> bool:
-    """The viewshed's answer from its azimuth bin alone (no envelope)."""
-    r = math.hypot(x - gx, y - gy)
-    j = min(int(r / HORIZON_DR_NM) - 1, horizon.shape[1] - 1)
-    if j < 0:
-        return True
-    a = int((math.atan2(x - gx, y - gy) % (2 * math.pi)) / (2 * math.pi) * horizon.shape[0]) % horizon.shape[0]
-    return (z - gz) / r >= horizon[a, j]
-
-
 def _viewshed(model: TerrainModel, gcs_xy: np.ndarray, antenna_ft: float, range_nm: float) -> np.ndarray:
     return gcs_horizons(model.grid_ft, model.x0, model.y0, model.dx, model.dy, float(gcs_xy[0]), float(gcs_xy[1]),
                         antenna_ft, range_nm, HORIZON_AZIMUTHS, HORIZON_DR_NM)
@@ -38,6 +28,9 @@ def test_the_envelope_shortcut_gives_the_per_azimuth_answer_everywhere() -> None
     horizon = _viewshed(model, gcs_xy, gz, 40.0)
     envelope = horizon_envelope(horizon)
     assert envelope.shape == (2, horizon.shape[1])
+    # An envelope that never answers sends every point down the azimuth path.
+    never = np.empty_like(envelope)
+    never[0], never[1] = -np.inf, np.inf
     rng = np.random.default_rng(11)
     r = rng.uniform(0.0, 50.0, 20_000)
     theta = rng.uniform(0.0, 2 * math.pi, r.size)
@@ -45,8 +38,8 @@ def test_the_envelope_shortcut_gives_the_per_azimuth_answer_everywhere() -> None
     z = rng.uniform(-2000.0, 40_000.0, r.size)
     above = below = 0
     for xi, yi, zi, ri in zip(x, y, z, r):
-        got = horizon_visible(horizon, envelope, HORIZON_DR_NM, float(gcs_xy[0]), float(gcs_xy[1]), gz, xi, yi, zi)
-        assert got == _per_azimuth(horizon, float(gcs_xy[0]), float(gcs_xy[1]), gz, xi, yi, zi)
+        args = (HORIZON_DR_NM, float(gcs_xy[0]), float(gcs_xy[1]), gz, xi, yi, zi)
+        assert horizon_visible(horizon, envelope, *args) == horizon_visible(horizon, never, *args)
         j = min(int(ri / HORIZON_DR_NM) - 1, horizon.shape[1] - 1)
         if j >= 0:
             slope = (zi - gz) / ri
