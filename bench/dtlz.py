@@ -1,4 +1,4 @@
-"""Check of the NSGA-II core (`common.nsga2`) against pymoo's NSGA-II on DTLZ2.
+"""Check of the NSGA-II core (`common.search.nsga2`) against pymoo's NSGA-II on DTLZ2.
 
 Both run with the same population, offspring count (= population) and generations, so the
 same number of evaluations, on pymoo's DTLZ2 (k = 10 distance variables). Ours: binary
@@ -24,15 +24,15 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from common.hypervolume import hypervolume, shared_bounds  # noqa: E402
-from common.nsga2 import (  # noqa: E402
+from common.search.hypervolume import hypervolume, shared_bounds  # noqa: E402
+from common.search.nsga2 import (  # noqa: E402
     polynomial_mutation,
     rank_and_crowding,
     sbx_crossover,
     survival_order,
     tournament,
 )
-from common.pareto import non_dominated  # noqa: E402
+from common.search.pareto import non_dominated  # noqa: E402
 
 
 @dataclass

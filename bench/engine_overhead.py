@@ -5,7 +5,7 @@ With a mission file (default missions/dataset-16.json) the real fitness is used 
 subtracted. With --synthetic (or when the file is missing) a synthetic 16 x 10 x 3 search
 space and a cheap vectorised stand-in fitness are used instead, so the engine's own cost can
 be measured before the datasets exist. Reported per generation (median over generations after
-a warm-up): total step, fitness, variation (`common.variation.vary`: crossover, mutation,
+a warm-up): total step, fitness, variation (`common.search.variation.vary`: crossover, mutation,
 repair) and the engine's own work (tournament, dedup, survival, archive).
 
     python bench/engine_overhead.py [--mission PATH | --synthetic] [--generations 200] [--json PATH]
@@ -25,9 +25,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import island.engine as engine_module  # noqa: E402
-from common.encoding import Genomes  # noqa: E402
-from common.space import SearchSpace  # noqa: E402
-from common.strategies import StrategyMix  # noqa: E402
+from common.mission.encoding import Genomes  # noqa: E402
+from common.search.space import SearchSpace  # noqa: E402
+from common.search.strategies import StrategyMix  # noqa: E402
 from island.engine import Engine, EngineSettings  # noqa: E402
 
 
@@ -127,8 +127,8 @@ def main(argv: list[str] | None = None) -> int:
         source = "synthetic 16x10x3"
         fitness = _Timed(SyntheticFitness(synthetic_space()))
     else:
-        from common.fitness import Fitness
-        from common.loading import load_mission
+        from common.fitness.evaluator import Fitness
+        from common.files.mission_file import load_mission
 
         source = str(args.mission)
         fitness = _Timed(Fitness.of(load_mission(args.mission)))

@@ -20,11 +20,11 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from common.encoding import Genomes  # noqa: E402
-from common.fitness import Fitness  # noqa: E402
-from common.loading import load_mission  # noqa: E402
-from common.planfile import load_plan  # noqa: E402
-from common.uniform import uniform_genomes  # noqa: E402
+from common.mission.encoding import Genomes  # noqa: E402
+from common.fitness.evaluator import Fitness  # noqa: E402
+from common.files.mission_file import load_mission  # noqa: E402
+from common.files.plan_file import load_plan  # noqa: E402
+from common.search.uniform import uniform_genomes  # noqa: E402
 
 
 def _rate(fitness: Fitness, genomes: Genomes, min_seconds: float = 1.0) -> float:

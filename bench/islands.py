@@ -28,7 +28,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from common.hypervolume import hv_approx, hypervolume, shared_bounds  # noqa: E402
+from common.search.hypervolume import hv_approx, hypervolume, shared_bounds  # noqa: E402
 from island.engine import EngineSettings  # noqa: E402
 from wrnsga.commands.solve_islands import solve_islands  # noqa: E402
 

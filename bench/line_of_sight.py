@@ -1,5 +1,5 @@
 """Line of sight in the risk objective: evaluations per second of valid plans with the viewshed's
-envelope shortcut (common/horizon.py) against the same kernel made to compute every sample's
+envelope shortcut (common/geometry/horizon.py) against the same kernel made to compute every sample's
 azimuth, in one process, interleaved, on the same plans (engine populations of a seeded run).
 
     python bench/line_of_sight.py [--json PATH] [--datasets 1,3,8,10] [--generations 60] [--repeats 7]
@@ -22,10 +22,10 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from common.encoding import Genomes  # noqa: E402
-from common.fitness import Fitness  # noqa: E402
-from common.loading import load_mission  # noqa: E402
-from common.strategies import StrategyMix  # noqa: E402
+from common.mission.encoding import Genomes  # noqa: E402
+from common.fitness.evaluator import Fitness  # noqa: E402
+from common.files.mission_file import load_mission  # noqa: E402
+from common.search.strategies import StrategyMix  # noqa: E402
 from island.engine import Engine, EngineSettings  # noqa: E402
 
 

@@ -31,13 +31,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import zenoh  # noqa: E402
 
-from common.encoding import PlanBatch  # noqa: E402
+from common.mission.encoding import PlanBatch  # noqa: E402
 from common.errors import ProtocolError  # noqa: E402
-from common.keys import RunKeys, new_run_id  # noqa: E402
-from common.loading import load_mission  # noqa: E402
-from common.pareto import front_of  # noqa: E402
-from common.wire import Dims, FrontMessage, unpack_plans  # noqa: E402
-from common.zenoh_config import peer  # noqa: E402
+from common.bus.keys import RunKeys, new_run_id  # noqa: E402
+from common.files.mission_file import load_mission  # noqa: E402
+from common.search.pareto import front_of  # noqa: E402
+from common.bus.wire import Dims, FrontMessage, unpack_plans  # noqa: E402
+from common.bus.zenoh_config import peer  # noqa: E402
 from coordinator.checkpoint import read_checkpoint  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -28,8 +28,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from common.hypervolume import hv_approx, hypervolume, shared_bounds  # noqa: E402
-from common.strategies import StrategyMix  # noqa: E402
+from common.search.hypervolume import hv_approx, hypervolume, shared_bounds  # noqa: E402
+from common.search.strategies import StrategyMix  # noqa: E402
 from island.engine import Engine, EngineSettings  # noqa: E402
 
 MIXES = {"constant": StrategyMix.constant(), "paper_best": StrategyMix.paper_best()}
@@ -51,8 +51,8 @@ class Run:
 
 
 def _one_run(job: tuple[Path, int, str, int, int]) -> Run:
-    from common.fitness import Fitness
-    from common.loading import load_mission
+    from common.fitness.evaluator import Fitness
+    from common.files.mission_file import load_mission
 
     path, dataset, mix_name, seed, max_generations = job
     fitness = Fitness.of(load_mission(path))

@@ -1,10 +1,10 @@
 """numba's `njit` with an on-disk cache that any change of the compiled code invalidates.
 
 numba keys a cached function on the timestamp of its own file only, so after an edit or an
-upgrade of a helper in another file (`common.terrain`, called by `common.kernel`) the caller
+upgrade of a helper in another file (`common.geometry.terrain`, called by `common.fitness.kernel`) the caller
 would load its stale machine code from the cache and compute with the old helper (numba PR
 #9563 was to fix this; it was closed unmerged). Here the cache lives in a directory named after
-a digest of every module of this package that compiles with `njit`, so a change to any of them
+a digest of every module of this package (subpackages included) that compiles with `njit`, so a change to any of them
 starts a fresh cache. Directories of other versions that no process has opened for a week are
 removed at import (a few MB each, one per code version; a week keeps a checkout of another
 version, used now and then, from recompiling every time).
@@ -28,8 +28,10 @@ _STALE_AFTER_S = 7 * 24 * 3600.0
 
 
 def compiled_sources(package: Path = _PACKAGE) -> list[Path]:
-    """The modules of `package` that compile functions with this module's `njit`."""
-    return sorted(p for p in package.glob("*.py") if p.name != "jit.py" and _MARKER in p.read_text(encoding="utf-8"))
+    """The modules of `package` and its subpackages that compile functions with this module's `njit`."""
+    return sorted(
+        p for p in package.rglob("*.py") if p != package / "jit.py" and _MARKER in p.read_text(encoding="utf-8")
+    )
 
 
 def source_digest(paths: Iterable[Path]) -> str:

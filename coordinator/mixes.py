@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from common.strategies import StrategyMix, all_mixes
-from common.wire import Assignment
+from common.search.strategies import StrategyMix, all_mixes
+from common.bus.wire import Assignment
 
 __all__ = ["MixBook", "island_seed"]
 

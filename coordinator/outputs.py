@@ -1,13 +1,13 @@
 """The files a coordinated run writes (`front.json`, `front.csv`, `summary.json`, as `solve`
-does through `common.output`), with `islands` and `dropped_messages` added."""
+does through `common.reports.outputs`), with `islands` and `dropped_messages` added."""
 from __future__ import annotations
 
 from pathlib import Path
 
-from common.encoding import PlanBatch
-from common.fitness import Fitness
-from common.output import OutputPaths, write_run
-from common.wire import RunSettings
+from common.mission.encoding import PlanBatch
+from common.fitness.evaluator import Fitness
+from common.reports.outputs import OutputPaths, write_run
+from common.bus.wire import RunSettings
 
 from coordinator.service import RunResult
 
@@ -53,7 +53,7 @@ def write_outputs(
 def _empty(fitness: Fitness) -> PlanBatch:
     import numpy as np
 
-    from common.encoding import Genomes
+    from common.mission.encoding import Genomes
 
     space = fitness.space
     return PlanBatch(Genomes.empty(0, space.n_tasks, space.n_uavs), np.zeros((0, 7)), np.zeros(0, np.int32))

@@ -17,14 +17,14 @@ from pathlib import Path
 import numpy as np
 import zenoh
 
-from common.encoding import PlanBatch
+from common.mission.encoding import PlanBatch
 from common.errors import ProtocolError
-from common.fitness import Fitness
-from common.keys import RunKeys, is_valid_id
-from common.loading import mission_to_dict
-from common.mission import Mission
-from common.strategies import StrategyMix
-from common.wire import (
+from common.fitness.evaluator import Fitness
+from common.bus.keys import RunKeys, is_valid_id
+from common.files.mission_file import mission_to_dict
+from common.mission.model import Mission
+from common.search.strategies import StrategyMix
+from common.bus.wire import (
     ENCODING,
     Dims,
     DropCounter,
@@ -35,7 +35,7 @@ from common.wire import (
     StopMessage,
     TopologyMessage,
 )
-from common.zenoh_config import ZenohSettings, config_json5
+from common.bus.zenoh_config import ZenohSettings, config_json5
 
 from coordinator.checkpoint import Checkpoint, CheckpointError, mission_fingerprint, write_checkpoint
 from coordinator.state import IslandState, RunState, StopRule

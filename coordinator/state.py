@@ -15,12 +15,12 @@ from enum import Enum
 
 import numpy as np
 
-from common.encoding import PlanBatch
-from common.output import RunningHypervolume, history_document
-from common.pareto import dominance_update, merge_fronts, plan_keys
-from common.strategies import StrategyMix
-from common.strategies import StrategyMix as _Mix
-from common.wire import Assignment, Dims, FrontMessage, IslandProgress, IslandStatus, pack_plans, unpack_plans, unpack_progress
+from common.mission.encoding import PlanBatch
+from common.reports.outputs import RunningHypervolume, history_document
+from common.search.pareto import dominance_update, merge_fronts, plan_keys
+from common.search.strategies import StrategyMix
+from common.search.strategies import StrategyMix as _Mix
+from common.bus.wire import Assignment, Dims, FrontMessage, IslandProgress, IslandStatus, pack_plans, unpack_plans, unpack_progress
 
 from coordinator.mixes import MixBook
 
@@ -119,7 +119,7 @@ MAX_HISTORY_ROWS = 5000
 
 
 class RunHistory:
-    """history.json's rows of a coordinated run (`common.output.history_document`): one per
+    """history.json's rows of a coordinated run (`common.reports.outputs.history_document`): one per
     island report (its generation, front size, valid plans, evaluations) and one `"global"` row
     per round (the global front's size at the most generations any island has reported), with
     an APPROXIMATE hypervolume of the global front every `hv_every_rounds` rounds and at the

@@ -3,9 +3,9 @@
 One `step()` is one generation. Generation 0 draws `offspring_size` weighted random plans (the
 paper's lambda individuals), evaluates them and keeps the best `population_size` (mu). Every
 later generation draws 2 x lambda parents by tournament on (rank, crowding), makes lambda
-children (`common.variation.vary`: crossover, weighted mutation, repair), evaluates them with
+children (`common.search.variation.vary`: crossover, weighted mutation, repair), evaluates them with
 any immigrants, and keeps the best mu of parents + children + immigrants by constrained NSGA-II
-survival (`common.nsga2`). Identical plans (same `Genomes.keys()`) enter a pool once; the newer
+survival (`common.search.nsga2`). Identical plans (same `Genomes.keys()`) enter a pool once; the newer
 copy is kept, and newer plans win full ties, so that equally bad invalid plans drift.
 
 Archive and stopping rule (paper, "stopping criteria"):
@@ -36,15 +36,15 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from common.encoding import Genomes, PlanBatch
+from common.mission.encoding import Genomes, PlanBatch
 from common.errors import WrnsgaError
-from common.nsga2 import rank_and_crowding, survival_order, tournament
-from common.pareto import dominance_update, plan_keys, unique_rows
-from common.strategies import StrategyKind, StrategyMix
-from common.variation import random_population, vary
+from common.search.nsga2 import rank_and_crowding, survival_order, tournament
+from common.search.pareto import dominance_update, plan_keys, unique_rows
+from common.search.strategies import StrategyKind, StrategyMix
+from common.search.variation import random_population, vary
 
 if TYPE_CHECKING:
-    from common.fitness import Fitness
+    from common.fitness.evaluator import Fitness
 
 __all__ = [
     "SNAPSHOT_FORMAT",

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from common.wire import TopologyKind
+from common.bus.wire import TopologyKind
 
 __all__ = ["neighbours"]
 

@@ -20,13 +20,13 @@ from typing import Literal
 import numpy as np
 import zenoh
 
-from common.encoding import Genomes, PlanBatch
+from common.mission.encoding import Genomes, PlanBatch
 from common.errors import MissionError, ProtocolError, WrnsgaError
-from common.mission import Mission
-from common.pareto import plan_keys
-from common.keys import ANY_RUN_COORDINATORS, RunKeys, check_id, new_island_id, run_of_key
-from common.strategies import StrategyMix
-from common.wire import (
+from common.mission.model import Mission
+from common.search.pareto import plan_keys
+from common.bus.keys import ANY_RUN_COORDINATORS, RunKeys, check_id, new_island_id, run_of_key
+from common.search.strategies import StrategyMix
+from common.bus.wire import (
     ENCODING,
     Dims,
     DropCounter,
@@ -41,7 +41,7 @@ from common.wire import (
     TopologyKind,
     TopologyMessage,
 )
-from common.zenoh_config import ZenohSettings, config_json5
+from common.bus.zenoh_config import ZenohSettings, config_json5
 from island.engine import Engine, EngineSettings
 from island.neighbours import neighbours
 
@@ -231,7 +231,7 @@ class IslandWorker:
             session.liveliness().declare_subscriber(keys.alive_coordinator, self._on_coordinator, history=True)
             welcome, mission = self._join(session, keys, deadline)
             assert welcome.assignment is not None
-            from common.fitness import Fitness
+            from common.fitness.evaluator import Fitness
 
             fitness = Fitness.of(mission)
             settings = options.overrides.apply(welcome.settings)
@@ -500,7 +500,7 @@ def _engine_settings(settings: RunSettings) -> EngineSettings:
 def _mission_of(message: MissionMessage) -> Mission:
     """The Mission of a mission message; ProtocolError(`mission`) if it does not load, or
     `shape` if its sizes are not the ones the message announces."""
-    from common.loading import mission_from_dict
+    from common.files.mission_file import mission_from_dict
 
     try:
         mission = mission_from_dict(message.mission, f"mission of run {message.run}")

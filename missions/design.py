@@ -14,7 +14,7 @@ from typing import NamedTuple
 import numpy as np
 import shapely
 
-from common.mission import MISSION_FORMAT
+from common.mission.model import MISSION_FORMAT
 
 from .catalog import REGION_NAME, Site, elevation_at_ft, region_elevation_ft
 from .designer import Designer, capable, sensor_choice, task_altitude

@@ -8,8 +8,8 @@ import math
 import numpy as np
 import shapely
 
-from common.mission import Relation
-from common.projection import LocalProjection, geodesic_nm
+from common.mission.model import Relation
+from common.geometry.projection import LocalProjection, geodesic_nm
 
 from .catalog import AIRFIELDS, GCS_SITES, REGION_BOUNDS, UAV_TYPES, Site, elevation_at_ft
 from .documents import DesignTask, DesignUav

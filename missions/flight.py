@@ -2,7 +2,7 @@
 
 This is not the fitness: it estimates routes, leg times, fuel and the earliest schedule well
 enough to place windows and dependencies around a chosen assignment with some slack; the real
-fitness (`common.fitness`) then proves the bundled plan valid.
+fitness (`common.fitness.evaluator`) then proves the bundled plan valid.
 """
 from __future__ import annotations
 
@@ -12,8 +12,8 @@ import numpy as np
 import shapely
 from scipy.sparse.csgraph import dijkstra
 
-from common.mission import Relation
-from common.projection import LocalProjection
+from common.mission.model import Relation
+from common.geometry.projection import LocalProjection
 
 from .catalog import UavType, elevation_at_ft
 

@@ -50,7 +50,7 @@ class GenerationError(WrnsgaError):
 class GeneratedDataset:
     """A generated mission and its known valid plan, as JSON documents.
 
-    objectives: the plan's seven objectives by name (`common.fitness.OBJECTIVES`).
+    objectives: the plan's seven objectives by name (`common.fitness.evaluator.OBJECTIVES`).
     """
 
     dataset_id: int
@@ -67,15 +67,15 @@ class GeneratedDataset:
 def _verify(design: Design, source: str) -> tuple[Json, dict[str, float]] | None:
     """Fly the designed plan with the real fitness: its canonical plan document and objectives
     when it violates nothing, else None."""
-    from common.fitness import OBJECTIVES, Fitness
-    from common.loading import mission_from_dict
-    from common.planfile import plan_from_dict, plan_to_dict
+    from common.fitness.evaluator import OBJECTIVES, Fitness
+    from common.files.mission_file import mission_from_dict
+    from common.files.plan_file import plan_from_dict, plan_to_dict
 
     mission = mission_from_dict(design.mission, source)
     genomes = plan_from_dict(mission, design.plan, source)
     evaluation = Fitness.of(mission).evaluate(genomes)
     if int(evaluation.total[0]) != 0:
-        from common.fitness import FAMILIES
+        from common.fitness.evaluator import FAMILIES
 
         by_family = {f: int(v) for f, v in zip(FAMILIES, evaluation.violations[0]) if v}
         log.debug("attempt rejected source=%s violations=%s", source, by_family)

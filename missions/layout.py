@@ -7,7 +7,7 @@ import math
 import numpy as np
 import shapely
 
-from common.projection import geodesic_nm
+from common.geometry.projection import geodesic_nm
 
 from .catalog import RESTRICTED_AREAS, UAV_TYPES, Site
 from .designer import Designer, irregular_ring, slug

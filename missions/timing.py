@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 
-from common.mission import Relation
+from common.mission.model import Relation
 
 from .designer import Designer, relation_holds
 from .documents import DesignTask, DesignUav

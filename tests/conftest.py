@@ -10,7 +10,7 @@ from collections.abc import Callable, Iterator
 
 import pytest
 
-from common.keys import new_run_id
+from common.bus.keys import new_run_id
 
 
 def _free_port() -> int:
@@ -43,7 +43,7 @@ def zenoh_session() -> Iterator[Callable[..., object]]:
     closed when the test ends."""
     import zenoh
 
-    from common.zenoh_config import Mode, ZenohSettings, config_json5
+    from common.bus.zenoh_config import Mode, ZenohSettings, config_json5
 
     sessions: list[zenoh.Session] = []
 

@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from common.encoding import Genomes, PlanBatch
-from common.wire import Dims
+from common.mission.encoding import Genomes, PlanBatch
+from common.bus.wire import Dims
 
 DIMS = Dims(n_tasks=5, n_uavs=3, n_gcs=2, n_sensor_types=2)
 

@@ -11,13 +11,13 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from common.encoding import PlanBatch
+from common.mission.encoding import PlanBatch
 from common.errors import ProtocolError
-from common.fitness import Fitness
-from common.loading import load_mission
-from common.pareto import plan_keys
-from common.strategies import StrategyMix
-from common.wire import (
+from common.fitness.evaluator import Fitness
+from common.files.mission_file import load_mission
+from common.search.pareto import plan_keys
+from common.search.strategies import StrategyMix
+from common.bus.wire import (
     Dims,
     FrontMessage,
     IslandProgress,
@@ -29,7 +29,7 @@ from common.wire import (
     TopologyKind,
     TopologyMessage,
 )
-from common.zenoh_config import ZenohSettings
+from common.bus.zenoh_config import ZenohSettings
 from coordinator.service import Coordinator, CoordinatorOptions
 from coordinator.state import StopRule
 from island.engine import Engine, EngineSettings
@@ -142,7 +142,7 @@ def test_a_front_with_lied_figures_or_bad_plans_never_enters_the_global_front(ca
     hidden.violations[0] += 1
     bad_ids = PlanBatch(honest.genomes.copy(), honest.objectives.copy(), honest.violations.copy())
     bad_ids.genomes.gcs[0, 0] = DIMS.n_gcs + 5
-    with caplog.at_level(logging.WARNING, logger="common.wire"):
+    with caplog.at_level(logging.WARNING, logger="common.bus.wire"):
         c._on_front(c.keys.front("a"), front(better, 1), 0.0)
         c._on_front(c.keys.front("a"), front(hidden, 2), 0.0)
         c._on_front(c.keys.front("a"), front(bad_ids, 3), 0.0)

@@ -13,10 +13,10 @@ import pytest
 from samples import DIMS, random_plans
 from typer.testing import CliRunner
 
-from common.encoding import PlanBatch
-from common.output import HISTORY_FORMAT, RunningHypervolume
-from common.strategies import StrategyMix
-from common.wire import FrontMessage, IslandProgress, IslandStatus
+from common.mission.encoding import PlanBatch
+from common.reports.outputs import HISTORY_FORMAT, RunningHypervolume
+from common.search.strategies import StrategyMix
+from common.bus.wire import FrontMessage, IslandProgress, IslandStatus
 from coordinator.state import RunState, StopRule
 from wrnsga.cli import app
 

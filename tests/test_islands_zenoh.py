@@ -10,9 +10,9 @@ from collections.abc import Callable
 
 import pytest
 
-from common.keys import RunKeys, new_run_id
-from common.strategies import all_mixes
-from common.wire import ENCODING, MigrantsMessage
+from common.bus.keys import RunKeys, new_run_id
+from common.search.strategies import all_mixes
+from common.bus.wire import ENCODING, MigrantsMessage
 from samples import DIMS, assert_same_plans, random_plans
 
 zenoh = pytest.importorskip("zenoh")
@@ -63,13 +63,13 @@ from pathlib import Path
 
 import numpy as np
 
-from common.encoding import PlanBatch
-from common.fitness import Fitness
-from common.loading import load_mission
-from common.mission import Mission
-from common.pareto import front_of
-from common.wire import Dims, FrontMessage, RunSettings, StopMessage
-from common.zenoh_config import ZenohSettings
+from common.mission.encoding import PlanBatch
+from common.fitness.evaluator import Fitness
+from common.files.mission_file import load_mission
+from common.mission.model import Mission
+from common.search.pareto import front_of
+from common.bus.wire import Dims, FrontMessage, RunSettings, StopMessage
+from common.bus.zenoh_config import ZenohSettings
 from coordinator.service import Coordinator, CoordinatorOptions, RunResult
 from coordinator.state import StopRule
 from island.worker import IslandError, IslandOptions, IslandWorker

@@ -89,7 +89,7 @@ def relays() -> Iterator[list[Relay]]:
 @pytest.fixture
 def no_gossip(tmp_path: Path) -> Path:
     """A Zenoh config for every process: our defaults with gossip off (endpoints come from the CLI)."""
-    from common.zenoh_config import ZenohSettings, config_json5
+    from common.bus.zenoh_config import ZenohSettings, config_json5
 
     path = tmp_path / "no-gossip.json5"
     path.write_text(config_json5(ZenohSettings(gossip=False)))
@@ -236,8 +236,8 @@ def test_every_island_cut_off_at_once_ends_the_run_with_the_front_it_had(
     assert {record["status"] for record in summary["islands"]} == {"lost"}
     front = json.loads((out / "front.json").read_text())
     assert front["plans"] and summary["front_size"] == len(front["plans"])
-    from common.loading import load_mission
-    from common.wire import Dims, unpack_plans
+    from common.files.mission_file import load_mission
+    from common.bus.wire import Dims, unpack_plans
 
     dims = Dims.of_mission(load_mission(TINY))
     before, after = unpack_plans(checkpointed, dims), unpack_plans(read_checkpoint(out).state["front"], dims)
@@ -247,7 +247,7 @@ def test_every_island_cut_off_at_once_ends_the_run_with_the_front_it_had(
 
 def migrants_received(out: Path, island: str) -> int:
     """The island's count of migrants received, as of its last report in the checkpoint."""
-    from common.wire import unpack_progress
+    from common.bus.wire import unpack_progress
 
     row = islands_in_checkpoint(out).get(island)
     return unpack_progress(row["progress"]).migrants_received if row else 0

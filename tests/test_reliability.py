@@ -17,13 +17,13 @@ from pathlib import Path
 
 import pytest
 
-from common.encoding import PlanBatch
-from common.fitness import Fitness
-from common.keys import RunKeys
-from common.loading import load_mission
-from common.strategies import all_mixes
-from common.wire import Dims, FrontMessage, RunSettings
-from common.zenoh_config import ZenohSettings
+from common.mission.encoding import PlanBatch
+from common.fitness.evaluator import Fitness
+from common.bus.keys import RunKeys
+from common.files.mission_file import load_mission
+from common.search.strategies import all_mixes
+from common.bus.wire import Dims, FrontMessage, RunSettings
+from common.bus.zenoh_config import ZenohSettings
 from coordinator.checkpoint import read_checkpoint
 from coordinator.service import Coordinator, CoordinatorOptions, RunResult
 from coordinator.state import IslandState, StopRule
@@ -71,7 +71,7 @@ def test_a_killed_island_is_noticed_its_front_kept_and_a_replacement_takes_its_s
     all_gone = threading.Event()
     local = LocalIslands(2, run_id, in_process=False, all_gone=all_gone, restart=True)
     observer = zenoh.open(zenoh.Config.from_json5(
-        __import__("common.zenoh_config", fromlist=["peer"]).peer(listen=("tcp/127.0.0.1:0",), connect=(endpoint,))))
+        __import__("common.bus.zenoh_config", fromlist=["peer"]).peer(listen=("tcp/127.0.0.1:0",), connect=(endpoint,))))
     try:
         def on_front(sample: object) -> None:
             message = FrontMessage.decode(sample.payload.to_bytes(), run=run_id, dims=dims)  # type: ignore[attr-defined]
@@ -154,7 +154,7 @@ def test_a_killed_coordinator_resumes_from_its_checkpoint_and_loses_nothing(tmp_
         generation_at_kill = worker.progress.generation
         mission = load_mission(TINY)
         dims = Dims.of_mission(mission)
-        from common.wire import unpack_plans
+        from common.bus.wire import unpack_plans
 
         saved_front = unpack_plans(before.state["front"], dims)
         assert len(saved_front) > 0

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from common.keys import RunKeys
-from common.zenoh_config import peer
+from common.bus.keys import RunKeys
+from common.bus.zenoh_config import peer
 
 zenoh = pytest.importorskip("zenoh")
 

@@ -11,8 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from common.keys import RunKeys
-from common.zenoh_config import peer
+from common.bus.keys import RunKeys
+from common.bus.zenoh_config import peer
 from tls_certs import Certificate, CertificateAuthority, have_openssl
 from waiting import wait_for
 

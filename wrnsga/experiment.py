@@ -28,10 +28,10 @@ from pathlib import Path
 
 import numpy as np
 
-from common.fitness import OBJECTIVES
-from common.hypervolume import Normalisation, hv_approx, hypervolume, shared_bounds
-from common.output import write_json_atomic, write_text_atomic
-from common.strategies import StrategyMix
+from common.fitness.evaluator import OBJECTIVES
+from common.search.hypervolume import Normalisation, hv_approx, hypervolume, shared_bounds
+from common.reports.outputs import write_json_atomic, write_text_atomic
+from common.search.strategies import StrategyMix
 from island.engine import EngineSettings
 from wrnsga.study import unique_mixes
 from wrnsga.study_tables import tables_markdown
@@ -125,8 +125,8 @@ _FITNESS_CACHE: dict[str, object] = {}
 def run_one(task: RunTask) -> dict[str, object]:
     """Run one engine to its stopping rule; returns the run's record (front objectives (N, 7)
     as lists, the valid non-dominated plans only). Executed in worker processes."""
-    from common.fitness import Fitness
-    from common.loading import load_mission
+    from common.fitness.evaluator import Fitness
+    from common.files.mission_file import load_mission
     from island.engine import Engine
 
     fitness = _FITNESS_CACHE.get(task.mission_path)

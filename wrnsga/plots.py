@@ -24,8 +24,8 @@ from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.patches import Circle, Patch, Polygon as PolygonPatch  # noqa: E402
 from scipy.cluster.vq import kmeans2  # noqa: E402
 
-from common.fitness import Fitness  # noqa: E402
-from common.trajectory import UavTrajectory  # noqa: E402
+from common.fitness.evaluator import Fitness  # noqa: E402
+from common.fitness.trajectory import UavTrajectory  # noqa: E402
 
 __all__ = [
     "OBJECTIVE_LABELS",

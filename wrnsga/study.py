@@ -6,7 +6,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
-from common.strategies import StrategyKind, StrategyMix
+from common.search.strategies import StrategyKind, StrategyMix
 
 __all__ = ["STUDIES", "KINDS", "Configuration", "study_configurations", "unique_mixes", "run_values"]
 

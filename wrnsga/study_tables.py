@@ -8,7 +8,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from common.statistics import ALPHA, kruskal_p, pairwise_holm, summarise
+from common.reports.statistics import ALPHA, kruskal_p, pairwise_holm, summarise
 from wrnsga.paper import COMBINATION, CONSTANT, PaperFigures, paper_dataset
 from wrnsga.study import STUDIES, run_values, study_configurations, unique_mixes
 

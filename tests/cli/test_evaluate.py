@@ -6,7 +6,7 @@ from pathlib import Path
 
 from typer.testing import CliRunner
 
-from common.fitness import FAMILIES, OBJECTIVES
+from common.fitness.evaluator import FAMILIES, OBJECTIVES
 from wrnsga.cli import app
 
 ROOT = Path(__file__).resolve().parents[2]

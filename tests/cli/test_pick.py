@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from common.choice import read_front
-from common.pareto import non_dominated
-from common.strategies import StrategyMix
+from common.reports.choice import read_front
+from common.search.pareto import non_dominated
+from common.search.strategies import StrategyMix
 from island.engine import EngineSettings
 from wrnsga.cli import app
 from wrnsga.commands.solve import solve_single_island

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from common.strategies import StrategyMix
+from common.search.strategies import StrategyMix
 from island.engine import EngineSettings
 from wrnsga import plots
 from wrnsga.cli import app

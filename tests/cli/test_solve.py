@@ -11,8 +11,8 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-from common.fitness import FAMILIES, OBJECTIVES
-from common.output import EXACT_HV_MAX_POINTS
+from common.fitness.evaluator import FAMILIES, OBJECTIVES
+from common.reports.outputs import EXACT_HV_MAX_POINTS
 from wrnsga.cli import app
 
 DATA = Path(__file__).resolve().parents[1] / "data"

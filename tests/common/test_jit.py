@@ -15,7 +15,7 @@ COMMON = Path(jit.__file__).resolve().parent
 def test_every_compiled_module_goes_through_jit() -> None:
     """No module compiles with numba directly (its cache would not see other files change),
     and the digest covers the fitness kernel and every helper it calls."""
-    direct = [p.name for p in COMMON.glob("*.py") if p.name != "jit.py" and "numba.njit" in p.read_text(encoding="utf-8")]
+    direct = [p.name for p in COMMON.rglob("*.py") if p.name != "jit.py" and "numba.njit" in p.read_text(encoding="utf-8")]
     assert direct == []
     names = {p.name for p in jit.compiled_sources()}
     assert {"kernel.py", "horizon.py", "terrain.py", "clearance.py", "operators.py", "weighted.py"} <= names
@@ -35,7 +35,7 @@ def test_the_digest_follows_any_change_of_any_source(tmp_path: Path) -> None:
 
 
 def test_compiled_functions_are_cached_under_the_digest_directory() -> None:
-    from common.terrain import grid_elevation_ft
+    from common.geometry.terrain import grid_elevation_ft
 
     grid = np.arange(9.0).reshape(3, 3)
     assert grid_elevation_ft(grid, 0.0, 0.0, 1.0, 1.0, 1.5, 1.0) == 4.5

@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 from samples import DIMS, random_plans
 
-from common.encoding import PlanBatch
-from common.pareto import front_of
-from common.strategies import StrategyMix, all_mixes
-from common.wire import FrontMessage, IslandProgress, IslandStatus
+from common.mission.encoding import PlanBatch
+from common.search.pareto import front_of
+from common.search.strategies import StrategyMix, all_mixes
+from common.bus.wire import FrontMessage, IslandProgress, IslandStatus
 from coordinator.mixes import MixBook, island_seed
 from coordinator.state import IslandState, RunState, StopRule
 

@@ -7,9 +7,9 @@ import msgpack
 import numpy as np
 import pytest
 
-from common.encoding import Genomes, PlanBatch
-from common.pareto import non_dominated, plan_keys
-from common.strategies import StrategyMix
+from common.mission.encoding import Genomes, PlanBatch
+from common.search.pareto import non_dominated, plan_keys
+from common.search.strategies import StrategyMix
 from island.engine import Engine, EngineOrderError, EngineSettings, StallRule
 
 TINY = Path(__file__).resolve().parents[1] / "data" / "tiny.json"
@@ -17,8 +17,8 @@ TINY = Path(__file__).resolve().parents[1] / "data" / "tiny.json"
 
 @pytest.fixture(scope="module")
 def fitness():  # type: ignore[no-untyped-def]
-    from common.fitness import Fitness
-    from common.loading import load_mission
+    from common.fitness.evaluator import Fitness
+    from common.files.mission_file import load_mission
 
     return Fitness.of(load_mission(TINY))
 
@@ -68,8 +68,8 @@ def test_a_tolerant_stall_rule_stops_a_real_run_sooner() -> None:
     """Dataset 3 (fronts that keep growing): the paper's rule runs to the limit of 200
     generations, tolerance 0.01 converges well before it; until then both runs are the same
     search (same seed, same fronts), the rule only decides when to stop."""
-    from common.fitness import Fitness
-    from common.loading import load_mission
+    from common.fitness.evaluator import Fitness
+    from common.files.mission_file import load_mission
 
     fitness = Fitness.of(load_mission(Path(__file__).resolve().parents[2] / "missions" / "dataset-03.json"))
     settings = EngineSettings(population_size=12, offspring_size=40, stall_generations=3, max_generations=200)

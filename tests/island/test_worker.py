@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from common.wire import DropCounter, RunSettings, TopologyKind
+from common.bus.wire import DropCounter, RunSettings, TopologyKind
 from island.neighbours import neighbours
 from island.worker import IslandOverrides, _Inbox
 

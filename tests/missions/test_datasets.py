@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 import shapely
 
-from common.fitness import OBJECTIVES, Fitness
-from common.geometry import MissionGeometry
-from common.loading import load_mission
-from common.mission import Mission
-from common.planfile import load_plan
-from common.uniform import uniform_genomes
+from common.fitness.evaluator import OBJECTIVES, Fitness
+from common.geometry.plane import MissionGeometry
+from common.files.mission_file import load_mission
+from common.mission.model import Mission
+from common.files.plan_file import load_plan
+from common.search.uniform import uniform_genomes
 from missions.catalog import REGION_BOUNDS
 from missions.generator import generate_dataset, to_json
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from common.loading import mission_from_dict
+from common.files.mission_file import mission_from_dict
 from missions.catalog import AIRFIELDS, GCS_SITES, elevation_at_ft
 from missions.generator import TABLE_1, GenerationError, generate_dataset, to_json
 from wrnsga.cli import app

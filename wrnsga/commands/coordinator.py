@@ -9,10 +9,10 @@ from typing import Annotated
 import typer
 
 from common.errors import MissionError, ProtocolError
-from common.keys import check_id, new_run_id
-from common.strategies import StrategyMix
-from common.wire import RunSettings, TopologyKind
-from common.zenoh_config import Mode, ZenohSettings
+from common.bus.keys import check_id, new_run_id
+from common.search.strategies import StrategyMix
+from common.bus.wire import RunSettings, TopologyKind
+from common.bus.zenoh_config import Mode, ZenohSettings
 from wrnsga.cli import app
 
 __all__ = ["coordinator"]

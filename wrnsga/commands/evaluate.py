@@ -10,9 +10,9 @@ from typing import Annotated
 import typer
 
 from common.errors import MissionError, PlanError
-from common.fitness import Fitness
-from common.loading import load_mission
-from common.planfile import load_plan
+from common.fitness.evaluator import Fitness
+from common.files.mission_file import load_mission
+from common.files.plan_file import load_plan
 from wrnsga.cli import app
 
 __all__ = ["evaluate", "evaluate_plan_file"]

@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 
 from common.errors import MissionError, PlanError, Problem
-from common.output import write_json_atomic
+from common.reports.outputs import write_json_atomic
 from wrnsga.cli import app
 
 __all__ = ["export", "front_mission_path"]
@@ -42,10 +42,10 @@ def export(
     mission: Annotated[Path | None, typer.Option(help="Mission file (default: the run's summary.json).")] = None,
 ) -> None:
     """Export one plan of a front as GeoJSON: one LineString per UAV with times and profiles."""
-    from common.fitness import Fitness
-    from common.geojson import plan_feature_collection
-    from common.loading import load_mission
-    from common.planfile import plan_from_dict
+    from common.fitness.evaluator import Fitness
+    from common.reports.geojson import plan_feature_collection
+    from common.files.mission_file import load_mission
+    from common.files.plan_file import plan_from_dict
 
     front_path = front / "front.json" if front.is_dir() else front
     try:

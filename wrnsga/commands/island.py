@@ -8,9 +8,9 @@ from typing import Annotated
 
 import typer
 
-from common.keys import check_id
-from common.wire import TopologyKind
-from common.zenoh_config import Mode, ZenohSettings, is_loopback_endpoint
+from common.bus.keys import check_id
+from common.bus.wire import TopologyKind
+from common.bus.zenoh_config import Mode, ZenohSettings, is_loopback_endpoint
 from wrnsga.cli import app
 
 __all__ = ["island"]

@@ -8,9 +8,9 @@ from typing import Annotated
 import numpy as np
 import typer
 
-from common.choice import ChoiceMethod, ChoiceProfile, parse_weights, pick_plans, profile_weights, read_front
+from common.reports.choice import ChoiceMethod, ChoiceProfile, parse_weights, pick_plans, profile_weights, read_front
 from common.errors import PlanError
-from common.fitness import OBJECTIVES
+from common.fitness.evaluator import OBJECTIVES
 from wrnsga.cli import app
 
 __all__ = ["pick"]

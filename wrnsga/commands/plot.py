@@ -18,12 +18,12 @@ EXIT_INVALID_INPUT = 2
 def plot_run(run_dir: Path, out_dir: Path, plan: int | None = None, mission: Path | None = None,
              clusters: int | None = None) -> tuple[list[Path], list[str]]:
     """Draw every figure a run allows into `out_dir`; returns (files written, notes on figures
-    skipped). `plan` (index in front.json) defaults to the balanced pick (`common.choice`)."""
-    from common.choice import ChoiceProfile, pick_plans, profile_weights, read_front
-    from common.fitness import Fitness
-    from common.loading import load_mission
-    from common.planfile import plan_from_dict
-    from common.trajectory import plan_trajectories
+    skipped). `plan` (index in front.json) defaults to the balanced pick (`common.reports.choice`)."""
+    from common.reports.choice import ChoiceProfile, pick_plans, profile_weights, read_front
+    from common.fitness.evaluator import Fitness
+    from common.files.mission_file import load_mission
+    from common.files.plan_file import plan_from_dict
+    from common.fitness.trajectory import plan_trajectories
     from wrnsga import plots
     from wrnsga.commands.export import front_mission_path
 

@@ -16,9 +16,9 @@ from typing import Annotated
 
 import typer
 
-from common.encoding import PlanBatch
+from common.mission.encoding import PlanBatch
 from common.errors import MissionError
-from common.output import (
+from common.reports.outputs import (
     EXACT_HV_MAX_POINTS,
     OutputPaths,
     RunningHypervolume,
@@ -27,8 +27,8 @@ from common.output import (
     write_history,
     write_run,
 )
-from common.strategies import StrategyKind, StrategyMix
-from common.wire import TopologyKind
+from common.search.strategies import StrategyKind, StrategyMix
+from common.bus.wire import TopologyKind
 from island.engine import Engine, EngineReport, EngineSettings
 from wrnsga.cli import app
 
@@ -75,8 +75,8 @@ def solve_single_island(
     Raises `MissionError` for a bad mission file. A run without a valid plan is not an error:
     the front is then the least-violating plans (see `Engine.front`).
     """
-    from common.fitness import Fitness
-    from common.loading import load_mission
+    from common.fitness.evaluator import Fitness
+    from common.files.mission_file import load_mission
 
     began = time.perf_counter()
     mission = load_mission(mission_path)
@@ -161,7 +161,7 @@ def _progress_callback(settings: EngineSettings) -> tuple[Callable[[Engine, Engi
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-    from common.hypervolume import hv_approx, shared_bounds
+    from common.search.hypervolume import hv_approx, shared_bounds
 
     progress = Progress(
         TextColumn("generation"),

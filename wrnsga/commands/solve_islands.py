@@ -21,11 +21,11 @@ from typing import TYPE_CHECKING
 
 import typer
 
-from common.keys import new_run_id
-from common.output import OutputPaths, write_history
-from common.strategies import StrategyMix
-from common.wire import RunSettings, TopologyKind
-from common.zenoh_config import ZenohSettings
+from common.bus.keys import new_run_id
+from common.reports.outputs import OutputPaths, write_history
+from common.search.strategies import StrategyMix
+from common.bus.wire import RunSettings, TopologyKind
+from common.bus.zenoh_config import ZenohSettings
 from island.engine import EngineSettings
 
 if TYPE_CHECKING:
@@ -81,8 +81,8 @@ def coordinate(
     """Load MISSION (MissionError if it is bad), coordinate a run until it stops, write the
     outputs (history.json too). `on_ready(locators)` runs once the coordinator listens (e.g. to
     start islands)."""
-    from common.fitness import Fitness
-    from common.loading import load_mission
+    from common.fitness.evaluator import Fitness
+    from common.files.mission_file import load_mission
     from coordinator.outputs import write_outputs
     from coordinator.service import Coordinator
 

@@ -9,8 +9,8 @@ from typing import Annotated
 import typer
 
 from common.errors import MissionError, Problem
-from common.loading import load_mission
-from common.summary import ALLELES, MissionSummary, log10_int, summarize
+from common.files.mission_file import load_mission
+from common.files.mission_summary import ALLELES, MissionSummary, log10_int, summarize
 from wrnsga.cli import app
 
 __all__ = ["validate", "format_summary"]

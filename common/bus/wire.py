@@ -1,0 +1,744 @@
+"""The wire format of the island model (docs/PROTOCOL.md): msgpack messages with a version.
+
+Every message is a msgpack map `{"v": FORMAT_VERSION, "run": <run id>, "from": <sender id>,
+"kind": <Kind>, "body": {...}}`. Plans travel as their compact arrays (`common.mission.encoding`), each
+array as `{"dtype": <numpy dtype str>, "shape": [...], "data": <bytes>}` (ZENOH.md: arrays as
+bytes decode about 25x faster than float lists).
+
+Each message is a frozen dataclass with `encode() -> bytes` and `decode(payload, run=..., ...)`.
+`decode` trusts nothing: size, msgpack structure, version, run, kind, every field's type and
+range, every array's dtype, shape and byte count, and (given the mission's `Dims`) the shapes
+and contents of plans. Anything wrong raises `ProtocolError` with one of `DropReason`; nothing
+else escapes a decoder. Receivers count what they drop in a `DropCounter`.
+"""
+from __future__ import annotations
+
+import logging
+import math
+import threading
+from collections import Counter
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import ClassVar, Self, TypeAlias
+
+import msgpack
+import numpy as np
+
+from common.mission.encoding import Genomes, PlanBatch
+from common.errors import ProtocolError
+from common.bus.keys import is_valid_id
+from common.mission.model import Mission
+from common.search.strategies import StrategyMix
+
+__all__ = [
+    "FORMAT_VERSION",
+    "ENCODING",
+    "MAX_MESSAGE_BYTES",
+    "MAX_PLANS",
+    "N_OBJECTIVES",
+    "Kind",
+    "DropReason",
+    "TopologyKind",
+    "IslandStatus",
+    "Dims",
+    "DropCounter",
+    "RunSettings",
+    "Assignment",
+    "IslandProgress",
+    "MissionMessage",
+    "TopologyMessage",
+    "MigrantsMessage",
+    "FrontMessage",
+    "StopMessage",
+    "Message",
+    "peek_kind",
+    "pack_plans",
+    "unpack_plans",
+    "unpack_progress",
+]
+
+log = logging.getLogger(__name__)
+
+FORMAT_VERSION = 1
+#: The Zenoh encoding announced on every put (there is no msgpack constant in zenoh-python).
+ENCODING = "application/msgpack"
+#: Messages larger than this are dropped unread (`oversize`); a 300-plan batch of a 40-task,
+#: 12-UAV mission is about 0.5 MB.
+MAX_MESSAGE_BYTES = 64 * 1024 * 1024
+#: Most plans one message may carry (`oversize`).
+MAX_PLANS = 10_000
+#: Objectives per plan (MODEL.md, "The seven objectives").
+N_OBJECTIVES = 7
+_MAX_DIM = 1 << 20
+
+JsonValue: TypeAlias = "None | bool | int | float | str | list[JsonValue] | dict[str, JsonValue]"
+
+
+class Kind(str, Enum):
+    MISSION = "mission"
+    TOPOLOGY = "topology"
+    MIGRANTS = "migrants"
+    FRONT = "front"
+    STOP = "stop"
+
+
+class DropReason(str, Enum):
+    """Why a received message was dropped (the keys of `dropped_messages`)."""
+
+    GARBAGE = "garbage"  # not msgpack, or not a map with the envelope's keys
+    OVERSIZE = "oversize"  # more bytes or plans than allowed
+    VERSION = "version"  # another format version
+    RUN = "run"  # another run's message on our keys
+    KIND = "kind"  # a kind that does not belong on this key
+    FIELD = "field"  # a missing field, or one of the wrong type or range
+    SHAPE = "shape"  # an array of the wrong dtype, shape or byte count for the mission
+    PLAN = "plan"  # arrays of the right shape that are not plans (bad permutation, ids...)
+    KEY = "key"  # sender or addressee disagrees with the key it came on
+    MISSION = "mission"  # a mission body that is not a valid mission
+    MISMATCH = "mismatch"  # objectives that the receiver's own evaluation contradicts
+    OVERFLOW = "overflow"  # the receiver's inbox was full
+
+
+class TopologyKind(str, Enum):
+    """Whom an island sends migrants to (issue 4): its successor on a ring, every other island,
+    or one island drawn at random each migration."""
+
+    RING = "ring"
+    FULL = "full"
+    RANDOM = "random"
+
+
+class IslandStatus(str, Enum):
+    RUNNING = "running"
+    FINISHED = "finished"  # reached its own generation limit
+    STOPPED = "stopped"  # stopped on the coordinator's word, a signal, or its absence
+
+
+def _fail(reason: DropReason, detail: str) -> ProtocolError:
+    return ProtocolError(reason.value, detail)
+
+
+# ---------------------------------------------------------------------------------------------
+# Reading untrusted msgpack values
+
+
+class _Fields:
+    """Typed access to one untrusted msgpack map; every failure is a ProtocolError(`field`)."""
+
+    __slots__ = ("_data", "_where")
+
+    def __init__(self, data: object, where: str) -> None:
+        if not isinstance(data, dict):
+            raise _fail(DropReason.FIELD, f"{where}: expected a map, got {type(data).__name__}")
+        self._data = data
+        self._where = where
+
+    def _get(self, key: str) -> object:
+        if key not in self._data:
+            raise _fail(DropReason.FIELD, f"{self._where}.{key}: missing")
+        return self._data[key]
+
+    def _bad(self, key: str, expected: str, value: object) -> ProtocolError:
+        return _fail(DropReason.FIELD, f"{self._where}.{key}: expected {expected}, got {_describe(value)}")
+
+    def has(self, key: str) -> bool:
+        return key in self._data and self._data[key] is not None
+
+    def raw(self, key: str) -> object:
+        return self._get(key)
+
+    def sub(self, key: str) -> "_Fields":
+        return _Fields(self._get(key), f"{self._where}.{key}")
+
+    def text(self, key: str, max_len: int = 256) -> str:
+        value = self._get(key)
+        if not isinstance(value, str) or len(value) > max_len:
+            raise self._bad(key, f"a string of at most {max_len} characters", value)
+        return value
+
+    def ident(self, key: str) -> str:
+        value = self._get(key)
+        if not is_valid_id(value):  # type: ignore[arg-type]
+            raise self._bad(key, "an id of [A-Za-z0-9_.-]", value)
+        return str(value)
+
+    def integer(self, key: str, low: int = 0, high: int = 1 << 62) -> int:
+        value = self._get(key)
+        if type(value) is not int or not low <= value <= high:
+            raise self._bad(key, f"an integer in [{low}, {high}]", value)
+        return value
+
+    def optional_integer(self, key: str, low: int = 0, high: int = 1 << 62) -> int | None:
+        return None if self._get(key) is None else self.integer(key, low, high)
+
+    def number(self, key: str, low: float = 0.0, high: float = math.inf) -> float:
+        value = self._get(key)
+        if type(value) not in (int, float) or not math.isfinite(value) or not low <= value <= high:  # type: ignore[arg-type]
+            raise self._bad(key, f"a finite number in [{low}, {high}]", value)
+        return float(value)  # type: ignore[arg-type]
+
+    def flag(self, key: str) -> bool:
+        value = self._get(key)
+        if type(value) is not bool:
+            raise self._bad(key, "true or false", value)
+        return value
+
+    def enum(self, key: str, enum: type[Enum]) -> Enum:
+        value = self._get(key)
+        try:
+            return enum(value)
+        except (ValueError, TypeError):
+            raise self._bad(key, "one of " + ", ".join(str(m.value) for m in enum), value) from None
+
+    def ids(self, key: str, max_items: int = 4096) -> tuple[str, ...]:
+        value = self._get(key)
+        if not isinstance(value, list) or len(value) > max_items or not all(is_valid_id(v) for v in value):
+            raise self._bad(key, f"a list of at most {max_items} ids", value)
+        return tuple(value)
+
+    def counts(self, key: str) -> dict[str, int]:
+        value = self._get(key)
+        if not isinstance(value, dict) or len(value) > 64:
+            raise self._bad(key, "a map of at most 64 counts", value)
+        out: dict[str, int] = {}
+        for name, count in value.items():
+            if not isinstance(name, str) or len(name) > 32 or type(count) is not int or count < 0:
+                raise self._bad(key, "names mapped to non-negative integers", value)
+            out[name] = count
+        return out
+
+
+def _describe(value: object) -> str:
+    text = repr(value)
+    return f"{type(value).__name__} {text[:40]}{'...' if len(text) > 40 else ''}"
+
+
+# ---------------------------------------------------------------------------------------------
+# Arrays and plans
+
+
+def _pack_array(array: np.ndarray, dtype: np.dtype) -> dict[str, object]:
+    data = np.ascontiguousarray(array, dtype=dtype.newbyteorder("<") if dtype.byteorder not in "|" else dtype)
+    return {"dtype": data.dtype.str, "shape": list(data.shape), "data": data.tobytes()}
+
+
+def _unpack_array(value: object, where: str, dtype: np.dtype, shape: tuple[int | None, ...]) -> np.ndarray:
+    """An owned, writable array from `{"dtype", "shape", "data"}`; `shape` entries of None are
+    free, the others must match."""
+    fields = _Fields(value, where)
+    wire_dtype = np.dtype(dtype).newbyteorder("<") if np.dtype(dtype).byteorder not in "|" else np.dtype(dtype)
+    text = fields.raw("dtype")
+    if text != wire_dtype.str:
+        raise _fail(DropReason.SHAPE, f"{where}: expected dtype {wire_dtype.str}, got {_describe(text)}")
+    got_shape = fields.raw("shape")
+    if (
+        not isinstance(got_shape, list)
+        or len(got_shape) != len(shape)
+        or not all(type(d) is int and 0 <= d <= _MAX_DIM for d in got_shape)
+    ):
+        raise _fail(DropReason.SHAPE, f"{where}: expected a shape of {len(shape)} sizes, got {_describe(got_shape)}")
+    for expected, got in zip(shape, got_shape):
+        if expected is not None and expected != got:
+            raise _fail(DropReason.SHAPE, f"{where}: expected shape {_shape_text(shape)}, got {tuple(got_shape)}")
+    data = fields.raw("data")
+    if not isinstance(data, bytes):
+        raise _fail(DropReason.SHAPE, f"{where}.data: expected bytes, got {_describe(data)}")
+    n_bytes = math.prod(got_shape) * wire_dtype.itemsize
+    if len(data) != n_bytes:
+        raise _fail(DropReason.SHAPE, f"{where}: shape {tuple(got_shape)} needs {n_bytes} bytes, got {len(data)}")
+    if wire_dtype == np.bool_:
+        raw = np.frombuffer(data, np.uint8)
+        if (raw > 1).any():
+            raise _fail(DropReason.PLAN, f"{where}: booleans must be 0 or 1")
+    return np.frombuffer(data, wire_dtype).reshape(got_shape).astype(np.dtype(dtype).newbyteorder("="), copy=True)
+
+
+def _shape_text(shape: tuple[int | None, ...]) -> str:
+    return "(" + ", ".join("N" if d is None else str(d) for d in shape) + ")"
+
+
+_GENOME_FIELDS: tuple[tuple[str, np.dtype, int], ...] = (
+    ("assign", np.dtype(np.bool_), 3),
+    ("path_profile", np.dtype(np.uint8), 3),
+    ("sensor", np.dtype(np.int8), 3),
+    ("order", np.dtype(np.int16), 2),
+    ("gcs", np.dtype(np.int16), 2),
+    ("return_profile", np.dtype(np.uint8), 2),
+)
+
+
+@dataclass(frozen=True, slots=True)
+class Dims:
+    """The sizes of one mission that every plan on the wire must have."""
+
+    n_tasks: int
+    n_uavs: int
+    n_gcs: int
+    n_sensor_types: int
+    n_objectives: int = N_OBJECTIVES
+
+    @classmethod
+    def of_mission(cls, mission: Mission) -> "Dims":
+        return cls(
+            n_tasks=len(mission.tasks),
+            n_uavs=len(mission.uavs),
+            n_gcs=len(mission.ground_stations),
+            n_sensor_types=len(mission.sensor_types),
+        )
+
+    def to_wire(self) -> dict[str, int]:
+        return {
+            "tasks": self.n_tasks,
+            "uavs": self.n_uavs,
+            "gcs": self.n_gcs,
+            "sensor_types": self.n_sensor_types,
+            "objectives": self.n_objectives,
+        }
+
+    @classmethod
+    def from_wire(cls, fields: _Fields) -> "Dims":
+        return cls(
+            n_tasks=fields.integer("tasks", 1, 4096),
+            n_uavs=fields.integer("uavs", 1, 4096),
+            n_gcs=fields.integer("gcs", 1, 4096),
+            n_sensor_types=fields.integer("sensor_types", 0, 4096),
+            n_objectives=fields.integer("objectives", 1, 64),
+        )
+
+
+def _pack_plans(plans: PlanBatch) -> dict[str, object]:
+    arrays = plans.genomes.as_arrays()
+    body: dict[str, object] = {name: _pack_array(arrays[name], dtype) for name, dtype, _ in _GENOME_FIELDS}
+    body["objectives"] = _pack_array(plans.objectives, np.dtype(np.float64))
+    body["violations"] = _pack_array(plans.violations, np.dtype(np.int32))
+    return body
+
+
+def _unpack_plans(value: object, where: str, dims: Dims | None) -> PlanBatch:
+    """A PlanBatch whose arrays agree with each other and, given `dims`, with the mission."""
+    fields = _Fields(value, where)
+    violations = _unpack_array(fields.raw("violations"), f"{where}.violations", np.dtype(np.int32), (None,))
+    n = int(violations.shape[0])
+    if n > MAX_PLANS:
+        raise _fail(DropReason.OVERSIZE, f"{where}: {n} plans, at most {MAX_PLANS} allowed")
+    n_tasks = dims.n_tasks if dims else None
+    n_uavs = dims.n_uavs if dims else None
+    arrays: dict[str, np.ndarray] = {}
+    for name, dtype, ndim in _GENOME_FIELDS:
+        if name in ("gcs", "return_profile"):
+            shape: tuple[int | None, ...] = (n, n_uavs)
+        elif ndim == 3:
+            shape = (n, n_tasks, n_uavs)
+        else:
+            shape = (n, n_tasks)
+        arrays[name] = _unpack_array(fields.raw(name), f"{where}.{name}", dtype, shape)
+    objectives = _unpack_array(
+        fields.raw("objectives"), f"{where}.objectives", np.dtype(np.float64), (n, dims.n_objectives if dims else None)
+    )
+    genomes = Genomes.from_arrays(arrays)
+    t, u = arrays["assign"].shape[1], arrays["assign"].shape[2]
+    if arrays["order"].shape[1] != t or arrays["gcs"].shape[1] != u or arrays["return_profile"].shape[1] != u:
+        raise _fail(DropReason.SHAPE, f"{where}: arrays disagree on the numbers of tasks and UAVs")
+    if (violations < 0).any():
+        raise _fail(DropReason.PLAN, f"{where}.violations: counts must be non-negative")
+    if dims is not None:
+        problems = genomes.shape_problems(dims.n_tasks, dims.n_uavs, dims.n_gcs, dims.n_sensor_types)
+        if problems:
+            raise _fail(DropReason.PLAN, f"{where}: " + "; ".join(problems[:3]))
+    return PlanBatch(genomes, objectives, violations)
+
+
+def pack_plans(plans: PlanBatch) -> dict[str, object]:
+    """Plans as msgpack-able arrays, as messages carry them (also for checkpoints)."""
+    return _pack_plans(plans)
+
+
+def unpack_plans(value: object, dims: Dims | None, where: str = "plans") -> PlanBatch:
+    """Undo `pack_plans`, with every check of a received message (ProtocolError if wrong)."""
+    return _unpack_plans(value, where, dims)
+
+
+def unpack_progress(value: object, where: str = "progress") -> "IslandProgress":
+    """An `IslandProgress` from its `to_wire()` map, checked (ProtocolError if wrong)."""
+    return IslandProgress.from_wire(_Fields(value, where))
+
+
+# ---------------------------------------------------------------------------------------------
+# The envelope
+
+
+def _unpack(payload: bytes, max_bytes: int) -> dict[object, object]:
+    if not isinstance(payload, (bytes, bytearray, memoryview)):
+        raise _fail(DropReason.GARBAGE, f"expected bytes, got {type(payload).__name__}")
+    if len(payload) > max_bytes:
+        raise _fail(DropReason.OVERSIZE, f"{len(payload)} bytes, at most {max_bytes} allowed")
+    try:
+        data = msgpack.unpackb(bytes(payload), raw=False, strict_map_key=True)
+    except (ValueError, TypeError, OverflowError, RecursionError, msgpack.UnpackException) as error:
+        raise _fail(DropReason.GARBAGE, f"not msgpack: {type(error).__name__}: {str(error)[:80]}") from None
+    if not isinstance(data, dict) or not {"v", "run", "from", "kind", "body"} <= data.keys():
+        raise _fail(DropReason.GARBAGE, "not an envelope {v, run, from, kind, body}")
+    return data
+
+
+def _open(payload: bytes, run: str, kind: Kind, max_bytes: int) -> tuple[str, _Fields]:
+    """Check the envelope; return the sender and the body."""
+    data = _unpack(payload, max_bytes)
+    if data["v"] != FORMAT_VERSION or type(data["v"]) is not int:
+        raise _fail(DropReason.VERSION, f"expected format version {FORMAT_VERSION}, got {_describe(data['v'])}")
+    if data["run"] != run:
+        raise _fail(DropReason.RUN, f"expected run {run!r}, got {_describe(data['run'])}")
+    if data["kind"] != kind.value:
+        raise _fail(DropReason.KIND, f"expected a {kind.value} message, got {_describe(data['kind'])}")
+    sender = data["from"]
+    if not is_valid_id(sender):  # type: ignore[arg-type]
+        raise _fail(DropReason.FIELD, f"from: expected an id, got {_describe(sender)}")
+    return str(sender), _Fields(data["body"], kind.value)
+
+
+def _seal(run: str, sender: str, kind: Kind, body: dict[str, object]) -> bytes:
+    return msgpack.packb({"v": FORMAT_VERSION, "run": run, "from": sender, "kind": kind.value, "body": body})
+
+
+def peek_kind(payload: bytes, max_bytes: int = MAX_MESSAGE_BYTES) -> Kind:
+    """The kind an envelope claims (for receivers on keys that carry several kinds)."""
+    data = _unpack(payload, max_bytes)
+    try:
+        return Kind(data["kind"])
+    except (ValueError, TypeError):
+        raise _fail(DropReason.KIND, f"unknown kind {_describe(data['kind'])}") from None
+
+
+# ---------------------------------------------------------------------------------------------
+# Messages
+
+
+@dataclass(frozen=True, slots=True)
+class RunSettings:
+    """What the coordinator tells every island about the search (engine and migration)."""
+
+    population_size: int = 30
+    offspring_size: int = 300
+    mutation_rate: float = 0.1
+    stall_generations: int = 10
+    max_generations: int = 1000
+    tournament_size: int = 2
+    stall_tolerance: float = 0.0
+    migration_interval: int = 5
+    migrants: int = 3
+    topology: TopologyKind = TopologyKind.RING
+    report_interval: int = 1
+    coordinator_timeout_s: float = 10.0
+
+    def to_wire(self) -> dict[str, object]:
+        return {
+            "population_size": self.population_size,
+            "offspring_size": self.offspring_size,
+            "mutation_rate": self.mutation_rate,
+            "stall_generations": self.stall_generations,
+            "max_generations": self.max_generations,
+            "tournament_size": self.tournament_size,
+            "stall_tolerance": self.stall_tolerance,
+            "migration_interval": self.migration_interval,
+            "migrants": self.migrants,
+            "topology": self.topology.value,
+            "report_interval": self.report_interval,
+            "coordinator_timeout_s": self.coordinator_timeout_s,
+        }
+
+    @classmethod
+    def from_plain(cls, data: object, where: str = "settings") -> "RunSettings":
+        """From a `to_wire()` map (a checkpoint's), checked (ProtocolError if wrong)."""
+        return cls.from_wire(_Fields(data, where))
+
+    @classmethod
+    def from_wire(cls, fields: _Fields) -> "RunSettings":
+        return cls(
+            population_size=fields.integer("population_size", 2, 100_000),
+            offspring_size=fields.integer("offspring_size", 1, 1_000_000),
+            mutation_rate=fields.number("mutation_rate", 0.0, 1.0),
+            stall_generations=fields.integer("stall_generations", 1, 1_000_000),
+            max_generations=fields.integer("max_generations", 1, 100_000_000),
+            tournament_size=fields.integer("tournament_size", 1, 1000),
+            # Absent from messages and checkpoints of versions before it existed: the paper's rule.
+            stall_tolerance=fields.number("stall_tolerance", 0.0, 0.999999) if fields.has("stall_tolerance") else 0.0,
+            migration_interval=fields.integer("migration_interval", 1, 1_000_000),
+            migrants=fields.integer("migrants", 0, MAX_PLANS),
+            topology=fields.enum("topology", TopologyKind),  # type: ignore[arg-type]
+            report_interval=fields.integer("report_interval", 1, 1_000_000),
+            coordinator_timeout_s=fields.number("coordinator_timeout_s", 0.1, 86_400.0),
+        )
+
+
+@dataclass(frozen=True, slots=True)
+class Assignment:
+    """One island's part of the run: its slot (0, 1, ...), strategy mix and engine seed."""
+
+    island: str
+    slot: int
+    mix: StrategyMix
+    seed: int
+
+    def to_wire(self) -> dict[str, object]:
+        return {"island": self.island, "slot": self.slot, "mix": str(self.mix), "seed": self.seed}
+
+    @classmethod
+    def from_wire(cls, fields: _Fields) -> "Assignment":
+        text = fields.text("mix", 64)
+        try:
+            mix = StrategyMix.parse(text)
+        except ValueError:
+            raise _fail(DropReason.FIELD, f"assignment.mix: expected nus,dus,dgs strategy names, got {text!r}") from None
+        return cls(fields.ident("island"), fields.integer("slot", 0, 1 << 20), mix, fields.integer("seed", 0, (1 << 63) - 1))
+
+
+@dataclass(frozen=True, slots=True)
+class MissionMessage:
+    """The mission (as its `wrnsga-mission/1` dict), the run's settings and, in a reply to an
+    island's join query, that island's assignment."""
+
+    kind: ClassVar[Kind] = Kind.MISSION
+    run: str
+    sender: str
+    mission: dict[str, JsonValue]
+    dims: Dims
+    settings: RunSettings
+    assignment: Assignment | None = None
+
+    def encode(self) -> bytes:
+        body = {
+            "mission": self.mission,
+            "dims": self.dims.to_wire(),
+            "settings": self.settings.to_wire(),
+            "assignment": self.assignment.to_wire() if self.assignment else None,
+        }
+        return _seal(self.run, self.sender, self.kind, body)
+
+    @classmethod
+    def decode(cls, payload: bytes, *, run: str, max_bytes: int = MAX_MESSAGE_BYTES) -> Self:
+        sender, body = _open(payload, run, cls.kind, max_bytes)
+        mission = body.raw("mission")
+        if not isinstance(mission, dict):
+            raise _fail(DropReason.MISSION, f"mission: expected a map, got {_describe(mission)}")
+        assignment = Assignment.from_wire(body.sub("assignment")) if body.has("assignment") else None
+        return cls(run, sender, mission, Dims.from_wire(body.sub("dims")), RunSettings.from_wire(body.sub("settings")), assignment)
+
+
+@dataclass(frozen=True, slots=True)
+class TopologyMessage:
+    """The islands of the run in slot order (the ring's order) and the topology kind; `epoch`
+    grows with every membership change, so an island keeps the newest it has seen. `started`:
+    the run has begun (the expected islands joined, or the grace period passed); islands wait
+    for it before their first generation."""
+
+    kind: ClassVar[Kind] = Kind.TOPOLOGY
+    run: str
+    sender: str
+    epoch: int
+    topology: TopologyKind
+    islands: tuple[str, ...]
+    started: bool = True
+
+    def encode(self) -> bytes:
+        body = {"epoch": self.epoch, "topology": self.topology.value, "islands": list(self.islands), "started": self.started}
+        return _seal(self.run, self.sender, self.kind, body)
+
+    @classmethod
+    def decode(cls, payload: bytes, *, run: str, max_bytes: int = MAX_MESSAGE_BYTES) -> Self:
+        sender, body = _open(payload, run, cls.kind, max_bytes)
+        return cls(run, sender, body.integer("epoch"), body.enum("topology", TopologyKind), body.ids("islands"),  # type: ignore[arg-type]
+                   body.flag("started"))
+
+
+@dataclass(frozen=True, slots=True)
+class MigrantsMessage:
+    """Elite plans from island `sender` to island `to`, taken at `generation` of the sender."""
+
+    kind: ClassVar[Kind] = Kind.MIGRANTS
+    run: str
+    sender: str
+    to: str
+    generation: int
+    plans: PlanBatch
+
+    def encode(self) -> bytes:
+        body = {"to": self.to, "generation": self.generation, "plans": _pack_plans(self.plans)}
+        return _seal(self.run, self.sender, self.kind, body)
+
+    @classmethod
+    def decode(cls, payload: bytes, *, run: str, dims: Dims | None, max_bytes: int = MAX_MESSAGE_BYTES) -> Self:
+        sender, body = _open(payload, run, cls.kind, max_bytes)
+        return cls(run, sender, body.ident("to"), body.integer("generation"), _unpack_plans(body.raw("plans"), "plans", dims))
+
+
+@dataclass(frozen=True, slots=True)
+class IslandProgress:
+    """An island's counters as of one report; `generation` doubles as the heartbeat. busy_s and
+    messaging_s: wall time of the loop and of its messaging part (everything but `step()`);
+    the `_cpu_s` twins count the loop thread's CPU time (not inflated by preemption)."""
+
+    generation: int = 0
+    evaluations: int = 0
+    front_size: int = 0
+    valid_plans: int = 0
+    first_valid_generation: int | None = None
+    stalled_generations: int = 0
+    converged: bool = False
+    migrants_sent: int = 0
+    migrants_received: int = 0
+    messages_sent: int = 0
+    bytes_sent: int = 0
+    busy_s: float = 0.0
+    messaging_s: float = 0.0
+    busy_cpu_s: float = 0.0
+    messaging_cpu_s: float = 0.0
+    dropped: dict[str, int] = field(default_factory=dict)
+
+    def to_wire(self) -> dict[str, object]:
+        return {
+            "generation": self.generation,
+            "evaluations": self.evaluations,
+            "front_size": self.front_size,
+            "valid_plans": self.valid_plans,
+            "first_valid_generation": self.first_valid_generation,
+            "stalled_generations": self.stalled_generations,
+            "converged": self.converged,
+            "migrants_sent": self.migrants_sent,
+            "migrants_received": self.migrants_received,
+            "messages_sent": self.messages_sent,
+            "bytes_sent": self.bytes_sent,
+            "busy_s": self.busy_s,
+            "messaging_s": self.messaging_s,
+            "busy_cpu_s": self.busy_cpu_s,
+            "messaging_cpu_s": self.messaging_cpu_s,
+            "dropped": dict(self.dropped),
+        }
+
+    @classmethod
+    def from_wire(cls, fields: _Fields) -> "IslandProgress":
+        return cls(
+            generation=fields.integer("generation"),
+            evaluations=fields.integer("evaluations"),
+            front_size=fields.integer("front_size"),
+            valid_plans=fields.integer("valid_plans"),
+            first_valid_generation=fields.optional_integer("first_valid_generation"),
+            stalled_generations=fields.integer("stalled_generations"),
+            converged=fields.flag("converged"),
+            migrants_sent=fields.integer("migrants_sent"),
+            migrants_received=fields.integer("migrants_received"),
+            messages_sent=fields.integer("messages_sent"),
+            bytes_sent=fields.integer("bytes_sent"),
+            busy_s=fields.number("busy_s"),
+            messaging_s=fields.number("messaging_s"),
+            busy_cpu_s=fields.number("busy_cpu_s"),
+            messaging_cpu_s=fields.number("messaging_cpu_s"),
+            dropped=fields.counts("dropped"),
+        )
+
+
+@dataclass(frozen=True, slots=True)
+class FrontMessage:
+    """An island's report: its status and progress, and plans of its non-dominated set: the
+    whole set when `complete` (every `resend_every` reports and in the last report), else the
+    plans that entered it since the previous report; `front` None when nothing entered (a
+    heartbeat). `seq` counts reports."""
+
+    kind: ClassVar[Kind] = Kind.FRONT
+    run: str
+    sender: str
+    seq: int
+    status: IslandStatus
+    mix: StrategyMix
+    progress: IslandProgress
+    front: PlanBatch | None = None
+    complete: bool = False
+
+    def encode(self) -> bytes:
+        body = {
+            "seq": self.seq,
+            "status": self.status.value,
+            "mix": str(self.mix),
+            "progress": self.progress.to_wire(),
+            "front": _pack_plans(self.front) if self.front is not None else None,
+            "complete": self.complete,
+        }
+        return _seal(self.run, self.sender, self.kind, body)
+
+    @classmethod
+    def decode(cls, payload: bytes, *, run: str, dims: Dims | None, max_bytes: int = MAX_MESSAGE_BYTES) -> Self:
+        sender, body = _open(payload, run, cls.kind, max_bytes)
+        text = body.text("mix", 64)
+        try:
+            mix = StrategyMix.parse(text)
+        except ValueError:
+            raise _fail(DropReason.FIELD, f"front.mix: expected nus,dus,dgs strategy names, got {text!r}") from None
+        front = _unpack_plans(body.raw("front"), "front", dims) if body.has("front") else None
+        return cls(
+            run,
+            sender,
+            body.integer("seq"),
+            body.enum("status", IslandStatus),  # type: ignore[arg-type]
+            mix,
+            IslandProgress.from_wire(body.sub("progress")),
+            front,
+            body.flag("complete"),
+        )
+
+
+@dataclass(frozen=True, slots=True)
+class StopMessage:
+    """The coordinator's word to every island: stop now, send a last report, leave."""
+
+    kind: ClassVar[Kind] = Kind.STOP
+    run: str
+    sender: str
+    reason: str
+
+    def encode(self) -> bytes:
+        return _seal(self.run, self.sender, self.kind, {"reason": self.reason})
+
+    @classmethod
+    def decode(cls, payload: bytes, *, run: str, max_bytes: int = MAX_MESSAGE_BYTES) -> Self:
+        sender, body = _open(payload, run, cls.kind, max_bytes)
+        return cls(run, sender, body.text("reason", 256))
+
+
+Message: TypeAlias = "MissionMessage | TopologyMessage | MigrantsMessage | FrontMessage | StopMessage"
+
+
+# ---------------------------------------------------------------------------------------------
+# Counting what is dropped
+
+
+class DropCounter:
+    """Dropped messages by reason, shared by a receiver's threads; each drop is logged (the first
+    few of each reason at WARNING, the rest at DEBUG)."""
+
+    _LOUD = 5
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._counts: Counter[str] = Counter()
+
+    def record(self, error: ProtocolError | DropReason, *, key: str = "") -> None:
+        reason = error.value if isinstance(error, DropReason) else error.reason
+        with self._lock:
+            self._counts[reason] += 1
+            count = self._counts[reason]
+        level = logging.WARNING if count <= self._LOUD else logging.DEBUG
+        log.log(level, "event=message_dropped reason=%s key=%s count=%d detail=%r", reason, key, count, str(error)[:200])
+
+    def as_dict(self) -> dict[str, int]:
+        with self._lock:
+            return dict(sorted(self._counts.items()))
+
+    def add(self, counts: dict[str, int]) -> None:
+        """Add counts kept elsewhere (a checkpoint's), without logging them again."""
+        with self._lock:
+            for reason, count in counts.items():
+                self._counts[str(reason)] += int(count)
+
+    @property
+    def total(self) -> int:
+        with self._lock:
+            return sum(self._counts.values())

@@ -1,0 +1,769 @@
+"""Reading and writing `wrnsga-mission/1` files (MODEL.md, "The mission file").
+
+A mission is checked in three passes and every problem of every pass is reported together,
+each located by its JSON path (`tasks[3].zone: polygon ring is not closed`):
+
+1. the JSON Schema `common/files/schemas/mission.schema.json` (keys, types, enums, bounds, GeoJSON);
+2. semantic checks on the raw document (ids, references, polygons, windows, terrain grid);
+3. positional checks on the built mission (bases, GCSs and task entry/exit points outside the
+   no-fly zones grown by their margin), run whenever the document is structurally sound.
+
+Nothing is half-loaded: either a whole `Mission` comes back or one `MissionError` listing
+every problem is raised. `mission_warnings` lists what is legal but will make plans violate
+constraints.
+"""
+from __future__ import annotations
+
+import json
+import math
+import re
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import replace
+from functools import lru_cache
+from pathlib import Path
+
+import jsonschema
+import numpy as np
+import shapely
+
+from common.errors import MissionError, Problem
+from common.geometry.plane import MissionGeometry
+from common.mission.model import (
+    MISSION_FORMAT,
+    ClimbProfile,
+    CruiseProfile,
+    GroundStation,
+    LonLat,
+    Mission,
+    NoFlyZone,
+    Profiles,
+    Relation,
+    Sensor,
+    Settings,
+    Task,
+    Terrain,
+    TimeDependency,
+    Uav,
+    VehicleDependency,
+    VehicleRelation,
+    Zone,
+)
+
+__all__ = [
+    "DEFAULT_ANTENNA_FT",
+    "json_path",
+    "read_json",
+    "schema_problems",
+    "non_finite_problems",
+    "load_mission",
+    "mission_from_dict",
+    "mission_to_dict",
+    "mission_warnings",
+]
+
+DEFAULT_ANTENNA_FT = 30.0
+
+_SCHEMA_DIR = Path(__file__).resolve().parent / "schemas"
+_ID_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_-]*$")
+_ID_KINDS = ("uavs", "ground_stations", "tasks", "no_fly_zones")
+# Schema failures after which the document can still be built into a Mission for the
+# positional checks (bounds and uniqueness do not change the shape of the data).
+_NON_BLOCKING = frozenset(
+    {"minimum", "maximum", "exclusiveMinimum", "exclusiveMaximum", "uniqueItems", "minLength", "additionalProperties"}
+)
+
+
+# ----------------------------------------------------------------------------- JSON helpers
+
+
+def json_path(parts: Iterable[str | int]) -> str:
+    """`["tasks", 3, "zone"]` -> `tasks[3].zone`; keys that are not identifiers are quoted."""
+    text = ""
+    for part in parts:
+        if isinstance(part, int):
+            text += f"[{part}]"
+        elif _ID_RE.match(part):
+            text += f".{part}" if text else part
+        else:
+            text += f"[{json.dumps(part)}]"
+    return text
+
+
+def read_json(path: str | Path) -> tuple[object | None, list[Problem]]:
+    """Parse a JSON file: (document, []) or (None, [the reason it could not be read]).
+
+    A malformed text is reported with its line and column; a missing, unreadable or non-UTF-8
+    file with the operating system's reason.
+    """
+    try:
+        text = Path(path).read_bytes().decode("utf-8")
+    except FileNotFoundError:
+        return None, [Problem("", "cannot read the file: no such file")]
+    except IsADirectoryError:
+        return None, [Problem("", "cannot read the file: it is a directory")]
+    except OSError as error:
+        return None, [Problem("", f"cannot read the file: {error.strerror or error}")]
+    except UnicodeDecodeError as error:
+        return None, [Problem("", f"the file is not UTF-8 text (byte {error.start})")]
+    try:
+        return json.loads(text), []
+    except json.JSONDecodeError as error:
+        return None, [Problem("", f"invalid JSON at line {error.lineno}, column {error.colno}: {error.msg}")]
+
+
+@lru_cache(maxsize=None)
+def _validator(name: str) -> jsonschema.protocols.Validator:
+    # Next to this module (not importlib.resources: under pytest `common` may resolve as a
+    # namespace package that also spans tests/common).
+    text = (_SCHEMA_DIR / name).read_text(encoding="utf-8")
+    schema = json.loads(text)
+    cls = jsonschema.validators.validator_for(schema)
+    cls.check_schema(schema)
+    return cls(schema)
+
+
+def _describe(value: object) -> str:
+    text = json.dumps(value, allow_nan=True)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def _json_type(value: object) -> str:
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return "a boolean"
+    if isinstance(value, (int, float)):
+        return "a number"
+    if isinstance(value, str):
+        return "a string"
+    if isinstance(value, list):
+        return "an array"
+    if isinstance(value, dict):
+        return "an object"
+    return type(value).__name__
+
+
+_TYPE_NAMES = {
+    "object": "an object",
+    "array": "an array",
+    "string": "a string",
+    "number": "a number",
+    "integer": "an integer",
+    "boolean": "a boolean",
+    "null": "null",
+}
+
+
+def _schema_error_problems(error: jsonschema.ValidationError) -> list[Problem]:
+    """One schema failure in the project's words: what was expected, what came, where."""
+    where = list(error.absolute_path)
+    value = error.instance
+    schema = error.schema if isinstance(error.schema, Mapping) else {}
+    title = schema.get("title")
+    kind = error.validator
+    expected = error.validator_value
+    if kind == "required":
+        missing = error.message.split("'")[1] if "'" in error.message else str(expected)
+        return [Problem(json_path(where), f"missing required key '{missing}'")]
+    if kind == "additionalProperties" and isinstance(value, dict):
+        known = set(schema.get("properties", {}))
+        return [Problem(json_path([*where, key]), "unknown key") for key in value if key not in known]
+    if kind == "type":
+        names = [expected] if isinstance(expected, str) else list(expected)
+        message = f"expected {' or '.join(_TYPE_NAMES.get(n, n) for n in names)}, got {_json_type(value)}"
+        if not isinstance(value, (dict, list)):
+            message += f" ({_describe(value)})"
+    elif kind == "enum":
+        message = f"expected one of {', '.join(_describe(v) for v in expected)}; got {_describe(value)}"
+    elif kind == "const":
+        message = f"expected {_describe(expected)}, got {_describe(value)}"
+    elif kind == "minimum":
+        message = f"must be at least {expected}, got {_describe(value)}"
+    elif kind == "maximum":
+        message = f"must be at most {expected}, got {_describe(value)}"
+    elif kind == "exclusiveMinimum":
+        message = f"must be greater than {expected}, got {_describe(value)}"
+    elif kind == "exclusiveMaximum":
+        message = f"must be less than {expected}, got {_describe(value)}"
+    elif kind == "minItems" and isinstance(value, list):
+        message = f"too few items: expected at least {expected}, got {len(value)}"
+    elif kind == "maxItems" and isinstance(value, list):
+        message = f"too many items: expected at most {expected}, got {len(value)}"
+    elif kind == "minLength":
+        message = "must not be empty"
+    elif kind == "uniqueItems" and isinstance(value, list):
+        seen: list[object] = []
+        repeated: list[object] = []
+        for item in value:
+            if item in seen and item not in repeated:
+                repeated.append(item)
+            seen.append(item)
+        message = f"duplicate items: {', '.join(_describe(v) for v in repeated)}"
+    else:
+        message = error.message
+    if title:
+        message = f"{title}: {message}"
+    return [Problem(json_path(where), message)]
+
+
+def _path_key(error: jsonschema.ValidationError) -> tuple[tuple[int, int, str], ...]:
+    return tuple((0, p, "") if isinstance(p, int) else (1, 0, p) for p in error.absolute_path)
+
+
+def schema_problems(schema_name: str, data: object) -> tuple[list[Problem], bool]:
+    """Check `data` against `common/files/schemas/<schema_name>`: (problems, structurally_sound).
+
+    `structurally_sound` is False when some failure (a wrong type, a missing key, a bad enum)
+    means the data cannot be built into objects; bounds and uniqueness failures leave it True.
+    """
+    errors = sorted(_validator(schema_name).iter_errors(data), key=_path_key)
+    problems = [p for e in errors for p in _schema_error_problems(e)]
+    sound = all(e.validator in _NON_BLOCKING for e in errors)
+    return problems, sound
+
+
+def non_finite_problems(data: object, where: tuple[str | int, ...] = ()) -> list[Problem]:
+    """Every NaN or infinite number in a JSON document (Python's json accepts them)."""
+    if isinstance(data, float) and not math.isfinite(data):
+        return [Problem(json_path(where), f"not a finite number ({data})")]
+    if isinstance(data, dict):
+        return [p for k, v in data.items() for p in non_finite_problems(v, (*where, str(k)))]
+    if isinstance(data, list):
+        return [p for i, v in enumerate(data) for p in non_finite_problems(v, (*where, i))]
+    return []
+
+
+# ----------------------------------------------------------------------------- semantic checks
+
+
+def _objects(data: Mapping[str, object], key: str) -> list[tuple[int, Mapping[str, object]]]:
+    items = data.get(key)
+    if not isinstance(items, list):
+        return []
+    return [(i, item) for i, item in enumerate(items) if isinstance(item, dict)]
+
+
+def _is_position(value: object) -> bool:
+    return (
+        isinstance(value, list)
+        and len(value) == 2
+        and all(isinstance(c, (int, float)) and not isinstance(c, bool) and math.isfinite(c) for c in value)
+    )
+
+
+def _number(value: object) -> float | None:
+    if isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value):
+        return float(value)
+    return None
+
+
+def _id_problems(data: Mapping[str, object]) -> tuple[list[Problem], set[str]]:
+    """Duplicate ids within each list; returns the set of task ids too."""
+    problems: list[Problem] = []
+    task_ids: set[str] = set()
+    for kind in _ID_KINDS:
+        first: dict[str, int] = {}
+        for i, item in _objects(data, kind):
+            ident = item.get("id")
+            if not isinstance(ident, str):
+                continue
+            if ident in first:
+                problems.append(Problem(json_path([kind, i, "id"]), f"duplicate id '{ident}' (also {kind}[{first[ident]}])"))
+            else:
+                first[ident] = i
+        if kind == "tasks":
+            task_ids = set(first)
+    for i, uav in _objects(data, "uavs"):
+        sensors = uav.get("sensors")
+        seen: set[str] = set()
+        for j, sensor in enumerate(sensors if isinstance(sensors, list) else []):
+            stype = sensor.get("type") if isinstance(sensor, dict) else None
+            if isinstance(stype, str):
+                if stype in seen:
+                    problems.append(Problem(json_path(["uavs", i, "sensors", j, "type"]), f"duplicate sensor type '{stype}' on this UAV"))
+                seen.add(stype)
+    return problems, task_ids
+
+
+def _dependency_problems(data: Mapping[str, object], task_ids: set[str]) -> list[Problem]:
+    problems: list[Problem] = []
+    for kind in ("time_dependencies", "vehicle_dependencies"):
+        for i, dep in _objects(data, kind):
+            a, b = dep.get("a"), dep.get("b")
+            for key, ref in (("a", a), ("b", b)):
+                if isinstance(ref, str) and ref and ref not in task_ids:
+                    problems.append(Problem(json_path([kind, i, key]), f"unknown task '{ref}'"))
+            if isinstance(a, str) and a and a == b:
+                problems.append(Problem(json_path([kind, i]), f"task '{a}' cannot depend on itself"))
+    return problems
+
+
+def _polygon_problems(polygon: object, where: list[str | int]) -> list[Problem]:
+    """Checks of a GeoJSON Polygon the schema cannot make: holes, closure, validity."""
+    if not isinstance(polygon, dict) or not isinstance(polygon.get("coordinates"), list):
+        return []
+    rings = polygon["coordinates"]
+    here = json_path(where)
+    problems: list[Problem] = []
+    if len(rings) > 1:
+        problems.append(Problem(here, f"polygon has {len(rings)} rings; only an outer ring is supported (no holes)"))
+    if not rings or not isinstance(rings[0], list):
+        return problems
+    ring = rings[0]
+    if len(ring) < 4 or not all(_is_position(p) for p in ring):
+        return problems  # the schema has reported it
+    if ring[0] != ring[-1]:
+        problems.append(Problem(here, f"polygon ring is not closed: first position {ring[0]} differs from last {ring[-1]}"))
+        return problems
+    shape = shapely.Polygon(ring)
+    if not shape.is_valid:
+        problems.append(Problem(here, f"invalid polygon: {shapely.is_valid_reason(shape)}"))
+    return problems
+
+
+def _geometry_problems(data: Mapping[str, object]) -> tuple[list[Problem], set[int], set[int]]:
+    """Polygon checks of NFZs and task zones; returns the indices of bad NFZs and bad zones."""
+    problems: list[Problem] = []
+    bad_nfz: set[int] = set()
+    bad_zone: set[int] = set()
+    for i, nfz in _objects(data, "no_fly_zones"):
+        found = _polygon_problems(nfz.get("polygon"), ["no_fly_zones", i, "polygon"])
+        if found:
+            bad_nfz.add(i)
+        problems += found
+    for i, task in _objects(data, "tasks"):
+        zone = task.get("zone")
+        if isinstance(zone, dict) and zone.get("type") == "Polygon":
+            found = _polygon_problems(zone, ["tasks", i, "zone"])
+            if found:
+                bad_zone.add(i)
+            problems += found
+    return problems, bad_nfz, bad_zone
+
+
+def _window_problems(data: Mapping[str, object]) -> list[Problem]:
+    problems: list[Problem] = []
+    for i, task in _objects(data, "tasks"):
+        window = task.get("window_s")
+        if isinstance(window, list) and len(window) == 2:
+            start, end = _number(window[0]), _number(window[1])
+            if start is not None and end is not None and end < start:
+                problems.append(Problem(json_path(["tasks", i, "window_s"]), f"window ends ({end:g} s) before it starts ({start:g} s)"))
+    return problems
+
+
+def _terrain_problems(data: Mapping[str, object]) -> list[Problem]:
+    terrain = data.get("terrain")
+    if not isinstance(terrain, dict):
+        return []
+    problems: list[Problem] = []
+    for low, high in (("west", "east"), ("south", "north")):
+        lo, hi = _number(terrain.get(low)), _number(terrain.get(high))
+        if lo is not None and hi is not None and lo >= hi:
+            problems.append(Problem("terrain", f"{low} ({lo:g}) must be less than {high} ({hi:g})"))
+    grid = terrain.get("elevation_ft")
+    if isinstance(grid, list):
+        rows = [row for row in grid if isinstance(row, list)]
+        if len(rows) == len(grid):
+            width = len(rows[0]) if rows else 0
+            for r, row in enumerate(rows[1:], start=1):
+                if len(row) != width:
+                    problems.append(
+                        Problem(json_path(["terrain", "elevation_ft", r]), f"row has {len(row)} values, row 0 has {width}: the grid must be rectangular")
+                    )
+            if len(rows) < 2 or width < 2:
+                problems.append(
+                    Problem("terrain.elevation_ft", f"the grid needs at least 2 rows and 2 columns, got {len(rows)} x {width}")
+                )
+    return problems
+
+
+# ----------------------------------------------------------------------------- building
+
+
+def _lonlat(value: object) -> LonLat:
+    assert isinstance(value, list)
+    return (float(value[0]), float(value[1]))
+
+
+def _float(value: object) -> float:
+    assert isinstance(value, (int, float))
+    return float(value)
+
+
+def _climb(d: Mapping[str, object]) -> ClimbProfile:
+    return ClimbProfile(_float(d["speed_kn"]), _float(d["rate_ft_min"]), _float(d["fuel_kg_h"]))
+
+
+def _cruise(d: Mapping[str, object]) -> CruiseProfile:
+    return CruiseProfile(_float(d["speed_kn"]), _float(d["altitude_ft"]), _float(d["fuel_kg_h"]))
+
+
+def _sub(d: Mapping[str, object], key: str) -> Mapping[str, object]:
+    value = d[key]
+    assert isinstance(value, dict)
+    return value
+
+
+def _list(d: Mapping[str, object], key: str) -> list[object]:
+    value = d.get(key, [])
+    assert isinstance(value, list)
+    return value
+
+
+def _uav(d: Mapping[str, object]) -> Uav:
+    profiles = _sub(d, "profiles")
+    sensors = [s for s in _list(d, "sensors") if isinstance(s, dict)]
+    return Uav(
+        id=str(d["id"]),
+        type=str(d["type"]),
+        base=_lonlat(d["base"]),
+        fuel_kg=_float(d["fuel_kg"]),
+        cost_per_h=_float(d["cost_per_h"]),
+        max_flight_time_h=_float(d["max_flight_time_h"]),
+        range_nm=_float(d["range_nm"]),
+        max_altitude_ft=_float(d["max_altitude_ft"]),
+        sensors=tuple(Sensor(str(s["type"]), _float(s["fuel_kg_h"]), _float(s["cost_per_h"])) for s in sensors),
+        profiles=Profiles(
+            climb=_climb(_sub(profiles, "climb")),
+            descent=_climb(_sub(profiles, "descent")),
+            min_consumption=_cruise(_sub(profiles, "min_consumption")),
+            max_speed=_cruise(_sub(profiles, "max_speed")),
+        ),
+    )
+
+
+def _ground_station(d: Mapping[str, object]) -> GroundStation:
+    return GroundStation(
+        id=str(d["id"]),
+        position=_lonlat(d["position"]),
+        max_uavs=int(_float(d["max_uavs"])),
+        uav_types=tuple(str(t) for t in _list(d, "uav_types")),
+        range_nm=_float(d["range_nm"]),
+        antenna_ft=_float(d.get("antenna_ft", DEFAULT_ANTENNA_FT)),
+    )
+
+
+def _zone(d: Mapping[str, object]) -> Zone:
+    kind = str(d["type"])
+    coordinates = d["coordinates"]
+    assert isinstance(coordinates, list)
+    if kind == "Point":
+        return Zone(kind, (_lonlat(coordinates),))
+    if kind == "LineString":
+        return Zone(kind, tuple(_lonlat(p) for p in coordinates))
+    ring = coordinates[0]
+    assert isinstance(ring, list)
+    return Zone(kind, tuple(_lonlat(p) for p in ring))
+
+
+def _task(d: Mapping[str, object]) -> Task:
+    window = d.get("window_s")
+    altitude = d.get("altitude_ft")
+    return Task(
+        id=str(d["id"]),
+        kind=str(d["kind"]),
+        zone=_zone(_sub(d, "zone")),
+        sensors=tuple(str(s) for s in _list(d, "sensors")),
+        duration_s=_float(d["duration_s"]),
+        multi_uav=bool(d.get("multi_uav", False)),
+        altitude_ft=None if altitude is None else _float(altitude),
+        window_s=None if not isinstance(window, list) else (_float(window[0]), _float(window[1])),
+    )
+
+
+def _no_fly_zone(d: Mapping[str, object]) -> NoFlyZone:
+    polygon = _sub(d, "polygon")
+    rings = polygon["coordinates"]
+    assert isinstance(rings, list)
+    return NoFlyZone(str(d["id"]), tuple(_lonlat(p) for p in rings[0]))
+
+
+def _terrain(d: Mapping[str, object]) -> Terrain:
+    return Terrain(
+        west=_float(d["west"]),
+        south=_float(d["south"]),
+        east=_float(d["east"]),
+        north=_float(d["north"]),
+        elevation_ft=np.array(d["elevation_ft"], dtype=float),
+    )
+
+
+def _settings(d: Mapping[str, object]) -> Settings:
+    return Settings(**{key: _float(value) for key, value in d.items()})
+
+
+def _build(data: Mapping[str, object], with_terrain: bool = True) -> Mission:
+    """A Mission from a document that passed the schema (structure assumed, values not)."""
+    terrain = data.get("terrain")
+    settings = data.get("settings")
+    return Mission(
+        name=str(data["name"]),
+        uavs=tuple(_uav(d) for _, d in _objects(data, "uavs")),
+        ground_stations=tuple(_ground_station(d) for _, d in _objects(data, "ground_stations")),
+        tasks=tuple(_task(d) for _, d in _objects(data, "tasks")),
+        no_fly_zones=tuple(_no_fly_zone(d) for _, d in _objects(data, "no_fly_zones")),
+        time_dependencies=tuple(
+            TimeDependency(str(d["a"]), Relation(d["relation"]), str(d["b"])) for _, d in _objects(data, "time_dependencies")
+        ),
+        vehicle_dependencies=tuple(
+            VehicleDependency(str(d["a"]), str(d["b"]), VehicleRelation(d["relation"]))
+            for _, d in _objects(data, "vehicle_dependencies")
+        ),
+        terrain=_terrain(terrain) if with_terrain and isinstance(terrain, dict) else None,
+        settings=_settings(settings) if isinstance(settings, dict) else Settings(),
+    )
+
+
+def _nfz_naming(geometry: MissionGeometry, nfz_ids: Sequence[str], xy: np.ndarray) -> list[str | None]:
+    """For each point (N, 2) in the local plane, the id of a grown NFZ it lies in, or None."""
+    inside = geometry.inside_grown_nfz(xy)
+    names: list[str | None] = [None] * len(inside)
+    points = shapely.points(np.asarray(xy, dtype=float).reshape(-1, 2))
+    for k, zone in enumerate(geometry.grown_nfz):
+        hits = shapely.contains_properly(zone, points)
+        for i in np.flatnonzero(hits & inside):
+            if names[i] is None:
+                names[i] = nfz_ids[k]
+    return names
+
+
+def _position_problems(data: Mapping[str, object], bad_nfz: set[int], bad_zone: set[int]) -> list[Problem]:
+    """Bases, GCSs and task entry/exit points inside an NFZ grown by its margin."""
+    mission = _build(data, with_terrain=False)
+    nfz_keep = [i for i in range(len(mission.no_fly_zones)) if i not in bad_nfz]
+    if not nfz_keep:
+        return []
+    task_keep = [i for i in range(len(mission.tasks)) if i not in bad_zone]
+    geometry_mission = replace(
+        mission,
+        no_fly_zones=tuple(mission.no_fly_zones[i] for i in nfz_keep),
+        tasks=tuple(mission.tasks[i] for i in task_keep),
+    )
+    geometry = MissionGeometry.of(geometry_mission)
+    nfz_ids = [n.id for n in geometry_mission.no_fly_zones]
+    margin = mission.settings.nfz_margin_nm
+    grown = f"grown by its {margin:g} NM margin" if margin > 0 else "(margin 0)"
+    problems: list[Problem] = []
+
+    def report(where: list[str | int], what: str, xy: np.ndarray) -> None:
+        for i, name in enumerate(_nfz_naming(geometry, nfz_ids, xy)):
+            if name is not None:
+                problems.append(Problem(json_path(where[:1] + [i] + where[1:]), f"{what} is inside no-fly zone '{name}' {grown}"))
+
+    report(["uavs", "base"], "the base", geometry.base_xy)
+    report(["ground_stations", "position"], "the ground station", geometry.gcs_xy)
+    for k, i in enumerate(task_keep):
+        zone = geometry_mission.tasks[k].zone
+        entry = geometry.entry_xy[k : k + 1]
+        exit_ = geometry.exit_xy[k : k + 1]
+        label = {"Point": "the point", "Polygon": "the representative point"}.get(zone.type, "the entry point (first)")
+        for name in _nfz_naming(geometry, nfz_ids, entry):
+            if name is not None:
+                problems.append(Problem(json_path(["tasks", i, "zone"]), f"{label} is inside no-fly zone '{name}' {grown}"))
+        if zone.type == "LineString":
+            for name in _nfz_naming(geometry, nfz_ids, exit_):
+                if name is not None:
+                    problems.append(
+                        Problem(json_path(["tasks", i, "zone"]), f"the exit point (last) is inside no-fly zone '{name}' {grown}")
+                    )
+    return problems
+
+
+# ----------------------------------------------------------------------------- public API
+
+
+def mission_from_dict(data: object, source: str) -> Mission:
+    """Check a parsed `wrnsga-mission/1` document and build its Mission.
+
+    Raises `MissionError(source, problems)` listing every problem found, by JSON path.
+    Defaults: `antenna_ft` 30, `multi_uav` false, no NFZs or dependencies, no terrain (sea
+    level), `settings` as in `common.mission.model.Settings`.
+    """
+    if not isinstance(data, dict):
+        raise MissionError(source, [Problem("", f"expected a JSON object at the top level, got {_json_type(data)}")])
+    non_finite = non_finite_problems(data)
+    found, sound = schema_problems("mission.schema.json", data)
+    problems = non_finite + found
+    sound = sound and not non_finite
+    id_found, task_ids = _id_problems(data)
+    problems += id_found
+    problems += _dependency_problems(data, task_ids)
+    geometry_found, bad_nfz, bad_zone = _geometry_problems(data)
+    problems += geometry_found
+    problems += _window_problems(data)
+    problems += _terrain_problems(data)
+    if sound:
+        problems += _position_problems(data, bad_nfz, bad_zone)
+    if problems:
+        raise MissionError(source, problems)
+    return _build(data)
+
+
+def load_mission(path: str | Path) -> Mission:
+    """Read and check a mission file; raises `MissionError` (source = the path) on any problem,
+    including a missing, unreadable or malformed file."""
+    data, problems = read_json(path)
+    if problems:
+        raise MissionError(str(path), problems)
+    return mission_from_dict(data, str(path))
+
+
+def _position(p: LonLat) -> list[float]:
+    return [p[0], p[1]]
+
+
+def _zone_to_dict(zone: Zone) -> dict[str, object]:
+    if zone.type == "Point":
+        return {"type": "Point", "coordinates": _position(zone.coordinates[0])}
+    if zone.type == "LineString":
+        return {"type": "LineString", "coordinates": [_position(p) for p in zone.coordinates]}
+    return {"type": "Polygon", "coordinates": [[_position(p) for p in zone.coordinates]]}
+
+
+def _uav_to_dict(uav: Uav) -> dict[str, object]:
+    p = uav.profiles
+
+    def climb(c: ClimbProfile) -> dict[str, object]:
+        return {"speed_kn": c.speed_kn, "rate_ft_min": c.rate_ft_min, "fuel_kg_h": c.fuel_kg_h}
+
+    def cruise(c: CruiseProfile) -> dict[str, object]:
+        return {"speed_kn": c.speed_kn, "altitude_ft": c.altitude_ft, "fuel_kg_h": c.fuel_kg_h}
+
+    return {
+        "id": uav.id,
+        "type": uav.type,
+        "base": _position(uav.base),
+        "fuel_kg": uav.fuel_kg,
+        "cost_per_h": uav.cost_per_h,
+        "max_flight_time_h": uav.max_flight_time_h,
+        "range_nm": uav.range_nm,
+        "max_altitude_ft": uav.max_altitude_ft,
+        "sensors": [{"type": s.type, "fuel_kg_h": s.fuel_kg_h, "cost_per_h": s.cost_per_h} for s in uav.sensors],
+        "profiles": {
+            "climb": climb(p.climb),
+            "descent": climb(p.descent),
+            "min_consumption": cruise(p.min_consumption),
+            "max_speed": cruise(p.max_speed),
+        },
+    }
+
+
+def _task_to_dict(task: Task) -> dict[str, object]:
+    out: dict[str, object] = {
+        "id": task.id,
+        "kind": task.kind,
+        "zone": _zone_to_dict(task.zone),
+        "sensors": list(task.sensors),
+        "duration_s": task.duration_s,
+        "multi_uav": task.multi_uav,
+    }
+    if task.altitude_ft is not None:
+        out["altitude_ft"] = task.altitude_ft
+    if task.window_s is not None:
+        out["window_s"] = [task.window_s[0], task.window_s[1]]
+    return out
+
+
+def mission_to_dict(mission: Mission) -> dict[str, object]:
+    """The mission as a `wrnsga-mission/1` document, every default written out.
+
+    `mission_from_dict(mission_to_dict(m), ...)` rebuilds an equal mission.
+    """
+    out: dict[str, object] = {
+        "format": MISSION_FORMAT,
+        "name": mission.name,
+        "uavs": [_uav_to_dict(u) for u in mission.uavs],
+        "ground_stations": [
+            {
+                "id": g.id,
+                "position": _position(g.position),
+                "max_uavs": g.max_uavs,
+                "uav_types": list(g.uav_types),
+                "range_nm": g.range_nm,
+                "antenna_ft": g.antenna_ft,
+            }
+            for g in mission.ground_stations
+        ],
+        "tasks": [_task_to_dict(t) for t in mission.tasks],
+        "no_fly_zones": [
+            {"id": n.id, "polygon": {"type": "Polygon", "coordinates": [[_position(p) for p in n.ring]]}}
+            for n in mission.no_fly_zones
+        ],
+        "time_dependencies": [{"a": d.a, "relation": d.relation.value, "b": d.b} for d in mission.time_dependencies],
+        "vehicle_dependencies": [{"a": d.a, "b": d.b, "relation": d.relation.value} for d in mission.vehicle_dependencies],
+    }
+    if mission.terrain is not None:
+        t = mission.terrain
+        out["terrain"] = {
+            "west": t.west,
+            "south": t.south,
+            "east": t.east,
+            "north": t.north,
+            "elevation_ft": [[float(v) for v in row] for row in t.elevation_ft],
+        }
+    s = mission.settings
+    out["settings"] = {
+        "nfz_margin_nm": s.nfz_margin_nm,
+        "sample_s": s.sample_s,
+        "min_separation_nm": s.min_separation_nm,
+        "risk_separation_nm": s.risk_separation_nm,
+        "risk_ground_clearance_ft": s.risk_ground_clearance_ft,
+        "low_fuel_fraction": s.low_fuel_fraction,
+    }
+    return out
+
+
+# ----------------------------------------------------------------------------- warnings
+
+
+def mission_warnings(mission: Mission) -> list[Problem]:
+    """What is legal but will make some or all plans violate a constraint, by JSON path.
+
+    A task no UAV can serve (no sensor match), a task altitude above every capable UAV's
+    ceiling, a task whose window is shorter than its duration even with the most UAVs it can
+    have, a GCS that accepts no UAV type of the mission, a UAV type no GCS accepts, a
+    LineString task that crosses a grown no-fly zone, and a pair of tasks asked to be done by
+    the same and by different UAVs.
+    """
+    warnings: list[Problem] = []
+    uav_types = {u.type for u in mission.uavs}
+    for i, task in enumerate(mission.tasks):
+        capable = [u for u in mission.uavs if mission.capable(u, task)]
+        if not capable:
+            warnings.append(Problem(f"tasks[{i}]", f"no UAV carries any of its sensors ({', '.join(task.sensors)}): every plan violates the sensor constraint"))
+            continue
+        if task.altitude_ft is not None and all(task.altitude_ft > u.max_altitude_ft for u in capable):
+            warnings.append(Problem(f"tasks[{i}].altitude_ft", f"{task.altitude_ft:g} ft is above the ceiling of every UAV that can do the task"))
+        if task.window_s is not None:
+            most = len(capable) if task.multi_uav else 1
+            needed = task.duration_s / most
+            length = task.window_s[1] - task.window_s[0]
+            if needed > length:
+                with_most = f"even with {most} UAVs" if most > 1 else "with one UAV"
+                warnings.append(Problem(f"tasks[{i}].window_s", f"window of {length:g} s is shorter than the task's {needed:g} s {with_most}"))
+    for i, gcs in enumerate(mission.ground_stations):
+        if not uav_types & set(gcs.uav_types):
+            accepted = ", ".join(gcs.uav_types) or "none"
+            warnings.append(Problem(f"ground_stations[{i}].uav_types", f"no UAV of the mission is of a type it accepts ({accepted})"))
+    accepted_types = {t for g in mission.ground_stations for t in g.uav_types}
+    for i, uav in enumerate(mission.uavs):
+        if uav.type not in accepted_types:
+            warnings.append(Problem(f"uavs[{i}].type", f"no ground station accepts type '{uav.type}'"))
+    if mission.no_fly_zones:
+        geometry = MissionGeometry.of(mission)
+        for i, task in enumerate(mission.tasks):
+            if task.zone.type != "LineString":
+                continue
+            line = shapely.LineString(geometry.task_paths[i])
+            for nfz, zone in zip(mission.no_fly_zones, geometry.grown_nfz):
+                if line.intersects(zone):
+                    warnings.append(Problem(f"tasks[{i}].zone", f"the line crosses no-fly zone '{nfz.id}' (grown by its margin)"))
+    pairs: dict[frozenset[str], set[VehicleRelation]] = {}
+    for dep in mission.vehicle_dependencies:
+        pairs.setdefault(frozenset((dep.a, dep.b)), set()).add(dep.relation)
+    for pair, relations in pairs.items():
+        if len(relations) > 1:
+            a, b = sorted(pair)
+            warnings.append(Problem("vehicle_dependencies", f"tasks '{a}' and '{b}' must be done by the same and by different UAVs"))
+    return warnings

@@ -1,0 +1,127 @@
+"""WRNSGA-II's search: the search space, weighted strategies and generator, variation operators,
+NSGA-II survival, Pareto filtering and hypervolume (paper section 3).
+"""
+
+from .strategies import (
+    StrategyKind,
+    StrategyMix,
+    strategy_weight,
+    strategy_weights,
+    weighted_random_value,
+    all_mixes,
+)
+from .space import (
+    DISTANCE_UNIT_NM,
+    SearchSpace,
+)
+from .weighted import (
+    WeightTables,
+    build_weight_tables,
+    weight_tables,
+    draw_weighted,
+    draw_uav_count,
+    draw_task_uavs,
+    draw_sensor,
+    draw_assignments,
+    draw_gcs,
+)
+from .uniform import (
+    uniform_genomes,
+)
+from .operators import (
+    draw_cuts,
+    two_point,
+    pmx,
+    pmx_one,
+    insert_mutation,
+    crossover,
+    mutate,
+    mutate_in_place,
+    owned_copy,
+)
+from .variation import (
+    random_population,
+    vary,
+    repair,
+    Operator,
+    OPERATORS,
+    precedence_passes,
+)
+from .nsga2 import (
+    rank_and_crowding,
+    survival_order,
+    survive,
+    crowding_distance,
+    tournament,
+    sbx_crossover,
+    polynomial_mutation,
+)
+from .pareto import (
+    non_dominated,
+    plan_keys,
+    unique_rows,
+    dominance_update,
+    front_of,
+    merge_fronts,
+)
+from .hypervolume import (
+    Normalisation,
+    shared_bounds,
+    normalise,
+    hypervolume,
+    hv_approx,
+)
+
+__all__ = [
+    "StrategyKind",
+    "StrategyMix",
+    "strategy_weight",
+    "strategy_weights",
+    "weighted_random_value",
+    "all_mixes",
+    "DISTANCE_UNIT_NM",
+    "SearchSpace",
+    "WeightTables",
+    "build_weight_tables",
+    "weight_tables",
+    "draw_weighted",
+    "draw_uav_count",
+    "draw_task_uavs",
+    "draw_sensor",
+    "draw_assignments",
+    "draw_gcs",
+    "uniform_genomes",
+    "draw_cuts",
+    "two_point",
+    "pmx",
+    "pmx_one",
+    "insert_mutation",
+    "crossover",
+    "mutate",
+    "mutate_in_place",
+    "owned_copy",
+    "random_population",
+    "vary",
+    "repair",
+    "Operator",
+    "OPERATORS",
+    "precedence_passes",
+    "rank_and_crowding",
+    "survival_order",
+    "survive",
+    "crowding_distance",
+    "tournament",
+    "sbx_crossover",
+    "polynomial_mutation",
+    "non_dominated",
+    "plan_keys",
+    "unique_rows",
+    "dominance_update",
+    "front_of",
+    "merge_fronts",
+    "Normalisation",
+    "shared_bounds",
+    "normalise",
+    "hypervolume",
+    "hv_approx",
+]

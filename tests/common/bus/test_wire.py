@@ -1,0 +1,290 @@
+"""The wire format: round trips, every drop reason, and fuzzing that only ever raises ProtocolError."""
+from __future__ import annotations
+
+import msgpack
+import pytest
+from samples import DIMS, assert_same_plans, random_plans
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from common.mission.encoding import PlanBatch
+from common.errors import ProtocolError
+from common.search.strategies import StrategyMix, all_mixes
+from common.bus.wire import (
+    FORMAT_VERSION,
+    MAX_PLANS,
+    Assignment,
+    Dims,
+    DropCounter,
+    DropReason,
+    FrontMessage,
+    IslandProgress,
+    IslandStatus,
+    Kind,
+    MigrantsMessage,
+    MissionMessage,
+    RunSettings,
+    StopMessage,
+    TopologyKind,
+    TopologyMessage,
+    peek_kind,
+)
+
+RUN = "rtest"
+
+
+def valid_messages() -> list[bytes]:
+    plans = random_plans(4)
+    progress = IslandProgress(generation=7, evaluations=2100, front_size=4, dropped={"garbage": 2})
+    return [
+        MissionMessage(RUN, "coordinator", {"format": "wrnsga-mission/1", "name": "m"}, DIMS, RunSettings(),
+                       Assignment("i1", 0, StrategyMix.paper_best(), 42)).encode(),
+        TopologyMessage(RUN, "coordinator", 3, TopologyKind.RING, ("i1", "i2")).encode(),
+        MigrantsMessage(RUN, "i1", "i2", 10, plans).encode(),
+        FrontMessage(RUN, "i1", 5, IslandStatus.RUNNING, StrategyMix.constant(), progress, plans).encode(),
+        FrontMessage(RUN, "i1", 6, IslandStatus.RUNNING, StrategyMix.constant(), progress, None).encode(),
+        StopMessage(RUN, "coordinator", "stalled").encode(),
+    ]
+
+
+def decode_any(payload: bytes, dims: Dims | None = DIMS) -> object:
+    """Every decoder in turn, as a receiver on each key would call it."""
+    results: list[object] = []
+    for decode in (
+        lambda p: MissionMessage.decode(p, run=RUN),
+        lambda p: TopologyMessage.decode(p, run=RUN),
+        lambda p: MigrantsMessage.decode(p, run=RUN, dims=dims),
+        lambda p: FrontMessage.decode(p, run=RUN, dims=dims),
+        lambda p: StopMessage.decode(p, run=RUN),
+        peek_kind,
+    ):
+        try:
+            results.append(decode(payload))
+        except ProtocolError as error:
+            assert error.reason in {r.value for r in DropReason}, error.reason
+    return results
+
+
+# --- round trips -----------------------------------------------------------------------------
+
+
+def test_mission_round_trip() -> None:
+    """A mission message comes back equal, assignment included."""
+    settings_ = RunSettings(migration_interval=3, migrants=2, topology=TopologyKind.FULL, max_generations=50,
+                            stall_tolerance=0.02)
+    for mix in all_mixes()[:3]:
+        message = MissionMessage(RUN, "coordinator", {"name": "x", "tasks": [{"id": "t1"}]}, DIMS, settings_,
+                                 Assignment("island-1", 2, mix, 123))
+        assert MissionMessage.decode(message.encode(), run=RUN) == message
+    bare = MissionMessage(RUN, "coordinator", {"name": "x"}, DIMS, settings_)
+    assert MissionMessage.decode(bare.encode(), run=RUN) == bare
+
+
+def test_settings_without_a_stall_tolerance_read_as_the_papers_rule() -> None:
+    """Settings from before the tolerance existed (an older checkpoint or peer) read as 0;
+    a tolerance out of [0, 1) is refused."""
+    plain = RunSettings(stall_tolerance=0.3).to_wire()
+    assert RunSettings.from_plain(plain).stall_tolerance == 0.3
+    del plain["stall_tolerance"]
+    assert RunSettings.from_plain(plain) == RunSettings()
+    with pytest.raises(ProtocolError, match="stall_tolerance"):
+        RunSettings.from_plain({**RunSettings().to_wire(), "stall_tolerance": 1.5})
+
+
+def test_topology_and_stop_round_trip() -> None:
+    topo = TopologyMessage(RUN, "coordinator", 9, TopologyKind.RANDOM, ("a", "b", "c"))
+    assert TopologyMessage.decode(topo.encode(), run=RUN) == topo
+    stop = StopMessage(RUN, "coordinator", "front unchanged for 10 rounds")
+    assert StopMessage.decode(stop.encode(), run=RUN) == stop
+
+
+def test_migrants_round_trip_keeps_dtypes_and_values() -> None:
+    """Plans come back with the canonical dtypes and identical values."""
+    plans = random_plans(6)
+    got = MigrantsMessage.decode(MigrantsMessage(RUN, "a", "b", 4, plans).encode(), run=RUN, dims=DIMS)
+    assert (got.sender, got.to, got.generation) == ("a", "b", 4)
+    assert_same_plans(plans, got.plans)
+    got.plans.genomes.order[0, 0] = 0  # decoded arrays are owned and writable
+
+
+def test_front_round_trip_with_and_without_plans() -> None:
+    plans = random_plans(3)
+    progress = IslandProgress(12, 3600, 3, 40, 2, 1, False, 6, 9, 20, 12345, 1.5, 0.01, 1.4, 0.009, {"run": 1})
+    message = FrontMessage(RUN, "i9", 11, IslandStatus.FINISHED, StrategyMix.paper_best(), progress, plans)
+    got = FrontMessage.decode(message.encode(), run=RUN, dims=DIMS)
+    assert got.progress == progress and got.status is IslandStatus.FINISHED and got.seq == 11
+    assert got.front is not None
+    assert_same_plans(plans, got.front)
+    beat = FrontMessage(RUN, "i9", 12, IslandStatus.RUNNING, StrategyMix.paper_best(), progress)
+    assert FrontMessage.decode(beat.encode(), run=RUN, dims=DIMS) == beat
+
+
+def test_empty_plan_batch_round_trips() -> None:
+    plans = random_plans(0)
+    got = MigrantsMessage.decode(MigrantsMessage(RUN, "a", "b", 0, plans).encode(), run=RUN, dims=DIMS)
+    assert len(got.plans) == 0 and got.plans.objectives.shape == (0, 7)
+
+
+# --- every reason ----------------------------------------------------------------------------
+
+
+def reason_of(call: object) -> str:
+    with pytest.raises(ProtocolError) as info:
+        call()  # type: ignore[operator]
+    return info.value.reason
+
+
+def reenvelope(payload: bytes, **changes: object) -> bytes:
+    data = msgpack.unpackb(payload, raw=False)
+    data.update(changes)
+    return msgpack.packb(data)
+
+
+def with_body(payload: bytes, path: list[str], value: object) -> bytes:
+    data = msgpack.unpackb(payload, raw=False)
+    node = data["body"]
+    for key in path[:-1]:
+        node = node[key]
+    node[path[-1]] = value
+    return msgpack.packb(data)
+
+
+def test_garbage_and_oversize() -> None:
+    assert reason_of(lambda: StopMessage.decode(b"\xc1\xff", run=RUN)) == "garbage"
+    assert reason_of(lambda: StopMessage.decode(msgpack.packb([1, 2]), run=RUN)) == "garbage"
+    assert reason_of(lambda: StopMessage.decode(b"", run=RUN)) == "garbage"
+    stop = StopMessage(RUN, "c", "x").encode()
+    assert reason_of(lambda: StopMessage.decode(stop, run=RUN, max_bytes=len(stop) - 1)) == "oversize"
+    assert reason_of(lambda: StopMessage.decode(stop[:-2], run=RUN)) == "garbage"
+
+
+def test_version_run_kind() -> None:
+    stop = StopMessage(RUN, "c", "x").encode()
+    assert reason_of(lambda: StopMessage.decode(reenvelope(stop, v=FORMAT_VERSION + 1), run=RUN)) == "version"
+    assert reason_of(lambda: StopMessage.decode(reenvelope(stop, v=True), run=RUN)) == "version"
+    assert reason_of(lambda: StopMessage.decode(stop, run="other")) == "run"
+    assert reason_of(lambda: TopologyMessage.decode(stop, run=RUN)) == "kind"
+    assert peek_kind(stop) is Kind.STOP
+    assert reason_of(lambda: peek_kind(reenvelope(stop, kind="nope"))) == "kind"
+
+
+def test_field_errors() -> None:
+    stop = StopMessage(RUN, "c", "x").encode()
+    assert reason_of(lambda: StopMessage.decode(reenvelope(stop, **{"from": "a/b"}), run=RUN)) == "field"
+    assert reason_of(lambda: StopMessage.decode(with_body(stop, ["reason"], 5), run=RUN)) == "field"
+    topo = TopologyMessage(RUN, "c", 1, TopologyKind.RING, ("a",)).encode()
+    assert reason_of(lambda: TopologyMessage.decode(with_body(topo, ["islands"], ["a", "*"]), run=RUN)) == "field"
+    assert reason_of(lambda: TopologyMessage.decode(with_body(topo, ["epoch"], -1), run=RUN)) == "field"
+    assert reason_of(lambda: TopologyMessage.decode(with_body(topo, ["topology"], "star"), run=RUN)) == "field"
+    mission = valid_messages()[0]
+    assert reason_of(lambda: MissionMessage.decode(with_body(mission, ["assignment", "mix"], "a,b"), run=RUN)) == "field"
+    assert reason_of(lambda: MissionMessage.decode(with_body(mission, ["settings", "mutation_rate"], float("nan")), run=RUN)) == "field"
+    assert reason_of(lambda: MissionMessage.decode(with_body(mission, ["mission"], [1]), run=RUN)) == "mission"
+
+
+def test_shape_errors_against_the_mission() -> None:
+    """Plans of another mission's sizes, or arrays whose bytes do not fit their shape, are `shape`."""
+    other = Dims(n_tasks=6, n_uavs=3, n_gcs=2, n_sensor_types=2)
+    payload = MigrantsMessage(RUN, "a", "b", 1, random_plans(2, other)).encode()
+    assert reason_of(lambda: MigrantsMessage.decode(payload, run=RUN, dims=DIMS)) == "shape"
+    MigrantsMessage.decode(payload, run=RUN, dims=other)
+    good = MigrantsMessage(RUN, "a", "b", 1, random_plans(2)).encode()
+    assert reason_of(lambda: MigrantsMessage.decode(with_body(good, ["plans", "order", "data"], b"\0" * 3), run=RUN, dims=DIMS)) == "shape"
+    assert reason_of(lambda: MigrantsMessage.decode(with_body(good, ["plans", "order", "dtype"], "<i8"), run=RUN, dims=DIMS)) == "shape"
+    assert reason_of(lambda: MigrantsMessage.decode(with_body(good, ["plans", "objectives", "shape"], [2, 6]), run=RUN, dims=DIMS)) == "shape"
+    assert reason_of(lambda: MigrantsMessage.decode(with_body(good, ["plans", "gcs", "shape"], [2, -3]), run=RUN, dims=DIMS)) == "shape"
+
+
+def test_plan_errors() -> None:
+    """Arrays of the right shape that are not plans (a repeated task in the order, a GCS index out
+    of range, a task without a UAV, a non-boolean assign byte) are `plan`."""
+    for field, fix in (
+        ("order", lambda g: g.order.__setitem__((0, 0), g.order[0, 1])),
+        ("gcs", lambda g: g.gcs.__setitem__((1, 0), DIMS.n_gcs)),
+        ("assign", lambda g: g.assign.__setitem__((0, 2), False)),
+    ):
+        plans = random_plans(2)
+        fix(plans.genomes)
+        payload = MigrantsMessage(RUN, "a", "b", 1, plans).encode()
+        assert reason_of(lambda: MigrantsMessage.decode(payload, run=RUN, dims=DIMS)) == "plan", field
+    good = MigrantsMessage(RUN, "a", "b", 1, random_plans(1)).encode()
+    data = msgpack.unpackb(good, raw=False)
+    data["body"]["plans"]["assign"]["data"] = b"\x02" * len(data["body"]["plans"]["assign"]["data"])
+    assert reason_of(lambda: MigrantsMessage.decode(msgpack.packb(data), run=RUN, dims=DIMS)) == "plan"
+
+
+def test_too_many_plans_is_oversize() -> None:
+    plans = random_plans(1)
+    many = PlanBatch.concat([plans] * (MAX_PLANS + 1))
+    payload = MigrantsMessage(RUN, "a", "b", 1, many).encode()
+    assert reason_of(lambda: MigrantsMessage.decode(payload, run=RUN, dims=DIMS)) == "oversize"
+
+
+def test_drop_counter_counts_by_reason() -> None:
+    counter = DropCounter()
+    counter.record(ProtocolError("garbage", "x"))
+    counter.record(ProtocolError("garbage"))
+    counter.record(DropReason.RUN, key="wrnsga/x/front/a")
+    assert counter.as_dict() == {"garbage": 2, "run": 1} and counter.total == 3
+
+
+# --- fuzzing ---------------------------------------------------------------------------------
+
+VALID = valid_messages()
+
+
+@settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.binary(max_size=2048))
+def test_random_bytes_only_raise_protocol_error(payload: bytes) -> None:
+    """Random bytes never make a decoder raise anything but ProtocolError."""
+    decode_any(payload)
+
+
+@settings(max_examples=600, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.sampled_from(range(len(VALID))), st.lists(st.tuples(st.integers(0, 1 << 20), st.integers(0, 255)), min_size=1, max_size=8),
+       st.integers(0, 1 << 20))
+def test_mutated_bytes_only_raise_protocol_error(which: int, flips: list[tuple[int, int]], cut: int) -> None:
+    """Valid messages with bytes overwritten and tails cut off never raise anything but ProtocolError."""
+    payload = bytearray(VALID[which])
+    for position, value in flips:
+        payload[position % len(payload)] = value
+    decode_any(bytes(payload[: max(1, len(payload) - cut % 8)]))
+
+
+msgpack_values = st.recursive(
+    st.none() | st.booleans() | st.integers(-(1 << 63), (1 << 64) - 1) | st.floats() | st.text(max_size=8) | st.binary(max_size=16),
+    lambda children: st.lists(children, max_size=4) | st.dictionaries(st.text(max_size=6), children, max_size=4),
+    max_leaves=12,
+)
+
+
+def _paths(node: object, prefix: tuple[object, ...] = ()) -> list[tuple[object, ...]]:
+    out = [prefix]
+    if isinstance(node, dict):
+        for key, value in node.items():
+            out += _paths(value, prefix + (key,))
+    elif isinstance(node, list):
+        for index, value in enumerate(node):
+            out += _paths(value, prefix + (index,))
+    return out
+
+
+@settings(max_examples=600, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.sampled_from(range(len(VALID))), st.integers(0, 10_000), msgpack_values, st.booleans())
+def test_structurally_mutated_messages_only_raise_protocol_error(which: int, pick: int, value: object, delete: bool) -> None:
+    """Valid messages with any one field replaced by any msgpack value (or removed) never raise
+    anything but ProtocolError, and whatever decodes keeps the plans' invariants."""
+    data = msgpack.unpackb(VALID[which], raw=False)
+    paths = [p for p in _paths(data) if p]
+    path = paths[pick % len(paths)]
+    node = data
+    for key in path[:-1]:
+        node = node[key]  # type: ignore[index]
+    if delete and isinstance(node, dict):
+        del node[path[-1]]
+    else:
+        node[path[-1]] = value  # type: ignore[index]
+    for result in decode_any(msgpack.packb(data)):
+        plans = getattr(result, "plans", None) or getattr(result, "front", None)
+        if isinstance(plans, PlanBatch):
+            assert plans.genomes.shape_problems(DIMS.n_tasks, DIMS.n_uavs, DIMS.n_gcs, DIMS.n_sensor_types) == []
