@@ -11,12 +11,12 @@ from __future__ import annotations
 import hashlib
 import json
 import logging
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import msgpack
+
+from common.atomic import write_bytes_atomic
 
 from common.errors import WrnsgaError
 
@@ -66,20 +66,11 @@ def mission_fingerprint(mission_document: dict[str, object]) -> str:
 
 
 def write_checkpoint(directory: Path, checkpoint: Checkpoint) -> Path:
-    """Write `directory/checkpoint.msgpack` atomically (temp file, fsync, os.replace)."""
+    """Write `directory/checkpoint.msgpack` atomically (common.atomic)."""
     directory.mkdir(parents=True, exist_ok=True)
     target = directory / CHECKPOINT_FILE
     payload = msgpack.packb(checkpoint.to_plain(), use_bin_type=True)
-    fd, temp = tempfile.mkstemp(prefix=".checkpoint-", suffix=".tmp", dir=directory)
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            handle.write(payload)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(temp, target)
-    except BaseException:
-        Path(temp).unlink(missing_ok=True)
-        raise
+    write_bytes_atomic(target, payload)
     return target
 
 

@@ -20,7 +20,6 @@ import logging
 import multiprocessing
 import os
 import platform
-import tempfile
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -30,7 +29,8 @@ import numpy as np
 
 from common.fitness.evaluator import OBJECTIVES
 from common.search.hypervolume import Normalisation, hv_approx, hypervolume, shared_bounds
-from common.reports.outputs import write_json_atomic, write_text_atomic
+from common.atomic import write_bytes_atomic, write_text_atomic
+from common.reports.outputs import write_json_atomic
 from common.search.strategies import StrategyMix
 from island.engine import EngineSettings
 from wrnsga.study import unique_mixes
@@ -103,15 +103,7 @@ def _run_file(out_dir: Path, dataset: str, mix: str, run: int) -> Path:
 
 def _write_run(path: Path, record: Mapping[str, object]) -> None:
     """gzip-compressed compact JSON, written to a temporary file and moved into place."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(handle, "wb") as stream:
-            stream.write(gzip.compress(json.dumps(record, separators=(",", ":"), allow_nan=False).encode("utf-8"), mtime=0))
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
+    write_bytes_atomic(path, gzip.compress(json.dumps(record, separators=(",", ":"), allow_nan=False).encode("utf-8"), mtime=0))
 
 
 def _read_run(path: Path) -> dict[str, object]:
