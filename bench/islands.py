@@ -1,5 +1,6 @@
 """The island model against one island (issue 4, "Benchmark"): on datasets 8 and 12, 1, 2 and 4
-islands (coordinator + island processes over loopback Zenoh, `solve_islands`), at equal total
+islands (coordinator + island processes over loopback Zenoh, `wrnsga.solve`; 1 island is the
+plain engine in one process), at equal total
 evaluations and at equal wall time.
 
 Per run: hypervolume of the global front on bounds shared by every run of the dataset
@@ -19,7 +20,6 @@ import argparse
 import json
 import logging
 import sys
-import tempfile
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -29,8 +29,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from common.search.hypervolume import hv_approx, hypervolume, shared_bounds  # noqa: E402
-from island.engine import EngineSettings  # noqa: E402
-from wrnsga.commands.solve_islands import solve_islands  # noqa: E402
+import wrnsga  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -60,33 +59,32 @@ def run_one(dataset: int, mode: str, islands: int, seed: int, evaluations: int, 
     mission = ROOT / "missions" / f"dataset-{dataset:02d}.json"
     if mode == "evaluations":
         generations = max(1, evaluations // (islands * offspring) - 1)
-        settings = EngineSettings(offspring_size=offspring, max_generations=generations, stall_generations=10**6)
-        time_limit = None
+        limits = {"max_generations": generations, "time_limit_s": None}
     else:
-        settings = EngineSettings(offspring_size=offspring, max_generations=10**7, stall_generations=10**6)
-        time_limit = wall_s
-    with tempfile.TemporaryDirectory() as out:
-        began = time.perf_counter()
-        local = solve_islands(mission, Path(out), islands, None, settings, seed, stall_rounds=10**6,
-                              time_limit_s=time_limit, echo=False)
-        wall = time.perf_counter() - began
-    result = local.result
+        limits = {"max_generations": 10**7, "time_limit_s": wall_s}
+    began = time.perf_counter()
+    result = wrnsga.solve(mission, islands=islands, seed=seed, offspring_size=offspring, stall_generations=10**6,
+                          stall_rounds=10**6, **limits)
+    wall = time.perf_counter() - began
     front = result.front
-    valid = front.objectives[front.violations == 0] if front is not None else np.zeros((0, 7))
-    entries = result.islands
-    first = [int(i["first_valid_generation"]) for i in entries if i["first_valid_generation"] is not None]
-    cpu_share = max((float(i["messaging_cpu_share"]) for i in entries), default=0.0)
-    wall_share = max((float(i["messaging_share"]) for i in entries), default=0.0)
-    run_wall = max(result.wall_time_s, 1e-9)
+    valid = front.objectives[front.valid]
+    summary = result.summary
+    entries = summary["islands"]
+    first = [int(i["first_valid_generation"]) for i in entries if i.get("first_valid_generation") is not None]
+    if summary.get("first_valid_generation") is not None and not first:
+        first = [int(summary["first_valid_generation"])]
+    cpu_share = max((float(i.get("messaging_cpu_share", 0.0)) for i in entries), default=0.0)
+    wall_share = max((float(i.get("messaging_share", 0.0)) for i in entries), default=0.0)
+    run_wall = max(float(summary["wall_time_s"]), 1e-9)
     row = Row(
         dataset=dataset, mode=mode, islands=islands, seed=seed, wall_time_s=wall,
         evaluations=sum(int(i["evaluations"]) for i in entries),
         generations=max((int(i["generations"]) for i in entries), default=0),
         first_valid_generation=min(first) if first else None,
         valid_plans=len(valid),
-        messages_per_s=sum(int(i["messages_sent"]) for i in entries) / run_wall,
-        bytes_per_s=sum(int(i["bytes_sent"]) for i in entries) / run_wall,
-        messaging_cpu_share=cpu_share, messaging_wall_share=wall_share, stopped_by=result.reason,
+        messages_per_s=sum(int(i.get("messages_sent", 0)) for i in entries) / run_wall,
+        bytes_per_s=sum(int(i.get("bytes_sent", 0)) for i in entries) / run_wall,
+        messaging_cpu_share=cpu_share, messaging_wall_share=wall_share, stopped_by=str(summary["stopped_by"]),
     )
     return row, valid
 

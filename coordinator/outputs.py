@@ -6,15 +6,15 @@ from pathlib import Path
 
 from common.mission.encoding import PlanBatch
 from common.fitness.evaluator import Fitness
-from common.reports.outputs import OutputPaths, write_run
+from common.reports.outputs import OutputPaths, summary_document, write_run_files
 from common.bus.wire import RunSettings
 
 from coordinator.service import RunResult
 
-__all__ = ["run_summary", "write_outputs"]
+__all__ = ["run_summary", "summary_of_run", "front_of_run", "write_outputs"]
 
 
-def run_summary(mission_name: str, mission_file: str, settings: RunSettings, seed: int, result: RunResult) -> dict[str, object]:
+def run_summary(mission_name: str, mission_file: str | None, settings: RunSettings, seed: int, result: RunResult) -> dict[str, object]:
     """summary.json's figures for a run of several islands: generations is the most any island
     ran, evaluations the sum, first_valid_generation the earliest of any island."""
     islands = result.islands
@@ -41,13 +41,23 @@ def run_summary(mission_name: str, mission_file: str, settings: RunSettings, see
     }
 
 
-def write_outputs(
-    out_dir: Path, fitness: Fitness, mission_file: str, settings: RunSettings, seed: int, result: RunResult
-) -> OutputPaths:
-    front = result.front if result.front is not None else _empty(fitness)
+def summary_of_run(fitness: Fitness, mission_file: str | None, settings: RunSettings, seed: int, result: RunResult) -> dict[str, object]:
+    """summary.json of a coordinated run (see `run_summary`), with the islands and dropped messages."""
     summary = run_summary(fitness.mission.name, mission_file, settings, seed, result)
     extra: dict[str, object] = {"islands": result.islands, "dropped_messages": result.dropped, **result.extra}
-    return write_run(out_dir, fitness, front, summary, extra)
+    return summary_document(front_of_run(fitness, result), summary, extra)
+
+
+def front_of_run(fitness: Fitness, result: RunResult) -> PlanBatch:
+    """The run's global front (an empty batch when no island reported)."""
+    return result.front if result.front is not None else _empty(fitness)
+
+
+def write_outputs(
+    out_dir: Path, fitness: Fitness, mission_file: str | None, settings: RunSettings, seed: int, result: RunResult
+) -> OutputPaths:
+    summary = summary_of_run(fitness, mission_file, settings, seed, result)
+    return write_run_files(out_dir, fitness, front_of_run(fitness, result), summary)
 
 
 def _empty(fitness: Fitness) -> PlanBatch:

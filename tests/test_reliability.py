@@ -27,7 +27,7 @@ from common.bus.zenoh_config import ZenohSettings
 from coordinator.checkpoint import read_checkpoint
 from coordinator.service import Coordinator, CoordinatorOptions, RunResult
 from coordinator.state import IslandState, StopRule
-from wrnsga.commands.solve_islands import LocalIslands
+from island.local import LocalIslands
 from samples import covered
 from waiting import wait_for
 

@@ -111,6 +111,32 @@ def _read_run(path: Path) -> dict[str, object]:
     return data
 
 
+def portable_mission_file(mission_file: str, out_dir: Path) -> str:
+    """`mission_file` as runs.json keeps it: relative to the repository when the file lies in
+    it (`missions/dataset-04.json`), else relative to the study directory when it lies there,
+    else as given, so that a study directory means the same on every machine."""
+    path = Path(mission_file)
+    if not path.is_absolute():
+        path = (Path.cwd() / path)
+    resolved = path.resolve()
+    for base in (REPO, Path(out_dir).resolve()):
+        if resolved.is_relative_to(base):
+            return resolved.relative_to(base).as_posix()
+    return mission_file
+
+
+def expand_dataset_specs(specs: str) -> tuple[str, ...]:
+    """`1-3,7,path.json` -> ("1", "2", "3", "7", "path.json")."""
+    names: list[str] = []
+    for part in (p.strip() for p in specs.split(",")):
+        low, dash, high = part.partition("-")
+        if dash and low.isdigit() and high.isdigit():
+            names += [str(i) for i in range(int(low), int(high) + 1)]
+        elif part:
+            names.append(part)
+    return tuple(names)
+
+
 _FITNESS_CACHE: dict[str, object] = {}
 
 
@@ -223,6 +249,8 @@ def run_experiment(
                 if on_progress is not None:
                     on_progress(done, len(tasks), skipped)
     records = [_read_run(_run_file(out_dir, t.dataset, t.mix, t.run)) for t in tasks]
+    for record in records:  # runs of earlier versions kept the absolute path of their machine
+        record["mission_file"] = portable_mission_file(str(record["mission_file"]), out_dir)
     result = _aggregate(records, settings, workers)
     result["wall_time_s"] = time.perf_counter() - began
     result["skipped_runs"] = skipped

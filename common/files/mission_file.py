@@ -606,7 +606,7 @@ def load_mission(path: str | Path) -> Mission:
     data, problems = read_json(path)
     if problems:
         raise MissionError(str(path), problems)
-    return mission_from_dict(data, str(path))
+    return replace(mission_from_dict(data, str(path)), source=str(path))
 
 
 def _position(p: LonLat) -> list[float]:

@@ -225,6 +225,8 @@ class Mission:
     vehicle_dependencies: tuple[VehicleDependency, ...] = ()
     terrain: Terrain | None = None
     settings: Settings = Settings()
+    source: str | None = field(default=None, compare=False)
+    """The file the mission was read from (None when built in memory); not part of its content."""
 
     @property
     def task_ids(self) -> tuple[str, ...]:

@@ -45,6 +45,8 @@ __all__ = [
     "front_csv",
     "EXACT_HV_MAX_POINTS",
     "hypervolume_summary",
+    "summary_document",
+    "write_run_files",
     "write_run",
     "HISTORY_FORMAT",
     "HISTORY_FILE",
@@ -176,6 +178,37 @@ def hypervolume_summary(
     return entry
 
 
+def summary_document(
+    front: PlanBatch,
+    summary: Mapping[str, object],
+    extra: Mapping[str, object] | None = None,
+    bounds: Normalisation | None = None,
+) -> dict[str, object]:
+    """summary.json of a run: `summary` holds the run's figures (mission, settings, seed,
+    generations, evaluations, wall_time_s, converged, valid_plans, first_valid_generation, ...);
+    `hypervolume` is added from `front` (see `hypervolume_summary`) unless the summary already has
+    one, then `front_size`; `extra` entries are merged last (e.g. `islands`, `dropped_messages`)."""
+    document: dict[str, object] = {"format": SUMMARY_FORMAT, **summary}
+    if "hypervolume" not in document:
+        document["hypervolume"] = hypervolume_summary(front, bounds)
+    document["front_size"] = len(front)
+    if extra:
+        document.update(extra)
+    return document
+
+
+def write_run_files(out_dir: Path, fitness: "Fitness", front: PlanBatch, summary: Mapping[str, object]) -> OutputPaths:
+    """Write front.json, front.csv and summary.json (the finished `summary_document`) into
+    `out_dir` (created if missing)."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = OutputPaths(out / "front.json", out / "front.csv", out / "summary.json")
+    write_json_atomic(paths.front_json, front_document(fitness, front))
+    write_text_atomic(paths.front_csv, front_csv(front))
+    write_json_atomic(paths.summary_json, summary)
+    return paths
+
+
 def write_run(
     out_dir: Path,
     fitness: "Fitness",
@@ -184,26 +217,8 @@ def write_run(
     extra: Mapping[str, object] | None = None,
     bounds: Normalisation | None = None,
 ) -> OutputPaths:
-    """Write front.json, front.csv and summary.json into `out_dir` (created if missing).
-
-    `summary` holds the run's figures (mission, settings, seed, generations, evaluations,
-    wall_time_s, converged, valid_plans, first_valid_generation, ...); `hypervolume` is added
-    here from `front` (see `hypervolume_summary`) unless the summary already has one; `extra`
-    entries are merged last (e.g. `islands`, `dropped_messages`).
-    """
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    paths = OutputPaths(out / "front.json", out / "front.csv", out / "summary.json")
-    document: dict[str, object] = {"format": SUMMARY_FORMAT, **summary}
-    if "hypervolume" not in document:
-        document["hypervolume"] = hypervolume_summary(front, bounds)
-    document["front_size"] = len(front)
-    if extra:
-        document.update(extra)
-    write_json_atomic(paths.front_json, front_document(fitness, front))
-    write_text_atomic(paths.front_csv, front_csv(front))
-    write_json_atomic(paths.summary_json, document)
-    return paths
+    """Write front.json, front.csv and summary.json into `out_dir`; see `summary_document`."""
+    return write_run_files(out_dir, fitness, front, summary_document(front, summary, extra, bounds))
 
 
 HISTORY_HV_SAMPLES = 2048

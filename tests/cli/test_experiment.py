@@ -70,9 +70,20 @@ def test_tiny_experiment_writes_files_and_resumes(tmp_path: Path) -> None:
 
 def test_dataset_ranges_expand() -> None:
     """`--datasets 1-3,7,file.json` names datasets 1, 2, 3, 7 and a mission file."""
-    from wrnsga.commands.experiment import _expand
+    from wrnsga.experiment import expand_dataset_specs
 
-    assert _expand("1-3, 7,tests/data/tiny.json") == ("1", "2", "3", "7", "tests/data/tiny.json")
+    assert expand_dataset_specs("1-3, 7,tests/data/tiny.json") == ("1", "2", "3", "7", "tests/data/tiny.json")
+
+
+def test_mission_files_are_kept_relative_to_the_repository(tmp_path: Path) -> None:
+    """runs.json names a bundled mission relative to the repository whatever the working
+    directory, a mission inside the study directory relative to it, any other as given."""
+    from wrnsga.experiment import REPO, portable_mission_file
+
+    assert portable_mission_file(str(REPO / "missions" / "dataset-04.json"), tmp_path) == "missions/dataset-04.json"
+    assert portable_mission_file(str(tmp_path / "mine.json"), tmp_path) == "mine.json"
+    outside = tmp_path.parent / "elsewhere" / "m.json"
+    assert portable_mission_file(str(outside), tmp_path / "study") == str(outside)
 
 
 def test_tables_bold_only_a_unique_best() -> None:

@@ -8,11 +8,9 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from common.search.strategies import StrategyMix
-from island.engine import EngineSettings
 from wrnsga import plots
 from wrnsga.cli import app
-from wrnsga.commands.solve import solve_single_island
+import wrnsga
 
 from images import assert_not_blank
 
@@ -22,7 +20,7 @@ DATA = Path(__file__).resolve().parents[1] / "data"
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("run")
-    solve_single_island(DATA / "tiny.json", out, StrategyMix(), EngineSettings(max_generations=40), seed=1)
+    wrnsga.solve(DATA / "tiny.json", seed=1, max_generations=40).save(out)
     return out
 
 

@@ -5,7 +5,6 @@ import csv
 import json
 import subprocess
 import sys
-import types
 from pathlib import Path
 
 import pytest
@@ -157,23 +156,17 @@ def test_solve_writes_the_history(tmp_path: Path) -> None:
     assert rows[-1]["hypervolume"] > 0.0  # tiny has valid plans by then
 
 
-def test_islands_hook(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    """--islands N > 1 calls wrnsga.commands.solve_islands.solve_islands with the run's
-    parameters (`--no-restart` as restart=False, else True) when that module exists; without
-    it, exit 2 'not available yet'."""
-    calls: list[dict[str, object]] = []
-    module = types.ModuleType("wrnsga.commands.solve_islands")
-    module.solve_islands = lambda **kwargs: calls.append(kwargs)  # type: ignore[attr-defined]
-    monkeypatch.setitem(sys.modules, "wrnsga.commands.solve_islands", module)
-    result = _solve(str(DATA / "tiny.json"), "--out", str(tmp_path), "--islands", "3", "--seed", "5")
+@pytest.mark.slow
+def test_islands_option_runs_the_island_model(tmp_path: Path) -> None:
+    """--islands 2 --in-process runs a coordinator and two islands over loopback Zenoh and
+    writes the same files as one island, with both islands in summary.json."""
+    result = _solve(str(DATA / "tiny.json"), "--out", str(tmp_path), "--islands", "2", "--in-process",
+                    "--max-generations", "6", "--seed", "5")
     assert result.exit_code == 0, result.output
-    assert calls and calls[0]["islands"] == 3 and calls[0]["seed"] == 5 and calls[0]["restart"] is True
-    result = _solve(str(DATA / "tiny.json"), "--out", str(tmp_path), "--islands", "3", "--no-restart")
-    assert result.exit_code == 0, result.output
-    assert calls[1]["restart"] is False
-    monkeypatch.setitem(sys.modules, "wrnsga.commands.solve_islands", None)  # import fails
-    result = _solve(str(DATA / "tiny.json"), "--out", str(tmp_path), "--islands", "3")
-    assert result.exit_code == 2 and "not available yet" in result.stderr
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["n_islands"] == 2 and len(summary["islands"]) == 2 and summary["seed"] == 5
+    assert {p.name for p in tmp_path.iterdir()} >= {"front.json", "front.csv", "summary.json", "history.json"}
+    assert "from 2 islands" in result.stdout
 
 
 def test_solve_subprocess(tmp_path: Path) -> None:

@@ -65,7 +65,8 @@ def coordinator(
     from coordinator.checkpoint import CHECKPOINT_FILE, CheckpointError, read_checkpoint
     from coordinator.service import CoordinatorOptions
     from coordinator.state import StopRule
-    from wrnsga.commands.solve_islands import coordinate, stop_on_signals
+    from common.lifecycle import stop_on_signals
+    from coordinator.run import coordinate
 
     try:
         if resume_if_present and resume is None:

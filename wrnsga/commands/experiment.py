@@ -17,18 +17,6 @@ QUICK_RUNS = 2
 QUICK_GENERATIONS = 30
 
 
-def _expand(specs: str) -> tuple[str, ...]:
-    """`1-3,7,path.json` -> ("1", "2", "3", "7", "path.json")."""
-    names: list[str] = []
-    for part in (p.strip() for p in specs.split(",")):
-        low, dash, high = part.partition("-")
-        if dash and low.isdigit() and high.isdigit():
-            names += [str(i) for i in range(int(low), int(high) + 1)]
-        elif part:
-            names.append(part)
-    return tuple(names)
-
-
 @app.command()
 def experiment(
     out: Annotated[Path, typer.Option("--out", help="Directory for runs/, tables.md, runs.csv, runs.json.")],
@@ -60,9 +48,9 @@ def experiment(
     except ValueError as error:
         typer.echo(f"error: {error}", err=True)
         raise typer.Exit(EXIT_INVALID_INPUT) from None
-    from wrnsga.experiment import dataset_path
+    from wrnsga.experiment import dataset_path, expand_dataset_specs
 
-    names = _expand(specs)
+    names = expand_dataset_specs(specs)
     missing = [str(dataset_path(s)[1]) for s in names if not dataset_path(s)[1].exists()]
     if missing:
         typer.echo(f"error: no mission file for {', '.join(missing)}", err=True)

@@ -35,7 +35,7 @@ def island(
 ) -> None:
     """Join a run, search until the coordinator says stop, stream the front."""
     from island.worker import IslandError, IslandOptions, IslandOverrides, IslandWorker
-    from wrnsga.commands.solve_islands import stop_on_signals
+    from common.lifecycle import stop_on_signals
 
     endpoints = tuple(connect or [])
     if not endpoints and zenoh_config is None:

@@ -17,7 +17,7 @@ from common.search.strategies import StrategyMix
 from common.fitness.trajectory import plan_trajectories
 from island.engine import Engine, EngineSettings
 from wrnsga.cli import app
-from wrnsga.commands.solve import solve_single_island
+import wrnsga
 
 DATA = Path(__file__).resolve().parents[2] / "data"
 
@@ -98,7 +98,7 @@ def test_export_command_writes_geojson(tmp_path: Path) -> None:
     """`wrnsga export RUN --plan 0 --geojson F` finds the mission through summary.json; an
     unknown plan index exits 2."""
     run = tmp_path / "run"
-    solve_single_island(DATA / "tiny.json", run, StrategyMix(), EngineSettings(max_generations=10), seed=1)
+    wrnsga.solve(DATA / "tiny.json", seed=1, max_generations=10).save(run)
     out = tmp_path / "plan.geojson"
     result = CliRunner().invoke(app, ["export", str(run / "front.json"), "--plan", "0", "--geojson", str(out)])
     assert result.exit_code == 0, result.output

@@ -1,0 +1,279 @@
+"""The Python API: load a mission, score a plan, solve a mission with one island or many.
+
+    import wrnsga
+    mission = wrnsga.load_mission("missions/dataset-01.json")
+    result = wrnsga.solve(mission, seed=1, max_generations=20)
+    result.front.objectives        # (n, 7), columns result.front.objective_names
+    result.save("out/")            # exactly what `wrnsga solve --out out/` writes
+
+The command line is a thin layer over these functions.
+"""
+from __future__ import annotations
+
+import os
+import threading
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from common.bus.keys import new_run_id
+from common.bus.wire import RunSettings, TopologyKind
+from common.bus.zenoh_config import ZenohSettings
+from common.errors import PlanError, Problem
+from common.fitness.evaluator import OBJECTIVES, Fitness
+from common.files.mission_file import load_mission as _load_mission_file
+from common.files.plan_file import load_plan, plan_from_dict, plan_to_dict
+from common.lifecycle import stop_on_signals
+from common.mission.encoding import Genomes, PlanBatch
+from common.mission.model import Mission
+from common.reports.outputs import (
+    EXACT_HV_MAX_POINTS,
+    OutputPaths,
+    history_document,
+    summary_document,
+    write_history,
+    write_run_files,
+)
+from common.search.strategies import StrategyMix
+from coordinator.outputs import front_of_run, summary_of_run
+from coordinator.run import run_coordinator
+from coordinator.service import CoordinatorOptions
+from coordinator.state import StopRule
+from island.engine import Engine, EngineReport, EngineSettings
+from island.local import LOOPBACK_LISTEN, LocalIslands
+from island.single import HISTORY_HV_EVERY, run_single_island
+
+__all__ = ["Front", "SolveResult", "load_mission", "evaluate", "solve"]
+
+MissionLike = Mission | str | os.PathLike[str]
+PlanLike = Mapping[str, object] | str | os.PathLike[str] | Genomes
+
+_FITNESS_CACHE_SIZE = 4
+
+
+def load_mission(path: str | os.PathLike[str]) -> Mission:
+    """Read and check a `wrnsga-mission/1` file; raises `MissionError` listing every problem
+    (JSON path and what was expected)."""
+    return _load_mission_file(Path(path))
+
+
+_fitness_cache: list[tuple[Mission, Fitness]] = []
+_fitness_lock = threading.Lock()
+
+
+def _fitness(mission: Mission) -> Fitness:
+    """The mission's fitness tables, kept for the last few missions (building them takes up to
+    a few tenths of a second, and a notebook scores many plans of one mission)."""
+    with _fitness_lock:
+        for known, fitness in _fitness_cache:
+            if known is mission:
+                return fitness
+    fitness = Fitness.of(mission)
+    with _fitness_lock:
+        _fitness_cache.insert(0, (mission, fitness))
+        del _fitness_cache[_FITNESS_CACHE_SIZE:]
+    return fitness
+
+
+def _as_mission(mission: MissionLike) -> Mission:
+    return mission if isinstance(mission, Mission) else load_mission(mission)
+
+
+def _as_genomes(mission: Mission, plan: PlanLike) -> Genomes:
+    if isinstance(plan, Genomes):
+        return plan
+    if isinstance(plan, Mapping):
+        return plan_from_dict(mission, plan, "plan")
+    return load_plan(mission, Path(plan))
+
+
+def evaluate(mission: MissionLike, plan: PlanLike) -> dict[str, object]:
+    """Check one plan against every constraint and score it: the report `wrnsga evaluate`
+    prints (`valid`, `violations` by family, the seven `objectives`, risk factors, per-UAV
+    timeline). `plan` is a `wrnsga-plan/1` document (dict), its file, or a one-plan Genomes."""
+    loaded = _as_mission(mission)
+    genomes = _as_genomes(loaded, plan)
+    if len(genomes) != 1:
+        raise PlanError("plan", [Problem("", f"expected one plan, got {len(genomes)}")])
+    return _fitness(loaded).timeline(genomes, 0)
+
+
+class Front:
+    """The non-dominated plans of a run.
+
+    objectives: (n, 7) float64, columns `objective_names` (front.csv's names: cost,
+    makespan_s, risk_pct, uavs, fuel_kg, flight_time_s, distance_nm), NaN risk for invalid
+    plans; violations: (n,) int32 (0 = valid); `front["fuel_kg"]` is one column; `plans` the
+    plans as `wrnsga-plan/1` documents (built on first use).
+    """
+
+    objective_names: tuple[str, ...] = OBJECTIVES
+
+    def __init__(self, mission: Mission, batch: PlanBatch) -> None:
+        self.mission = mission
+        self.batch = batch
+        self._plans: list[dict[str, object]] | None = None
+
+    def __len__(self) -> int:
+        return len(self.batch)
+
+    @property
+    def objectives(self) -> np.ndarray:
+        return self.batch.objectives
+
+    @property
+    def violations(self) -> np.ndarray:
+        return self.batch.violations
+
+    @property
+    def valid(self) -> np.ndarray:
+        """(n,) bool: which plans violate no constraint."""
+        return self.batch.violations == 0
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        """The (n,) column of one objective, by its front.csv name."""
+        if name not in self.objective_names:
+            raise KeyError(f"{name!r}: objectives are {', '.join(self.objective_names)}")
+        return self.batch.objectives[:, self.objective_names.index(name)]
+
+    @property
+    def plans(self) -> list[dict[str, object]]:
+        if self._plans is None:
+            self._plans = [plan_to_dict(self.mission, self.batch.genomes, i) for i in range(len(self.batch))]
+        return self._plans
+
+    def __repr__(self) -> str:
+        return f"Front({len(self)} plans, {int(self.valid.sum())} valid)"
+
+
+@dataclass(frozen=True, slots=True)
+class SolveResult:
+    """What `solve` found: the front, summary.json's document and history.json's."""
+
+    fitness: Fitness
+    batch: PlanBatch
+    summary: dict[str, object]
+    history: dict[str, object]
+
+    @property
+    def front(self) -> Front:
+        return Front(self.fitness.mission, self.batch)
+
+    @property
+    def found_valid(self) -> bool:
+        return bool(len(self.batch)) and bool((self.batch.violations == 0).any())
+
+    def save(self, out_dir: str | os.PathLike[str]) -> OutputPaths:
+        """Write front.json, front.csv, summary.json and history.json to `out_dir`, exactly as
+        `wrnsga solve --out` does; returns the paths of the first three."""
+        out = Path(out_dir)
+        paths = write_run_files(out, self.fitness, self.batch, self.summary)
+        write_history(out, self.history)
+        return paths
+
+
+def _mix(strategies: StrategyMix | str | None) -> StrategyMix | None:
+    if strategies is None or isinstance(strategies, StrategyMix):
+        return strategies
+    return StrategyMix.parse(strategies)
+
+
+def solve(
+    mission: MissionLike,
+    *,
+    islands: int = 1,
+    in_process: bool = False,
+    seed: int = 0,
+    strategies: StrategyMix | str | None = None,
+    max_generations: int = 1000,
+    stall_generations: int = 10,
+    stall_tolerance: float = 0.0,
+    population_size: int = 30,
+    offspring_size: int = 300,
+    mutation_rate: float = 0.1,
+    migration_interval: int = 5,
+    migrants: int = 3,
+    topology: TopologyKind | str = TopologyKind.RING,
+    stall_rounds: int | None = None,
+    time_limit_s: float | None = None,
+    restart: bool = True,
+    exact_hypervolume: bool = False,
+    on_generation: Callable[[Engine, EngineReport], None] | None = None,
+    stop_event: threading.Event | None = None,
+    run_id: str | None = None,
+) -> SolveResult:
+    """Search `mission` (a Mission or its file) for non-dominated plans with WRNSGA-II.
+
+    islands=1 runs one engine in this process (`on_generation(engine, report)` after each
+    generation; Ctrl-C ends the run early and keeps what it found). islands > 1 runs the island
+    model on this machine: a coordinator and `islands` island processes over loopback Zenoh
+    (`in_process`: threads instead), migrating every `migration_interval` generations;
+    `stop_event` set, SIGINT or SIGTERM stop it cleanly and `restart` replaces island processes
+    that die. `time_limit_s` bounds either (seconds of wall time, mission precomputation included).
+
+    strategies: a StrategyMix or "nus,dus,dgs" (e.g. "geometric,harmonic,harmonic"); None is
+    the paper's best mix on one island, and a distinct mix per island (the paper's best first)
+    in the island model. Same mission, settings and seed: the same front on one island.
+    Raises `MissionError` for a bad mission file, ValueError for bad settings.
+    """
+    began = time.perf_counter()
+    loaded = _as_mission(mission)
+    fitness = _fitness(loaded)
+    precompute_s = time.perf_counter() - began
+    mix = _mix(strategies)
+    settings = EngineSettings(
+        population_size=population_size,
+        offspring_size=offspring_size,
+        mutation_rate=mutation_rate,
+        stall_generations=stall_generations,
+        max_generations=max_generations,
+        stall_tolerance=stall_tolerance,
+    )
+    if islands < 1:
+        raise ValueError(f"islands must be at least 1, got {islands}")
+    if islands == 1:
+        run = run_single_island(
+            fitness, mix or StrategyMix.paper_best(), settings, seed,
+            mission_file=loaded.source, on_generation=on_generation,
+            exact_hv_max_points=None if exact_hypervolume else EXACT_HV_MAX_POINTS, precompute_s=precompute_s,
+            time_limit_s=time_limit_s,
+        )
+        summary = summary_document(run.front, run.summary)
+        return SolveResult(fitness, run.front, summary, history_document(run.history, HISTORY_HV_EVERY))
+    run_settings = RunSettings(
+        **settings.as_dict(),
+        migration_interval=migration_interval,
+        migrants=migrants,
+        topology=TopologyKind(topology),
+    )
+    options = CoordinatorOptions(
+        run_id=run_id or new_run_id(),
+        zenoh=ZenohSettings(listen=(LOOPBACK_LISTEN,)),
+        settings=run_settings,
+        seed=seed,
+        mix=None if mix is None or mix == StrategyMix.paper_best() else mix,
+        rule=StopRule(
+            expected_islands=islands,
+            stall_rounds=stall_rounds if stall_rounds is not None else stall_generations,
+            stall_tolerance=stall_tolerance,
+            time_limit_s=time_limit_s,
+            grace_s=60.0,
+            join_timeout_s=120.0,
+        ),
+    )
+    stop = stop_event or threading.Event()
+    all_gone = threading.Event()
+    local = LocalIslands(islands, options.run_id, in_process, all_gone, restart=restart)
+    try:
+        with stop_on_signals(stop):
+            coordinated = run_coordinator(fitness, options, stop, on_ready=local.start, give_up=all_gone)
+    finally:
+        local.finish(timeout_s=15.0)
+    if local.errors:
+        raise local.errors[0]
+    result = coordinated.result
+    summary = summary_of_run(fitness, loaded.source, run_settings, seed, result)
+    return SolveResult(fitness, front_of_run(fitness, result), summary, coordinated.history)
