@@ -5,7 +5,7 @@ same number of evaluations, on pymoo's DTLZ2 (k = 10 distance variables). Ours: 
 tournament on (rank, crowding), SBX (eta 15, p 0.9) + polynomial mutation (eta 20, 1/D),
 constrained (mu + lambda) survival. Reported per number of objectives: the exact hypervolume
 of each final non-dominated set on objectives normalised by the ideal and nadir of the union of
-every final front of both algorithms (reference point 1, MODEL.md), mean over seeds; and the
+every final front of both algorithms (reference point 1, docs/MODEL.md), mean over seeds; and the
 time per generation with fitness evaluation excluded.
 
     python bench/dtlz.py [--objectives 3 7] [--seeds 5] [--generations 200] [--population 100] [--json PATH]

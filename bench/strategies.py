@@ -6,7 +6,7 @@ mutation, stop after 10 unchanged generations or --max-generations). Reported pe
 mix (mean ± sd over seeds): generations to the first valid plan (runs that found none are
 counted apart), generations to converge (the last generation run), and the exact final
 hypervolume on objectives normalised by the ideal and nadir of the union of every run's front
-on that dataset, reference point 1 (MODEL.md); a run with no valid plan scores 0. The
+on that dataset, reference point 1 (docs/MODEL.md); a run with no valid plan scores 0. The
 Kruskal-Wallis p-value between the two mixes is given for generations and hypervolume.
 
     python bench/strategies.py [--datasets 4 8 12] [--seeds 5] [--max-generations 1000]

@@ -1,4 +1,4 @@
-"""A rough flight model the generator designs known plans with (MODEL.md, "How a plan flies").
+"""A rough flight model the generator designs known plans with (docs/MODEL.md, "How a plan flies").
 
 This is not the fitness: it estimates routes, leg times, fuel and the earliest schedule well
 enough to place windows and dependencies around a chosen assignment with some slack; the real

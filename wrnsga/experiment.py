@@ -6,7 +6,7 @@ Every run is kept as `DIR/runs/dataset-<id>/<nus>-<dus>-<dgs>/run-RR.json.gz` (g
 figures, its per-generation front size and its valid front's objectives to 7 significant
 digits); an invocation skips the runs already there, so an interrupted study resumes. Runs execute in worker processes (spawn).
 Afterwards, per dataset, the hypervolume of every run is computed on objectives normalised
-with bounds shared by all of that dataset's runs (MODEL.md), and `DIR/tables.md`
+with bounds shared by all of that dataset's runs (docs/MODEL.md), and `DIR/tables.md`
 (`wrnsga.study_tables`), `DIR/runs.csv`, `DIR/runs.json` and `DIR/study.png`/`.svg`
 (`wrnsga.study_plots`) are written. The configurations are in `wrnsga.study`.
 """

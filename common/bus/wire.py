@@ -67,7 +67,7 @@ ENCODING = "application/msgpack"
 MAX_MESSAGE_BYTES = 64 * 1024 * 1024
 #: Most plans one message may carry (`oversize`).
 MAX_PLANS = 10_000
-#: Objectives per plan (MODEL.md, "The seven objectives").
+#: Objectives per plan (docs/MODEL.md, "The seven objectives").
 N_OBJECTIVES = 7
 _MAX_DIM = 1 << 20
 

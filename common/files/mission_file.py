@@ -1,4 +1,4 @@
-"""Reading and writing `wrnsga-mission/1` files (MODEL.md, "The mission file").
+"""Reading and writing `wrnsga-mission/1` files (docs/MODEL.md, "The mission file").
 
 A mission is checked in three passes and every problem of every pass is reported together,
 each located by its JSON path (`tasks[3].zone: polygon ring is not closed`):

@@ -1,4 +1,4 @@
-"""Reading and writing `wrnsga-plan/1` files: one plan, the paper's Phi, by id (MODEL.md, "The plan").
+"""Reading and writing `wrnsga-plan/1` files: one plan, the paper's Phi, by id (docs/MODEL.md, "The plan").
 
 A plan names the six alleles of the encoding (paper section 3.1) by the mission's ids; here it
 becomes a `Genomes` batch of one. Like a mission, a bad plan is refused whole with every

@@ -1,4 +1,4 @@
-"""The CSP fitness (paper section 2.1, MODEL.md "Constraints" and "Objectives"): the Python face
+"""The CSP fitness (paper section 2.1, docs/MODEL.md "Constraints" and "Objectives"): the Python face
 of the compiled kernel in `common.fitness.kernel`, built once per mission."""
 from __future__ import annotations
 

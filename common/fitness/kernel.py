@@ -1,4 +1,4 @@
-"""The compiled CSP fitness of one plan (MODEL.md "How a plan flies", "Constraints", "Objectives").
+"""The compiled CSP fitness of one plan (docs/MODEL.md "How a plan flies", "Constraints", "Objectives").
 
 Pure functions of (`KernelTables`, genome arrays) compiled with numba: the schedule by
 difference-constraint propagation, every constraint family counted per instance, and the
@@ -28,7 +28,7 @@ BEFORE, MEETS, OVERLAPS, STARTS, DURING, FINISHES, EQUALS = 0, 1, 2, 3, 4, 5, 6
 FLYING, PERFORMING, WAITING = 0, 1, 2
 
 EPS_S = 1e-6  # time tolerance of the schedule (s)
-GAP_S = 1.0  # strict inequalities of the Allen relations hold with this gap (MODEL.md)
+GAP_S = 1.0  # strict inequalities of the Allen relations hold with this gap (docs/MODEL.md)
 FEET_PER_NM = 6076.12
 
 
@@ -63,7 +63,7 @@ def schedule(tb, assign, prof, order, start, end, seq, seq_len):
 
     Lower bounds (take-off at 0 + first leg, window earliest starts) are propagated through
     the difference constraints of the UAVs' sequences and the time dependencies to a fixed
-    point, Bellman-Ford style, for at most T + 1 passes (MODEL.md, Times).
+    point, Bellman-Ford style, for at most T + 1 passes (docs/MODEL.md, Times).
     """
     n_t = tb.n_tasks
     n_u = tb.n_uavs
@@ -201,7 +201,7 @@ def evaluate_plan(tb, assign, prof, sensor, order, gcs, ret, objectives, violati
     Detail outputs: start, end (T,) s; depart (T, U) s (-1 where not assigned); takeoff,
     landing (U,) s and fuel_used (U,) kg (0 for unused UAVs); risk_factors (4,) % (low fuel,
     near ground, out of line of sight, near others). Risk is computed for valid plans only and
-    is NaN otherwise (MODEL.md: objectives are for valid plans).
+    is NaN otherwise (docs/MODEL.md: objectives are for valid plans).
     """
     n_t = tb.n_tasks
     n_u = tb.n_uavs

@@ -1,4 +1,4 @@
-"""Per-mission tables that the compiled fitness reads: every leg precomputed once (MODEL.md,
+"""Per-mission tables that the compiled fitness reads: every leg precomputed once (docs/MODEL.md,
 "How a plan flies"), so that evaluating a plan never plans a route.
 
 Node indices of a leg: `from` is a task's exit (0..T-1) or the UAV's base (T); `to` is a task's
@@ -121,7 +121,7 @@ def _altitude_change(uav: Uav, from_ft: float, to_ft: float) -> tuple[float, flo
 def leg_trajectory(
     uav: Uav, route_xy: np.ndarray, from_ft: float, to_ft: float, profile: int
 ) -> tuple[np.ndarray, float, float, float, float, float]:
-    """One leg flown with a cruise profile (MODEL.md): change altitude, cruise, change altitude.
+    """One leg flown with a cruise profile (docs/MODEL.md): change altitude, cruise, change altitude.
 
     Returns (waypoints (k, 4) of [s since departure, x NM, y NM, z ft], time_s, fuel_kg,
     ground distance NM, end of the first altitude change s, start of the last one s).

@@ -1,6 +1,6 @@
 """A plan's flight as 3-D polylines with times, per used UAV (for maps and GeoJSON).
 
-Rebuilt from the fitness tables and the plan's timeline (MODEL.md, "How a plan flies"): each
+Rebuilt from the fitness tables and the plan's timeline (docs/MODEL.md, "How a plan flies"): each
 leg's precomputed waypoints (`KernelTables.leg_wp_*`, times relative to departure) shifted to
 the leg's departure, the task flown at its altitude along its zone (a point: hovering in place;
 a LineString: from entry to exit over the task's duration), and any airborne wait at the exit

@@ -1,4 +1,4 @@
-"""Line of sight from a GCS antenna as a precomputed viewshed (MODEL.md risk: out of line of sight).
+"""Line of sight from a GCS antenna as a precomputed viewshed (docs/MODEL.md risk: out of line of sight).
 
 Checking the straight line from the antenna to every airborne sample against the terrain costs
 hundreds of elevation look-ups per sample; instead, per GCS and azimuth bin, the steepest
@@ -6,7 +6,7 @@ terrain slope seen from the antenna up to each range is computed once. A UAV at 
 line of sight when its own slope from the antenna reaches the steepest slope of the terrain
 closer than r along its azimuth. This is exact along the bins' centre rays, with azimuth bins
 of 0.5 degree and range steps of 0.25 NM (`TerrainModel.line_of_sight` is the exact reference;
-tests compare the two). Earth curvature is ignored, as MODEL.md words the factor.
+tests compare the two). Earth curvature is ignored, as docs/MODEL.md words the factor.
 
 Most samples of a plan are far above or below the terrain's horizon in every direction; the
 per-range envelope (lowest and steepest slope over all azimuths) answers those without the

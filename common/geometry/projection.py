@@ -1,4 +1,4 @@
-"""The mission's local plane: an azimuthal-equidistant projection in nautical miles (MODEL.md, Units)."""
+"""The mission's local plane: an azimuthal-equidistant projection in nautical miles (docs/MODEL.md, Units)."""
 from __future__ import annotations
 
 from dataclasses import dataclass

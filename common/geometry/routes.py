@@ -1,4 +1,4 @@
-"""Exact any-angle shortest routes around grown no-fly zones, on a visibility graph (MODEL.md, How a plan flies)."""
+"""Exact any-angle shortest routes around grown no-fly zones, on a visibility graph (docs/MODEL.md, How a plan flies)."""
 from __future__ import annotations
 
 from collections.abc import Sequence

@@ -1,4 +1,4 @@
-"""Terrain elevation and terrain line of sight, exact on lon/lat and resampled for the compiled fitness (MODEL.md, terrain)."""
+"""Terrain elevation and terrain line of sight, exact on lon/lat and resampled for the compiled fitness (docs/MODEL.md, terrain)."""
 from __future__ import annotations
 
 import math
@@ -219,7 +219,7 @@ class TerrainModel:
         Checks the exact surface at n + 1 evenly spaced samples, endpoints included, n =
         max(1, ceil(horizontal length / step_nm)); False when the terrain rises above the segment
         at any of them. Flat earth: the segment is straight in (x, y, z) and earth curvature
-        (a drop of about 0.88 ft x d^2 at d NM) is ignored, as MODEL.md words line of sight.
+        (a drop of about 0.88 ft x d^2 at d NM) is ignored, as docs/MODEL.md words line of sight.
         """
         a = np.asarray(a_xyz, dtype=float).reshape(3)
         b = np.asarray(b_xyz, dtype=float).reshape(3)

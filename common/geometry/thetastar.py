@@ -1,4 +1,4 @@
-"""Theta* any-angle grid search (Daniel et al. 2010), the route planner the paper uses (MODEL.md, How a plan flies)."""
+"""Theta* any-angle grid search (Daniel et al. 2010), the route planner the paper uses (docs/MODEL.md, How a plan flies)."""
 from __future__ import annotations
 
 import heapq

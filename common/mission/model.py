@@ -1,4 +1,4 @@
-"""Immutable, typed mission data (`wrnsga-mission/1`, MODEL.md "The mission file").
+"""Immutable, typed mission data (`wrnsga-mission/1`, docs/MODEL.md "The mission file").
 
 Everything here is plain data in the file's own units; the local plane, routes and leg tables
 built from it live in `common.geometry.plane`, `common.geometry.routes` and `common.fitness.tables`.
@@ -111,7 +111,7 @@ class Zone:
 
     @property
     def entry(self) -> LonLat:
-        """Where a UAV starts the task (MODEL.md: entry and exit)."""
+        """Where a UAV starts the task (docs/MODEL.md: entry and exit)."""
         if self.type == "Polygon":
             return _representative_point(self.coordinates)
         return self.coordinates[0]

@@ -1,4 +1,4 @@
-"""Hypervolume of fronts on normalised objectives (paper section 4, MODEL.md "Hypervolume and
+"""Hypervolume of fronts on normalised objectives (paper section 4, docs/MODEL.md "Hypervolume and
 statistics").
 
 Objectives are mapped to [0, 1] with bounds shared by every run being compared: the ideal

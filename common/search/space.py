@@ -1,5 +1,5 @@
 """What the weighted generator needs to know of a mission: which genes are valid, and the
-distances that drive DUS and DGS (paper section 3.2, MODEL.md "The weighted random generator")."""
+distances that drive DUS and DGS (paper section 3.2, docs/MODEL.md "The weighted random generator")."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -13,7 +13,7 @@ from common.geometry.projection import geodesic_nm
 
 __all__ = ["DISTANCE_UNIT_NM", "SearchSpace"]
 
-# DUS and DGS distances enter the strategies in degrees of latitude (MODEL.md).
+# DUS and DGS distances enter the strategies in degrees of latitude (docs/MODEL.md).
 DISTANCE_UNIT_NM = 60.0
 
 

@@ -2,7 +2,7 @@
 
 Each strategy maps a value v (a count for NUS, a distance in units of 60 NM for DUS and DGS)
 to a weight; `weighted_random_value` draws one value with probability proportional to its
-weight. MODEL.md fixes the numerics: geometric weights are 2^-(v - v_min) and harmonic ones
+weight. docs/MODEL.md fixes the numerics: geometric weights are 2^-(v - v_min) and harmonic ones
 1 / max(v, 1e-9) (same distributions, no underflow, no division by zero), and a zero total
 weight falls back to uniform.
 """

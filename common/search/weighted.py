@@ -7,7 +7,7 @@ Every kernel takes uniforms in [0, 1) drawn beforehand from the run's `numpy.ran
 Draws follow Algorithm 3 (`weightedRandomValue`: subtract each candidate's weight from
 `u * total` and return the first that takes it below zero), with two precisions that the
 paper leaves open: a candidate of weight 0 is never drawn while a candidate of positive weight
-remains, and a zero total weight falls back to a uniform draw among the candidates (MODEL.md).
+remains, and a zero total weight falls back to a uniform draw among the candidates (docs/MODEL.md).
 Algorithm 1's DUS loop (lines 10-14) adds `weightedRandomValue(U, cDUS)` to a set until it has
 `num_UAV` members, i.e. it samples without replacement with probabilities proportional to the
 fixed weights cDUS; `draw_task_uavs` does exactly that without the rejections.
@@ -98,7 +98,7 @@ def _reachability(n_tasks: int, precedences: np.ndarray) -> np.ndarray:
 
 def build_weight_tables(space: SearchSpace, mix: StrategyMix) -> WeightTables:
     """Algorithm 1's cost vectors cNUS, cDUS and cDGS for every task and UAV, with Algorithm 2
-    (`strategy_weights`) on the values MODEL.md fixes: NUS v = 1..n with n the number of UAVs
+    (`strategy_weights`) on the values docs/MODEL.md fixes: NUS v = 1..n with n the number of UAVs
     able to do the task; DUS v = distance (60 NM units) among the capable UAVs; DGS v = distance
     among the GCSs accepting the UAV's type (any GCS if none does)."""
     n_t, n_u, n_g, n_s = space.n_tasks, space.n_uavs, space.n_gcs, space.n_sensor_types
@@ -120,7 +120,7 @@ def build_weight_tables(space: SearchSpace, mix: StrategyMix) -> WeightTables:
             candidates = np.flatnonzero(capable[t])
             dus[t, candidates] = strategy_weights(space.task_distance[t, candidates], mix.dus)
         elif n_u:
-            dus[t] = 1.0 / n_u  # nobody can do it: a UAV drawn uniformly (MODEL.md)
+            dus[t] = 1.0 / n_u  # nobody can do it: a UAV drawn uniformly (docs/MODEL.md)
 
     accepts = np.asarray(space.gcs_accepts, bool).reshape(n_u, n_g)
     has_accepting = accepts.any(axis=1)

@@ -21,7 +21,7 @@ runner = CliRunner()
 
 def test_valid_mission_summary() -> None:
     """A valid mission exits 0 and prints its counts, each allele's size and the total
-    (41472 = 10^4.62 for tiny, see tests/common/test_summary.py)."""
+    (41472 = 10^4.62 for tiny, see tests/common/files/test_mission_summary.py)."""
     result = runner.invoke(app, ["validate", str(TINY)])
     assert result.exit_code == 0, result.output
     out = result.stdout

@@ -135,7 +135,7 @@ def test_schemas_are_valid_draft_2020_12() -> None:
 
 
 def test_tiny_loads_with_defaults() -> None:
-    """tiny.json loads whole, and the keys it leaves out take MODEL.md's defaults."""
+    """tiny.json loads whole, and the keys it leaves out take docs/MODEL.md's defaults."""
     mission = load_mission(TINY)
     assert mission.name == "tiny"
     assert mission.task_ids == ("t1", "t2", "t3")

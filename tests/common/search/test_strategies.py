@@ -1,4 +1,4 @@
-"""Weighted strategies (paper Algorithms 2 and 3; MODEL.md "The weighted random generator")."""
+"""Weighted strategies (paper Algorithms 2 and 3; docs/MODEL.md "The weighted random generator")."""
 from __future__ import annotations
 
 import numpy as np

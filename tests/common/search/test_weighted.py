@@ -1,4 +1,4 @@
-"""The weighted random generator (paper Algorithm 1, MODEL.md "The weighted random generator"):
+"""The weighted random generator (paper Algorithm 1, docs/MODEL.md "The weighted random generator"):
 its tables on hand-computed values, its draw kernel, and the frequencies of NUS, DUS and DGS
 draws made through `random_population`, for each of the four strategies."""
 from __future__ import annotations
@@ -230,7 +230,7 @@ def test_uniform_genes_are_uniform(chi_space: SearchSpace) -> None:
 
 @pytest.mark.parametrize("kind", KINDS)
 def test_mutation_redraws_with_the_weighted_generator(chi_space: SearchSpace, kind: StrategyKind) -> None:
-    """The same generator serves mutation (MODEL.md): at rate 1 every task's UAV set is redrawn
+    """The same generator serves mutation (docs/MODEL.md): at rate 1 every task's UAV set is redrawn
     by NUS + DUS, every GCS by DGS, and profiles uniformly, so starting from a population with
     every UAV on every task, GCS 0 everywhere and profiles all 0, the mutated arrays have the
     initial population's distributions."""
