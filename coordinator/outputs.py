@@ -25,12 +25,13 @@ def run_summary(mission_name: str, mission_file: str | None, settings: RunSettin
         "mission_file": mission_file,
         "run_id": result.run,
         "settings": settings.to_wire(),
+        "archive": result.extra.get("archive"),
         "seed": seed,
         "n_islands": len(islands),
         "generations": max((int(i["generations"]) for i in islands), default=0),  # type: ignore[call-overload]
         "evaluations": sum(int(i["evaluations"]) for i in islands),  # type: ignore[call-overload]
         "wall_time_s": result.wall_time_s,
-        "converged": result.reason.startswith("global front unchanged"),
+        "converged": result.reason.startswith("global archive without"),
         "stopped_by": result.reason,
         "rounds": result.rounds,
         "valid_plans": int((front.violations == 0).sum()) if front is not None else 0,

@@ -11,7 +11,7 @@ import logging
 import queue
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -19,10 +19,12 @@ import zenoh
 
 from common.mission.encoding import PlanBatch
 from common.errors import ProtocolError
-from common.fitness.evaluator import Fitness
+from common.fitness.evaluator import OBJECTIVES, Fitness
+from common.fitness.scales import archive_spec_for
 from common.bus.keys import RunKeys, is_valid_id
 from common.files.mission_file import mission_to_dict
 from common.mission.model import Mission
+from common.search.plan_archive import ArchiveKind
 from common.search.strategies import StrategyMix
 from common.bus.wire import (
     ENCODING,
@@ -95,9 +97,16 @@ class Coordinator:
         self.options = options
         self.keys = RunKeys(options.run_id)
         self.fitness = fitness or Fitness.of(mission)
+        # The archive's resolutions are settled here, once, so that every island and the global
+        # archive box plans alike (islands receive them in the run settings).
+        spec = archive_spec_for(self.fitness, options.settings.archive, options.settings.epsilon)
+        if spec.kind is ArchiveKind.EPSILON and options.settings.epsilon != spec.epsilon:
+            options = replace(options, settings=replace(options.settings, epsilon=spec.epsilon))
+            self.options = options
+        self.archive_spec = spec
         self.dims = Dims.of_mission(mission)
         self.drops = DropCounter()
-        self.state = RunState(options.rule, options.seed, options.mix, time.monotonic())
+        self.state = RunState(options.rule, options.seed, options.mix, time.monotonic(), spec)
         self.ready = threading.Event()
         self._mission_dict = mission_to_dict(mission)
         self._events: queue.Queue[tuple[str, object]] = queue.Queue()
@@ -362,8 +371,9 @@ class Coordinator:
             messages_received=self._messages_received,
             bytes_received=self._bytes_received,
             max_backlog=self._max_backlog,
-            extra={"resumed": options.resume is not None, "checkpoints_written": self.checkpoints_written}
-            if options.checkpoint_dir is not None else {},
+            extra={"archive": self.archive_spec.as_summary(OBJECTIVES),
+                   **({"resumed": options.resume is not None, "checkpoints_written": self.checkpoints_written}
+                      if options.checkpoint_dir is not None else {})},
         )
 
     def _stop_islands(self, reason: str) -> None:

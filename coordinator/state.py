@@ -2,8 +2,10 @@
 rule (docs/PROTOCOL.md, "The run", steps 5 and 6). Plain data, ready to be checkpointed.
 
 A *round* ends when every active island (token present, status running, reported within
-`stale_after_s`) has reported since the previous round ended. The global front stalls in a
-round in which no plan entered it; the run stops when it has stalled for `stall_rounds`
+`stale_after_s`) has reported since the previous round ended. The global front is an archive
+of the run's kind (`common.search.plan_archive`: epsilon boxes by default, or the paper's full
+non-dominated set); a round without progress (epsilon: no plan entered a new box; full: no plan
+entered) is a stalled round, and the run stops when it has stalled for `stall_rounds`
 consecutive rounds (counted only once a valid plan exists, as the engine's own rule), when every
 island has finished or stopped, or at the time limit.
 """
@@ -18,6 +20,7 @@ import numpy as np
 from common.mission.encoding import PlanBatch
 from common.reports.outputs import RunningHypervolume, history_document
 from common.search.pareto import dominance_update, merge_fronts, plan_keys
+from common.search.plan_archive import ArchiveKind, ArchiveLog, ArchiveSpec, PlanArchive
 from common.search.strategies import StrategyMix
 from common.search.strategies import StrategyMix as _Mix
 from common.bus.wire import Assignment, Dims, FrontMessage, IslandProgress, IslandStatus, pack_plans, unpack_plans, unpack_progress
@@ -34,12 +37,10 @@ class StopRule:
     """expected_islands: start the rule once this many have joined, or after `grace_s` with at
     least one; join_timeout_s: give up when no island joined at all by then; time_limit_s:
     seconds of search, counted from that start (island start-up is not counted);
-    stall_tolerance: a round in which the plans that entered the global front are at most this
-    share of it counts as unchanged (0: any new plan is a change, the paper's rule)."""
+    stall_rounds: stop after this many consecutive rounds without progress of the global archive."""
 
     expected_islands: int = 2
     stall_rounds: int = 10
-    stall_tolerance: float = 0.0
     time_limit_s: float | None = None
     grace_s: float = 30.0
     join_timeout_s: float = 120.0
@@ -53,7 +54,7 @@ class StopRule:
     last_report_grace_s: float = 2.0
 
     #: What the operator sets on the command line (the rest is derived or internal).
-    OPERATOR_OPTIONS = ("expected_islands", "stall_rounds", "stall_tolerance", "time_limit_s", "grace_s")
+    OPERATOR_OPTIONS = ("expected_islands", "stall_rounds", "time_limit_s", "grace_s")
 
     def operator_options(self) -> dict[str, object]:
         return {name: getattr(self, name) for name in self.OPERATOR_OPTIONS}
@@ -130,6 +131,7 @@ class RunHistory:
         self.max_rows = max_rows
         self.rows: list[dict[str, object]] = []
         self._global_hv = RunningHypervolume()
+        self.archive_log = ArchiveLog()
 
     def _append(self, row: dict[str, object]) -> None:
         """Keep memory bounded on long runs: past `max_rows`, every other row is dropped (the
@@ -144,7 +146,10 @@ class RunHistory:
                       "valid_plans": progress.valid_plans, "evaluations": progress.evaluations,
                       "hypervolume": None})
 
-    def round_ended(self, rounds: int, front: PlanBatch | None, generation: int, final: bool = False) -> None:
+    def round_ended(self, rounds: int, front: PlanBatch | None, generation: int, final: bool = False,
+                    evaluations: int = 0, changed: bool = False) -> None:
+        if changed and front is not None and bool((front.violations == 0).all()):
+            self.archive_log.record(rounds, evaluations, front.objectives, [bytes(k) for k in plan_keys(front.genomes)])
         measure = final or rounds % self.hv_every_rounds == 0
         size = len(front) if front is not None else 0
         hv = None
@@ -158,7 +163,8 @@ class RunHistory:
         self._append(row)
 
     def document(self) -> dict[str, object]:
-        return history_document(self.rows, self.hv_every_rounds, "rounds (global rows only)")
+        return history_document(self.rows, self.hv_every_rounds, "rounds (global rows only)",
+                                archive_log=self.archive_log.document())
 
 
 def _key_set(batch: PlanBatch | None) -> frozenset[bytes]:
@@ -170,8 +176,12 @@ def _key_set(batch: PlanBatch | None) -> frozenset[bytes]:
 class RunState:
     """Everything the coordinator knows about a run; every method takes `now` (monotonic s)."""
 
-    def __init__(self, rule: StopRule, run_seed: int, mix: StrategyMix | None, began_at: float) -> None:
+    def __init__(self, rule: StopRule, run_seed: int, mix: StrategyMix | None, began_at: float,
+                 archive: ArchiveSpec | None = None) -> None:
         self.rule = rule
+        self.archive_spec = archive or ArchiveSpec.full()
+        #: The global archive of an epsilon run (None: the full archive, kept in `front`).
+        self._archive = PlanArchive(self.archive_spec) if self.archive_spec.kind is ArchiveKind.EPSILON else None
         self.book = MixBook(run_seed, mix)
         self.islands: dict[str, IslandRecord] = {}
         self.front: PlanBatch | None = None
@@ -184,7 +194,7 @@ class RunState:
         self._pending: set[str] = set()
         self._round_reports = 0
         self._round_changed = False
-        self._round_entered = 0
+        self._round_archive_changed = False
         self.resumed_at: float | None = None
         #: Counts the changes of the global front (a checkpoint is due when it moved).
         self.front_version = 0
@@ -230,6 +240,12 @@ class RunState:
             self.islands[record.id] = record
         front = data["front"]
         self.front = unpack_plans(front, dims, "checkpoint.front") if front is not None else None
+        if self._archive is not None:
+            self._archive = PlanArchive(self.archive_spec)
+            if self.front_is_valid:
+                assert self.front is not None
+                self._archive.restore(self.front)
+                self.front = self._archive.front()
         self._front_keys = _key_set(self.front)
         self.rounds = int(data["rounds"])  # type: ignore[call-overload]
         self.stalled_rounds = int(data["stalled_rounds"])  # type: ignore[call-overload]
@@ -242,7 +258,7 @@ class RunState:
         self._pending = set()
         self._round_reports = 0
         self._round_changed = False
-        self._round_entered = 0
+        self._round_archive_changed = False
         self.resumed_at = now
         log.info("event=state_restored islands=%d front=%d rounds=%d", len(self.islands),
                  len(self.front) if self.front is not None else 0, self.rounds)
@@ -361,6 +377,8 @@ class RunState:
             return candidates
         if self.front_is_valid:
             candidates = candidates.take(np.flatnonzero(candidates.violations == 0))
+            if self._archive is not None:
+                return candidates.take(np.flatnonzero(self._archive.would_enter(candidates)))
             # Those that would enter: not weakly dominated by the front nor by another
             # candidate (a candidate dominated by another could not enter the merge either).
             enter, _ = dominance_update(current.objectives, candidates.objectives)
@@ -371,18 +389,36 @@ class RunState:
         """Merge plans into the global non-dominated set; whether any plan entered it."""
         if len(batch) == 0:
             return False
-        if self.front_is_valid and bool((batch.violations == 0).all()):
+        if self._archive is not None:
+            valid = batch.take(np.flatnonzero(batch.violations == 0))
+            if len(valid) or self.front_is_valid:
+                return self._merge_epsilon(valid)
+        elif self.front_is_valid and bool((batch.violations == 0).all()):
             return self._merge_valid(batch)
         base = self.front if self.front is not None else batch.take(slice(0, 0))
         merged = merge_fronts(base, batch, one_per_objective_vector=True)
         keys = _key_set(merged)
         changed = keys != self._front_keys
-        self._round_entered += len(keys - self._front_keys)
         self.front, self._front_keys = merged, keys
         if changed:
             self._round_changed = True
             self.front_version += 1
         return changed
+
+    def _merge_epsilon(self, valid: PlanBatch) -> bool:
+        """Valid plans into the global epsilon archive; a round counts as progress when a
+        plan entered a new box (docs/MODEL.md). Returns whether the front changed."""
+        assert self._archive is not None
+        change = self._archive.offer(valid)
+        if not change.entered and self.front_is_valid:
+            return False
+        self.front = self._archive.front()
+        self._front_keys = _key_set(self.front)
+        self._round_archive_changed = True
+        self.front_version += 1
+        if change.progress:
+            self._round_changed = True
+        return True
 
     def _merge_valid(self, batch: PlanBatch) -> bool:
         """The common case, incrementally: valid plans into a valid front. Only the newcomers
@@ -397,7 +433,6 @@ class RunState:
         left = _key_set(self.front.take(np.flatnonzero(leave))) if leave.any() else frozenset()
         self.front = PlanBatch.concat([self.front.take(np.flatnonzero(~leave)), entering])
         self._front_keys = (self._front_keys - left) | _key_set(entering)
-        self._round_entered += len(entering)
         self._round_changed = True
         self.front_version += 1
         return True
@@ -416,7 +451,7 @@ class RunState:
             self._pending = self._active(now)
             self._round_reports = 0
             self._round_changed = False
-            self._round_entered = 0
+            self._round_archive_changed = False
             log.info("event=run_started islands=%d", joined)
 
     def _check_round(self, now: float) -> None:
@@ -426,15 +461,14 @@ class RunState:
         if self._pending or self._round_reports == 0:
             return
         self.rounds += 1
-        self.history.round_ended(self.rounds, self.front, self.latest_generation)
-        tolerance = self.rule.stall_tolerance
-        moved = self._round_changed if tolerance == 0.0 else self._round_entered > tolerance * len(self._front_keys)
-        if moved or not self.front_is_valid:
+        self.history.round_ended(self.rounds, self.front, self.latest_generation, evaluations=self.total_evaluations,
+                                 changed=self._round_changed or self._round_archive_changed)
+        if self._round_changed or not self.front_is_valid:
             self.stalled_rounds = 0
         else:
             self.stalled_rounds += 1
         self._round_changed = False
-        self._round_entered = 0
+        self._round_archive_changed = False
         self._round_reports = 0
         self._pending = self._active(now)
 
@@ -450,7 +484,8 @@ class RunState:
                 return "no island joined"
             return None
         if self.stalled_rounds >= rule.stall_rounds:
-            return f"global front unchanged for {self.stalled_rounds} rounds"
+            what = "epsilon-progress" if self._archive is not None else "change"
+            return f"global archive without {what} for {self.stalled_rounds} rounds"
         records = list(self.islands.values())
         if self.resumed_at is not None and now - self.resumed_at < rule.resume_grace_s:
             return None
@@ -464,6 +499,11 @@ class RunState:
         return None
 
     # -- results -------------------------------------------------------------------------------
+    @property
+    def total_evaluations(self) -> int:
+        """The evaluations every island has reported so far, summed."""
+        return sum(int(r.progress.evaluations) for r in self.islands.values() if r.reports)
+
     @property
     def latest_generation(self) -> int:
         """The most generations any island has reported (0 before any report)."""

@@ -8,22 +8,25 @@ any immigrants, and keeps the best mu of parents + children + immigrants by cons
 survival (`common.search.nsga2`). Identical plans (same `Genomes.keys()`) enter a pool once; the newer
 copy is kept, and newer plans win full ties, so that equally bad invalid plans drift.
 
-Archive and stopping rule (paper, "stopping criteria"):
-  * The archive is the non-dominated set of every valid plan evaluated so far (elitist: a plan
-    leaves only when a newcomer dominates it). It holds one plan per distinct objective vector:
-    a newcomer equal in all seven objectives to an archived plan does not enter (the incumbent
-    stays), so plans that differ only in genes that fly the same do not churn it.
-  * The front CHANGED at generation g when the archive's set of plan keys after g differs from
-    that after g - 1 (for g = 0: from the empty set). With the incumbent rule above, this is
-    exactly "some newcomer entered the archive" (removals only happen when one enters).
-  * With `stall_tolerance` t > 0 (not the paper's rule; an operator's "good enough"), a
-    generation also counts as unchanged when the plans that entered the archive in it are at
-    most t of the archive's size (t = 0.01: fewer than 1 % new plans).
+Archive and stopping rule (docs/MODEL.md, "Archives and stopping"):
+  * `settings.archive` "epsilon" (the default): the archive is an epsilon-dominance archive of
+    the valid plans evaluated so far (`common.search.plan_archive`), with resolutions
+    `settings.epsilon` (None: the mission's defaults, `common.fitness.scales`). A generation
+    makes PROGRESS when a plan entered a box that was not occupied (epsilon-progress); a better
+    plan inside an occupied box is kept but is no progress.
+  * "full" (the paper's archive): the non-dominated set of every valid plan evaluated so far
+    (elitist: a plan leaves only when a newcomer dominates it), one plan per distinct objective
+    vector (a newcomer equal in all seven objectives to an archived plan does not enter, so
+    plans that differ only in genes that fly the same do not churn it). A generation makes
+    progress when the archive's set of plan keys after it differs from the one before it,
+    which with the incumbent rule is exactly "some newcomer entered the archive".
   * `stalled_generations` counts the consecutive generations, up to and including the latest,
-    whose front did not change, counted only once a valid plan exists (a run without a valid
-    plan never converges; it runs to `max_generations`, as in the paper's datasets 15-16).
+    without progress, counted only once a valid plan exists (a run without a valid plan never
+    converges; it runs to `max_generations`, as in the paper's datasets 15-16).
   * `converged` once stalled_generations >= stall_generations; the run is `finished` when it has
     converged or its generation index reached max_generations.
+  * `archive_log()` lists every plan that ever entered the archive with the generations it
+    entered and left: the archive at any generation, for hypervolume over time on any bounds.
 
 Randomness comes only from the engine's `numpy.random.default_rng(seed)`; `snapshot()` and
 `restore()` carry its state so a restored engine continues bit-identically.
@@ -40,6 +43,7 @@ from common.mission.encoding import Genomes, PlanBatch
 from common.errors import WrnsgaError
 from common.search.nsga2 import rank_and_crowding, survival_order, tournament
 from common.search.pareto import dominance_update, plan_keys, unique_rows
+from common.search.plan_archive import ArchiveKind, ArchiveLog, ArchiveSpec, PlanArchive
 from common.search.strategies import StrategyKind, StrategyMix
 from common.search.variation import random_population, vary
 
@@ -66,8 +70,9 @@ class EngineOrderError(WrnsgaError):
 @dataclass(frozen=True, slots=True)
 class EngineSettings:
     """Run parameters; defaults are the paper's (30 + 300, 10 % mutation, stop after 10
-    unchanged generations or 1000 generations, binary tournament). stall_tolerance: see the
-    module docstring (0, the paper's rule, by default)."""
+    generations without progress or 1000 generations, binary tournament). archive and epsilon
+    (seven resolutions in `OBJECTIVES` order, or None for the mission's defaults): see the
+    module docstring."""
 
     population_size: int = 30
     offspring_size: int = 300
@@ -75,7 +80,8 @@ class EngineSettings:
     stall_generations: int = 10
     max_generations: int = 1000
     tournament_size: int = 2
-    stall_tolerance: float = 0.0
+    archive: ArchiveKind = ArchiveKind.EPSILON
+    epsilon: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         problems = []
@@ -86,13 +92,23 @@ class EngineSettings:
             problems.append(f"max_generations must be at least 0, got {self.max_generations}")
         if not 0.0 <= self.mutation_rate <= 1.0:
             problems.append(f"mutation_rate must lie in [0, 1], got {self.mutation_rate}")
-        if not 0.0 <= self.stall_tolerance < 1.0:
-            problems.append(f"stall_tolerance must lie in [0, 1), got {self.stall_tolerance}")
+        try:
+            object.__setattr__(self, "archive", ArchiveKind(self.archive))
+        except ValueError:
+            problems.append(f"archive must be epsilon or full, got {self.archive!r}")
+        if self.epsilon is not None:
+            object.__setattr__(self, "epsilon", tuple(float(e) for e in self.epsilon))
+            if len(self.epsilon) != 7 or not all(e > 0 and np.isfinite(e) for e in self.epsilon):
+                problems.append(f"epsilon must be 7 positive numbers, got {list(self.epsilon)}")
         if problems:
             raise ValueError("; ".join(problems))
 
-    def as_dict(self) -> dict[str, int | float]:
-        return asdict(self)
+    def as_dict(self) -> dict[str, object]:
+        """Plain data (JSON and msgpack): the archive kind as its name, epsilon as a list."""
+        plain = asdict(self)
+        plain["archive"] = self.archive.value
+        plain["epsilon"] = None if self.epsilon is None else list(self.epsilon)
+        return plain
 
 
 @dataclass(frozen=True, slots=True)
@@ -118,29 +134,22 @@ class EngineReport:
 
 @dataclass(slots=True)
 class StallRule:
-    """The paper's stopping rule, fed one front (a set of plan keys) per generation; with a
-    tolerance, a front that gained at most that share of new plans counts as unchanged."""
+    """The stopping rule, fed once per generation with whether the archive holds a valid plan
+    and whether the generation made progress (see the module docstring)."""
 
     stall_generations: int
-    tolerance: float = 0.0
     stalled: int = 0
     first_valid_generation: int | None = None
-    previous: frozenset[bytes] = frozenset()
     changed: bool = False
 
-    def update(self, generation: int, front_keys: frozenset[bytes], entered: int = 0) -> bool:
-        """Record the archive's keys after `generation` and how many plans entered it in that
-        generation; returns whether the front changed."""
-        self.changed = front_keys != self.previous
-        self.previous = front_keys
-        if front_keys and self.first_valid_generation is None:
+    def update(self, generation: int, has_front: bool, progressed: bool) -> None:
+        self.changed = progressed
+        if has_front and self.first_valid_generation is None:
             self.first_valid_generation = generation
-        moved = self.changed if self.tolerance == 0.0 else entered > self.tolerance * len(front_keys)
-        if moved or not front_keys:
+        if progressed or not has_front:
             self.stalled = 0
         else:
             self.stalled += 1
-        return self.changed
 
     @property
     def converged(self) -> bool:
@@ -152,6 +161,7 @@ class Engine:
     `immigrate(genomes)`, `report()` between steps; `snapshot()` / `restore()` for checkpoints."""
 
     def __init__(self, fitness: "Fitness", mix: StrategyMix, settings: EngineSettings, seed: int) -> None:
+        from common.fitness.scales import archive_spec_for  # builds the defaults from the mission
         self._fitness = fitness
         self._space = fitness.space
         self._mix = mix
@@ -163,11 +173,14 @@ class Engine:
         self._population: PlanBatch | None = None  # survivors, best first
         self._rank = np.zeros(0, dtype=np.int64)
         self._crowding = np.zeros(0)
-        self._archive: PlanBatch | None = None  # valid non-dominated plans so far
+        self._archive_spec = archive_spec_for(fitness, settings.archive, settings.epsilon)
+        self._archive: PlanBatch | None = None  # the full archive's plans so far
         self._archive_keys: list[bytes] = []  # aligned with the archive's rows
+        self._epsilon_archive = PlanArchive(self._archive_spec) if settings.archive is ArchiveKind.EPSILON else None
+        self._log = ArchiveLog()
         self._population_keys: list[bytes] = []  # aligned with the population's rows
         self._immigrants: list[Genomes] = []
-        self._stall = StallRule(settings.stall_generations, settings.stall_tolerance)
+        self._stall = StallRule(settings.stall_generations)
 
     # -- properties ---------------------------------------------------------------------------
     @property
@@ -177,6 +190,11 @@ class Engine:
     @property
     def mix(self) -> StrategyMix:
         return self._mix
+
+    @property
+    def archive_spec(self) -> ArchiveSpec:
+        """The archive's kind and resolutions, resolved from the mission once."""
+        return self._archive_spec
 
     @property
     def seed(self) -> int:
@@ -249,9 +267,17 @@ class Engine:
         return self.report()
 
     def _update_archive(self, fresh: PlanBatch, fresh_keys: list[bytes]) -> None:
-        """Elitist archive update (see the module docstring); feeds the stopping rule."""
+        """Archive update of either kind (see the module docstring); feeds the stopping rule."""
         valid = np.flatnonzero(fresh.violations == 0)
-        entered = 0
+        if self._epsilon_archive is not None:
+            change = self._epsilon_archive.offer(fresh.take(valid)) if valid.size else None
+            front = self._epsilon_archive.front()
+            self._stall.update(self._generation, front is not None, change is not None and change.progress)
+            if change is not None and (change.entered or change.progress):
+                assert front is not None
+                self._log.record(self._generation, self._evaluations, front.objectives, plan_keys(front.genomes))
+            return
+        changed = False
         if valid.size:
             if self._archive is None:
                 front_objectives = np.zeros((0, fresh.objectives.shape[1]))
@@ -262,14 +288,21 @@ class Engine:
                 incoming = valid[enter]
                 entering = fresh.take(incoming)
                 entering_keys = [fresh_keys[i] for i in incoming]
-                entered = len(entering_keys)
+                changed = True
                 if self._archive is None:
                     self._archive, self._archive_keys = entering, entering_keys
                 else:
                     stay = np.flatnonzero(~leave)
                     self._archive = PlanBatch.concat([self._archive.take(stay), entering])
                     self._archive_keys = [self._archive_keys[i] for i in stay] + entering_keys
-        self._stall.update(self._generation, frozenset(self._archive_keys), entered)
+                self._log.record(self._generation, self._evaluations, self._archive.objectives, self._archive_keys)
+        self._stall.update(self._generation, bool(self._archive_keys), changed)
+
+    def archive_log(self) -> dict[str, object]:
+        """Every plan that entered the archive: objectives (n, 7), the generation it entered and
+        the one it left (-1: still in), and per logged generation its evaluation count
+        (docs/MODEL.md, "Time to target")."""
+        return self._log.document()
 
     # -- queries ------------------------------------------------------------------------------
     def _require_started(self, what: str) -> PlanBatch:
@@ -282,8 +315,9 @@ class Engine:
         entered); with no valid plan yet, the current population's plans with the fewest
         violations (objectives of those mean nothing)."""
         population = self._require_started("front")
-        if self._archive is not None and len(self._archive):
-            return self._archive
+        archive = self._epsilon_archive.front() if self._epsilon_archive is not None else self._archive
+        if archive is not None and len(archive):
+            return archive
         return population.take(np.flatnonzero(population.violations == population.violations.min()))
 
     def population(self) -> PlanBatch:
@@ -340,9 +374,15 @@ class Engine:
             "population": None if self._population is None else _batch_to_plain(self._population),
             "rank": _array_to_plain(self._rank),
             "crowding": _array_to_plain(self._crowding),
-            "archive": None if self._archive is None else _batch_to_plain(self._archive),
+            "archive": None if self._archive_front() is None else _batch_to_plain(self._archive_front()),
+            "archive_log": self._log.to_plain(),
             "immigrants": None if pending is None else _genomes_to_plain(pending),
         }
+
+    def _archive_front(self) -> PlanBatch | None:
+        if self._epsilon_archive is not None:
+            return self._epsilon_archive.front()
+        return self._archive
 
     @classmethod
     def restore(cls, fitness: "Fitness", snapshot: dict[str, object]) -> "Engine":
@@ -373,9 +413,14 @@ class Engine:
         engine._rank = _array_from_plain(snapshot["rank"])  # type: ignore[arg-type]
         engine._crowding = _array_from_plain(snapshot["crowding"])  # type: ignore[arg-type]
         if snapshot["archive"] is not None:
-            engine._archive = _batch_from_plain(snapshot["archive"])  # type: ignore[arg-type]
-            engine._archive_keys = plan_keys(engine._archive.genomes)
-            engine._stall.previous = frozenset(engine._archive_keys)
+            archived = _batch_from_plain(snapshot["archive"])  # type: ignore[arg-type]
+            if engine._epsilon_archive is not None:
+                engine._epsilon_archive.restore(archived)
+            else:
+                engine._archive = archived
+                engine._archive_keys = plan_keys(archived.genomes)
+        if snapshot.get("archive_log") is not None:
+            engine._log = ArchiveLog.from_plain(snapshot["archive_log"])  # type: ignore[arg-type]
         if snapshot["immigrants"] is not None:
             engine._immigrants = [_genomes_from_plain(snapshot["immigrants"])]  # type: ignore[arg-type]
         return engine

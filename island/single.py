@@ -8,7 +8,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from common.fitness.evaluator import Fitness
+from common.fitness.evaluator import OBJECTIVES, Fitness
 from common.mission.encoding import PlanBatch
 from common.reports.outputs import (
     EXACT_HV_MAX_POINTS,
@@ -39,11 +39,16 @@ class SingleIslandRun:
     front: PlanBatch
     summary: dict[str, object]
     history: list[dict[str, object]]
+    archive_log: dict[str, object]
+
+    def history_document(self) -> dict[str, object]:
+        """history.json of the run: a row per generation and the archive's log."""
+        return history_document(self.history, HISTORY_HV_EVERY, archive_log=self.archive_log)
 
     def write(self, out_dir: Path) -> OutputPaths:
         """Write front.json, front.csv, summary.json and history.json to `out_dir`."""
         paths = write_run(out_dir, self.fitness, self.front, self.summary)
-        write_history(out_dir, history_document(self.history, HISTORY_HV_EVERY))
+        write_history(out_dir, self.history_document())
         return paths
 
 
@@ -114,6 +119,7 @@ def run_single_island(
         "mission": fitness.mission.name,
         "mission_file": mission_file,
         "settings": {**settings.as_dict(), "strategies": dict(zip(("nus", "dus", "dgs"), mix.as_tuple()))},
+        "archive": engine.archive_spec.as_summary(OBJECTIVES),
         "seed": seed,
         "n_islands": 1,
         "islands": [{
@@ -140,7 +146,7 @@ def run_single_island(
         "solve done generations=%d evaluations=%d front=%d valid=%s wall_time_s=%.2f",
         report.generation, report.evaluations, len(front), summary["valid_plans"], wall_time_s,
     )
-    return SingleIslandRun(fitness, report, front, summary, history)
+    return SingleIslandRun(fitness, report, front, summary, history, engine.archive_log())
 
 
 def _stopped_by(interrupted: bool, timed_out: bool, converged: bool) -> str:

@@ -67,7 +67,8 @@ from common.mission.encoding import PlanBatch
 from common.fitness.evaluator import Fitness
 from common.files.mission_file import load_mission
 from common.mission.model import Mission
-from common.search.pareto import front_of
+from common.search.plan_archive import ArchiveKind, ArchiveSpec, PlanArchive
+from common.search.plan_archive import ArchiveKind, ArchiveSpec, PlanArchive
 from common.bus.wire import Dims, FrontMessage, RunSettings, StopMessage
 from common.bus.zenoh_config import ZenohSettings
 from coordinator.service import Coordinator, CoordinatorOptions, RunResult
@@ -170,8 +171,9 @@ def test_two_islands_solve_dataset_1_migrate_and_the_global_front_is_the_merge(
 ) -> None:
     """Two in-process islands and a coordinator solve dataset 1 over loopback Zenoh: both
     islands send and receive migrants (received never exceeds what the other sent), mixes are
-    distinct (the paper's best first), and the global front equals the non-dominated merge of
-    every front an observer saw the islands send."""
+    distinct (the paper's best first), and the global epsilon archive holds the boxes of the
+    epsilon merge of every front an observer saw the islands send (which plan wins inside a box
+    may depend on arrival order, the boxes do not), each with a plan that was sent."""
     mission = load_mission(DATASET_1)
     fitness = Fitness.of(mission)
     endpoint = f"tcp/127.0.0.1:{free_port}"
@@ -205,9 +207,21 @@ def test_two_islands_solve_dataset_1_migrate_and_the_global_front_is_the_merge(
         sent = [m.front for m in seen if m.front is not None]
         finals = {m.sender for m in seen if m.status.value != "running" and m.complete}
     assert finals == {"isl-a", "isl-b"}, "the observer missed a final report"
-    offline = front_of(PlanBatch.concat(sent), one_per_objective_vector=True)
-    assert objective_set(result.front) == objective_set(offline)
+    spec = running.coordinator.archive_spec
+    assert spec.kind is ArchiveKind.EPSILON
+    everything = PlanBatch.concat(sent)
+    offline = PlanArchive(spec)
+    offline.offer(everything.take(np.flatnonzero(everything.violations == 0)))
+    assert box_set(result.front, spec) == box_set(offline.front(), spec)
+    assert set(objective_set(result.front)) <= set(objective_set(everything))
     assert result.dropped == {}
+
+
+def box_set(batch: PlanBatch | None, spec: ArchiveSpec) -> set[tuple[int, ...]]:
+    if batch is None:
+        return set()
+    boxes = np.floor((batch.objectives - np.asarray(spec.anchors)) / np.asarray(spec.epsilon)).astype(np.int64)
+    return {tuple(row) for row in boxes}
 
 
 def test_a_late_island_gets_the_mission(tiny: tuple[Mission, Fitness], free_port: int, run_id: str) -> None:

@@ -24,6 +24,7 @@ from common.bus.wire import RunSettings, TopologyKind
 from common.bus.zenoh_config import ZenohSettings
 from common.errors import PlanError, Problem
 from common.fitness.evaluator import OBJECTIVES, Fitness
+from common.fitness.scales import archive_spec_for
 from common.files.mission_file import load_mission as _load_mission_file
 from common.files.plan_file import load_plan, plan_from_dict, plan_to_dict
 from common.lifecycle import stop_on_signals
@@ -32,11 +33,11 @@ from common.mission.model import Mission
 from common.reports.outputs import (
     EXACT_HV_MAX_POINTS,
     OutputPaths,
-    history_document,
     summary_document,
     write_history,
     write_run_files,
 )
+from common.search.plan_archive import ArchiveKind, ArchiveSpec
 from common.search.strategies import StrategyMix
 from coordinator.outputs import front_of_run, summary_of_run
 from coordinator.run import run_coordinator
@@ -44,7 +45,7 @@ from coordinator.service import CoordinatorOptions
 from coordinator.state import StopRule
 from island.engine import Engine, EngineReport, EngineSettings
 from island.local import LOOPBACK_LISTEN, LocalIslands
-from island.single import HISTORY_HV_EVERY, run_single_island
+from island.single import run_single_island
 
 __all__ = ["Front", "SolveResult", "load_mission", "evaluate", "solve"]
 
@@ -175,6 +176,24 @@ class SolveResult:
         return paths
 
 
+def _archive_spec(fitness: Fitness, archive: ArchiveKind | str, epsilon: Mapping[str, float] | None) -> ArchiveSpec:
+    """The run's archive: `full`, or `epsilon` with the mission's default resolutions, any of
+    them replaced by `epsilon` ({front.csv objective name: value})."""
+    try:
+        kind = ArchiveKind(archive)
+    except ValueError:
+        raise ValueError(f"archive must be epsilon or full, got {archive!r}") from None
+    spec = archive_spec_for(fitness, kind)
+    if epsilon:
+        if kind is not ArchiveKind.EPSILON:
+            raise ValueError("epsilon resolutions need archive='epsilon'")
+        unknown = sorted(set(epsilon) - set(OBJECTIVES))
+        if unknown:
+            raise ValueError(f"epsilon: unknown objective {', '.join(unknown)}; objectives are {', '.join(OBJECTIVES)}")
+        spec = spec.with_epsilon(epsilon, OBJECTIVES)
+    return spec
+
+
 def _mix(strategies: StrategyMix | str | None) -> StrategyMix | None:
     if strategies is None or isinstance(strategies, StrategyMix):
         return strategies
@@ -190,7 +209,8 @@ def solve(
     strategies: StrategyMix | str | None = None,
     max_generations: int = 1000,
     stall_generations: int = 10,
-    stall_tolerance: float = 0.0,
+    archive: ArchiveKind | str = ArchiveKind.EPSILON,
+    epsilon: Mapping[str, float] | None = None,
     population_size: int = 30,
     offspring_size: int = 300,
     mutation_rate: float = 0.1,
@@ -214,6 +234,11 @@ def solve(
     `stop_event` set, SIGINT or SIGTERM stop it cleanly and `restart` replaces island processes
     that die. `time_limit_s` bounds either (seconds of wall time, mission precomputation included).
 
+    archive: "epsilon" (default; resolutions from the mission, any replaced by `epsilon`, e.g.
+    {"makespan_s": 300}) or "full" (the paper's archive and rule). The run stops after
+    `stall_generations` generations (island model: `stall_rounds` rounds of the global archive)
+    without progress, or at `max_generations`.
+
     strategies: a StrategyMix or "nus,dus,dgs" (e.g. "geometric,harmonic,harmonic"); None is
     the paper's best mix on one island, and a distinct mix per island (the paper's best first)
     in the island model. Same mission, settings and seed: the same front on one island.
@@ -224,13 +249,15 @@ def solve(
     fitness = _fitness(loaded)
     precompute_s = time.perf_counter() - began
     mix = _mix(strategies)
+    spec = _archive_spec(fitness, archive, epsilon)
     settings = EngineSettings(
         population_size=population_size,
         offspring_size=offspring_size,
         mutation_rate=mutation_rate,
         stall_generations=stall_generations,
         max_generations=max_generations,
-        stall_tolerance=stall_tolerance,
+        archive=spec.kind,
+        epsilon=spec.epsilon if spec.kind is ArchiveKind.EPSILON else None,
     )
     if islands < 1:
         raise ValueError(f"islands must be at least 1, got {islands}")
@@ -242,7 +269,7 @@ def solve(
             time_limit_s=time_limit_s,
         )
         summary = summary_document(run.front, run.summary)
-        return SolveResult(fitness, run.front, summary, history_document(run.history, HISTORY_HV_EVERY))
+        return SolveResult(fitness, run.front, summary, run.history_document())
     run_settings = RunSettings(
         **settings.as_dict(),
         migration_interval=migration_interval,
@@ -258,7 +285,6 @@ def solve(
         rule=StopRule(
             expected_islands=islands,
             stall_rounds=stall_rounds if stall_rounds is not None else stall_generations,
-            stall_tolerance=stall_tolerance,
             time_limit_s=time_limit_s,
             grace_s=60.0,
             join_timeout_s=120.0,

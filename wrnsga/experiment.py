@@ -31,6 +31,7 @@ from common.fitness.evaluator import OBJECTIVES
 from common.search.hypervolume import Normalisation, hv_approx, hypervolume, shared_bounds
 from common.atomic import write_bytes_atomic, write_text_atomic
 from common.reports.outputs import write_json_atomic
+from common.search.plan_archive import ArchiveKind
 from common.search.strategies import StrategyMix
 from island.engine import EngineSettings
 from wrnsga.study import unique_mixes
@@ -77,12 +78,17 @@ class ExperimentSettings:
     datasets: tuple[str, ...]
     runs: int = 10
     engine: EngineSettings = field(default_factory=EngineSettings)
-    reference: float = 1.0
+    reference: float = 1.1
     workers: int = 0
+    epsilon: Mapping[str, float] = field(default_factory=dict)
+    """Resolutions of the epsilon archive set by name; the others are each mission's defaults."""
 
     def signature(self) -> dict[str, object]:
         """What must match for runs in one directory to be comparable."""
-        return {"engine": self.engine.as_dict()}
+        signature: dict[str, object] = {"engine": self.engine.as_dict()}
+        if self.epsilon:
+            signature["epsilon"] = dict(sorted(self.epsilon.items()))
+        return signature
 
 
 @dataclass(frozen=True, slots=True)
@@ -94,7 +100,8 @@ class RunTask:
     mix: str
     run: int
     seed: int
-    engine: Mapping[str, int | float]
+    engine: Mapping[str, object]
+    epsilon: Mapping[str, float] = field(default_factory=dict)
 
 
 def _run_file(out_dir: Path, dataset: str, mix: str, run: int) -> Path:
@@ -153,7 +160,13 @@ def run_one(task: RunTask) -> dict[str, object]:
         _FITNESS_CACHE[task.mission_path] = fitness
     assert isinstance(fitness, Fitness)
     began = time.perf_counter()
-    engine = Engine(fitness, StrategyMix.parse(task.mix), EngineSettings(**task.engine), task.seed)
+    settings = EngineSettings(**task.engine)  # type: ignore[arg-type]
+    if task.epsilon and settings.archive is ArchiveKind.EPSILON:
+        from common.fitness.scales import archive_spec_for
+
+        spec = archive_spec_for(fitness, ArchiveKind.EPSILON).with_epsilon(task.epsilon, OBJECTIVES)
+        settings = EngineSettings(**{**settings.as_dict(), "epsilon": spec.epsilon})  # type: ignore[arg-type]
+    engine = Engine(fitness, StrategyMix.parse(task.mix), settings, task.seed)
     front_sizes: list[int] = []
     report = engine.step()
     front_sizes.append(report.front_size if report.first_valid_generation is not None else 0)
@@ -163,6 +176,8 @@ def run_one(task: RunTask) -> dict[str, object]:
     wall_time_s = time.perf_counter() - began
     front = engine.front()
     valid = front.objectives[front.violations == 0]
+    spec = engine.archive_spec
+    log = engine.archive_log() if spec.kind is ArchiveKind.EPSILON else None  # full archives: too large to keep
     return {
         "format": RUN_FORMAT,
         "dataset": task.dataset,
@@ -181,6 +196,18 @@ def run_one(task: RunTask) -> dict[str, object]:
         "wall_time_s": wall_time_s,
         "front_sizes": front_sizes,
         "front": [[float(f"{v:.{FRONT_DIGITS}g}") for v in row] for row in valid],
+        "archive": spec.as_summary(OBJECTIVES),
+        "archive_log": None if log is None else _compact_log(log),
+    }
+
+
+def _compact_log(log: Mapping[str, object]) -> dict[str, object]:
+    """The archive log of a run as the run file keeps it (objectives to FRONT_DIGITS digits)."""
+    return {
+        "objectives": [[float(f"{v:.{FRONT_DIGITS}g}") for v in row] for row in log["objectives"]],  # type: ignore[attr-defined]
+        "entered": log["entered"],
+        "left": log["left"],
+        "evaluations": log["evaluations"],
     }
 
 
@@ -191,7 +218,8 @@ def _run_tasks(settings: ExperimentSettings) -> list[RunTask]:
         number = int(dataset) if dataset.isdigit() else 0
         for mix in unique_mixes():
             for run in range(settings.runs):
-                tasks.append(RunTask(dataset, str(path), str(mix), run, 1000 * number + run, settings.engine.as_dict()))
+                tasks.append(RunTask(dataset, str(path), str(mix), run, 1000 * number + run, settings.engine.as_dict(),
+                                     dict(settings.epsilon)))
     return tasks
 
 
@@ -208,9 +236,14 @@ def _check_directory(out_dir: Path, settings: ExperimentSettings) -> None:
     signature = settings.signature()
     if marker.exists():
         recorded = json.loads(marker.read_text(encoding="utf-8"))
-        # Engine settings added since the directory was made ran at their defaults there.
+        # Engine settings added since the directory was made ran at their defaults there, except
+        # the archive: directories from before the epsilon archive ran the paper's full one.
         if isinstance(recorded.get("signature"), dict) and isinstance(recorded["signature"].get("engine"), dict):
-            recorded["signature"]["engine"] = {**EngineSettings().as_dict(), **recorded["signature"]["engine"]}
+            engine = dict(recorded["signature"]["engine"])
+            engine.pop("stall_tolerance", None)  # an option of the past, always 0 in studies
+            if "archive" not in engine:
+                engine.update({"archive": ArchiveKind.FULL.value, "epsilon": None})
+            recorded["signature"]["engine"] = {**EngineSettings().as_dict(), **engine}
         if recorded.get("signature") != signature:
             raise ExperimentMismatch(
                 f"{out_dir} holds runs made with {recorded.get('signature')}, not {signature}: use another --out"
@@ -278,11 +311,13 @@ def _aggregate(records: list[dict[str, object]], settings: ExperimentSettings, w
             values = pool.map(_hv_of, jobs)  # type: ignore[arg-type]
     else:
         values = [_hv_of(j) for j in jobs]  # type: ignore[arg-type]
+    references = {dataset: _reference_hv(runs, bounds[dataset]) for dataset, runs in by_dataset.items()}
     rows = []
     for record, (value, method) in zip(records, values):
-        row = {k: v for k, v in record.items() if k not in ("front", "front_sizes", "format", "engine")}
+        row = {k: v for k, v in record.items() if k not in ("front", "front_sizes", "format", "engine", "archive_log")}
         row["hypervolume"] = value
         row["hypervolume_method"] = method
+        row.update(_time_to_target(record, bounds[str(record["dataset"])], references[str(record["dataset"])]))
         rows.append(row)
     return {
         "format": EXPERIMENT_FORMAT,
@@ -300,13 +335,73 @@ def _aggregate(records: list[dict[str, object]], settings: ExperimentSettings, w
         "machine": {"platform": platform.platform(), "processor": platform.processor(),
                     "cpus": os.cpu_count(), "workers": workers, "python": platform.python_version()},
         "bounds": {d: (b.as_dict(OBJECTIVES) if b is not None else None) for d, b in bounds.items()},
+        "time_to_target": {
+            "targets": list(TARGETS),
+            "reference_hypervolume": references,
+            "method": (f"moocore.hv_approx with {TTT_SAMPLES} directions on the dataset's shared bounds; the "
+                       "reference is the union of every run's final front; the generation is found by bisection "
+                       "over the generations in which the archive changed (its hypervolume rises but for small "
+                       "dips when a box is replaced)"),
+        },
         "runs": rows,
     }
 
 
+TARGETS = (0.90, 0.95, 0.99)
+TTT_SAMPLES = 1 << 14
+
+
+def _reference_hv(runs: Sequence[Mapping[str, object]], bounds: Normalisation | None) -> float | None:
+    """The hypervolume of the union of every run's final front of a dataset (time to target)."""
+    if bounds is None or not any(r.get("archive_log") for r in runs):
+        return None
+    union = np.concatenate([np.asarray(r["front"], dtype=np.float64).reshape(-1, len(OBJECTIVES)) for r in runs])
+    return hv_approx(union, bounds, n_samples=TTT_SAMPLES)
+
+
+def _time_to_target(record: Mapping[str, object], bounds: Normalisation | None, reference: float | None) -> dict[str, object]:
+    """ttt_90_generation, ttt_90_evaluations, ... of one run (None: never reached, or no log)."""
+    figures: dict[str, object] = {}
+    for target in TARGETS:
+        figures[f"ttt_{round(target * 100)}_generation"] = None
+        figures[f"ttt_{round(target * 100)}_evaluations"] = None
+    log = record.get("archive_log")
+    if not log or bounds is None or not reference:
+        return figures
+    objectives = np.asarray(log["objectives"], dtype=np.float64).reshape(-1, len(OBJECTIVES))  # type: ignore[index]
+    entered = np.asarray(log["entered"], dtype=np.int64)  # type: ignore[index]
+    left = np.asarray(log["left"], dtype=np.int64)  # type: ignore[index]
+    evaluations = {int(g): int(e) for g, e in log["evaluations"].items()}  # type: ignore[index, union-attr]
+    steps = sorted(evaluations)
+    cache: dict[int, float] = {}
+
+    def hv_at(k: int) -> float:
+        if k not in cache:
+            g = steps[k]
+            alive = (entered <= g) & ((left < 0) | (left > g))
+            cache[k] = hv_approx(objectives[alive], bounds, n_samples=TTT_SAMPLES)
+        return cache[k]
+
+    for target in TARGETS:
+        goal = target * reference
+        if not steps or hv_at(len(steps) - 1) < goal:
+            continue
+        low, high = -1, len(steps) - 1  # hv_at(high) reaches the goal; low is before it
+        while high - low > 1:
+            middle = (low + high) // 2
+            if hv_at(middle) >= goal:
+                high = middle
+            else:
+                low = middle
+        figures[f"ttt_{round(target * 100)}_generation"] = steps[high]
+        figures[f"ttt_{round(target * 100)}_evaluations"] = evaluations[steps[high]]
+    return figures
+
+
 CSV_COLUMNS = ("dataset", "mix", "run", "seed", "hypervolume", "hypervolume_method", "generations", "converged",
                "first_valid_generation", "valid", "front_size", "fewest_violations", "evaluations", "wall_time_s",
-               "mission_file")
+               "ttt_90_generation", "ttt_95_generation", "ttt_99_generation", "ttt_90_evaluations",
+               "ttt_95_evaluations", "ttt_99_evaluations", "mission_file")
 
 
 def _runs_csv(rows: Sequence[Mapping[str, object]]) -> str:

@@ -146,9 +146,39 @@ def tables_markdown(result: Mapping[str, object]) -> str:
                 f"{_mean_std(run_values(rows, dataset, str(mix), 'front_size'), whole=True)} | "
                 f"{_mean_std(run_values(rows, dataset, str(mix), 'wall_time_s'))} |"
             )
+    lines += _time_to_target(result, rows, datasets, constant_mix)
     machine = result.get("machine", {})
     lines += ["", f"Machine: {json.dumps(machine)}.", ""]
     return "\n".join(lines)
+
+
+def _time_to_target(result: Mapping[str, object], rows: Sequence[Mapping[str, object]], datasets: Sequence[str],
+                    constant_mix: str) -> list[str]:
+    """Generations to 90, 95 and 99 % of each dataset's reference hypervolume, per configuration
+    (runs that reached it; how many did), with Kruskal-Wallis against constant on the 95 % figure."""
+    ttt = result.get("time_to_target")
+    if not isinstance(ttt, Mapping) or not any(row.get("ttt_90_generation") is not None for row in rows):
+        return []
+    lines = ["", "## Time to target", "",
+             "First generation at which a run's archive reaches 90 %, 95 % and 99 % of the dataset's reference "
+             "hypervolume (the union of every run's final front, on the shared bounds): mean ± std over the runs "
+             "that reached it, and how many did; p: Kruskal-Wallis against constant on the 95 % generations "
+             f"(bold when < {ALPHA}). {ttt.get('method', '')}.", "",
+             "| Id. | mix (nus,dus,dgs) | gen. to 90 % | gen. to 95 % | gen. to 99 % | evaluations to 95 % | p (95 %) |",
+             "|---|---|---|---|---|---|---|"]
+    for dataset in datasets:
+        base = run_values(rows, dataset, constant_mix, "ttt_95_generation")
+        for mix in unique_mixes():
+            total = len(run_values(rows, dataset, str(mix), "hypervolume"))
+            cells = []
+            for key in ("ttt_90_generation", "ttt_95_generation", "ttt_99_generation"):
+                values = run_values(rows, dataset, str(mix), key)
+                cells.append(f"{_mean_std(values, whole=True)} ({len(values)}/{total})")
+            evaluations = run_values(rows, dataset, str(mix), "ttt_95_evaluations")
+            mine = run_values(rows, dataset, str(mix), "ttt_95_generation")
+            p_value = "" if str(mix) == constant_mix else _p(kruskal_p(base, mine))
+            lines.append(f"| {dataset} | {mix} | " + " | ".join(cells) + f" | {_mean_std(evaluations, whole=True)} | {p_value} |")
+    return lines
 
 
 def _paper(figures: PaperFigures, key: str) -> str:

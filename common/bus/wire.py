@@ -28,6 +28,7 @@ from common.mission.encoding import Genomes, PlanBatch
 from common.errors import ProtocolError
 from common.bus.keys import is_valid_id
 from common.mission.model import Mission
+from common.search.plan_archive import ArchiveKind
 from common.search.strategies import StrategyMix
 
 __all__ = [
@@ -176,6 +177,16 @@ class _Fields:
         if type(value) not in (int, float) or not math.isfinite(value) or not low <= value <= high:  # type: ignore[arg-type]
             raise self._bad(key, f"a finite number in [{low}, {high}]", value)
         return float(value)  # type: ignore[arg-type]
+
+    def resolutions(self, key: str, count: int) -> tuple[float, ...] | None:
+        """None, or a list of `count` positive finite numbers."""
+        value = self._get(key)
+        if value is None:
+            return None
+        if (not isinstance(value, list) or len(value) != count
+                or not all(type(v) in (int, float) and math.isfinite(v) and v > 0 for v in value)):
+            raise self._bad(key, f"null or a list of {count} positive numbers", value)
+        return tuple(float(v) for v in value)
 
     def flag(self, key: str) -> bool:
         value = self._get(key)
@@ -423,7 +434,8 @@ class RunSettings:
     stall_generations: int = 10
     max_generations: int = 1000
     tournament_size: int = 2
-    stall_tolerance: float = 0.0
+    archive: str = "epsilon"
+    epsilon: tuple[float, ...] | None = None
     migration_interval: int = 5
     migrants: int = 3
     topology: TopologyKind = TopologyKind.RING
@@ -438,7 +450,8 @@ class RunSettings:
             "stall_generations": self.stall_generations,
             "max_generations": self.max_generations,
             "tournament_size": self.tournament_size,
-            "stall_tolerance": self.stall_tolerance,
+            "archive": self.archive,
+            "epsilon": None if self.epsilon is None else list(self.epsilon),
             "migration_interval": self.migration_interval,
             "migrants": self.migrants,
             "topology": self.topology.value,
@@ -460,8 +473,10 @@ class RunSettings:
             stall_generations=fields.integer("stall_generations", 1, 1_000_000),
             max_generations=fields.integer("max_generations", 1, 100_000_000),
             tournament_size=fields.integer("tournament_size", 1, 1000),
-            # Absent from messages and checkpoints of versions before it existed: the paper's rule.
-            stall_tolerance=fields.number("stall_tolerance", 0.0, 0.999999) if fields.has("stall_tolerance") else 0.0,
+            # Absent from messages and checkpoints of versions before the epsilon archive: those
+            # ran the paper's archive (their `stall_tolerance`, if any, is no longer read).
+            archive=fields.enum("archive", ArchiveKind).value if fields.has("archive") else "full",  # type: ignore[attr-defined]
+            epsilon=fields.resolutions("epsilon", N_OBJECTIVES) if fields.has("epsilon") else None,
             migration_interval=fields.integer("migration_interval", 1, 1_000_000),
             migrants=fields.integer("migrants", 0, MAX_PLANS),
             topology=fields.enum("topology", TopologyKind),  # type: ignore[arg-type]

@@ -256,16 +256,19 @@ class RunningHypervolume:
         self._ideal = low if self._ideal is None else np.minimum(self._ideal, low)
         self._nadir = high if self._nadir is None else np.maximum(self._nadir, high)
         bounds = Normalisation(self._ideal, self._nadir, self.reference)
-        volume = hv_approx(points, bounds, n_samples=self.n_samples)
-        return volume / self.reference ** points.shape[1]
+        return hv_approx(points, bounds, n_samples=self.n_samples)  # already a fraction of the box
 
 
 def history_document(rows: Sequence[Mapping[str, object]], hypervolume_every: int, every_unit: str = "generations",
-                     n_samples: int = HISTORY_HV_SAMPLES) -> dict[str, object]:
+                     n_samples: int = HISTORY_HV_SAMPLES,
+                     archive_log: Mapping[str, object] | None = None) -> dict[str, object]:
     """history.json as plain data: `generations` holds `rows` ({"generation", "island",
     "front_size", ... , "hypervolume": float or None}) in the order recorded; `hypervolume`
-    says which hypervolume the rows carry (None in a row: not measured at that row)."""
-    return {
+    says which hypervolume the rows carry (None in a row: not measured at that row);
+    `archive_log` (when given) every plan that entered the archive, with the generation (or
+    round) it entered and left, so that the archive's hypervolume over time can be computed
+    later on any bounds (docs/MODEL.md, "Time to target")."""
+    document: dict[str, object] = {
         "format": HISTORY_FORMAT,
         "hypervolume": {
             "exact": False,
@@ -280,6 +283,9 @@ def history_document(rows: Sequence[Mapping[str, object]], hypervolume_every: in
         },
         "generations": [dict(row) for row in rows],
     }
+    if archive_log is not None:
+        document["archive_log"] = {**archive_log, "unit": every_unit}
+    return document
 
 
 def write_history(out_dir: Path, document: Mapping[str, object]) -> Path:

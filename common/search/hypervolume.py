@@ -3,7 +3,11 @@ statistics").
 
 Objectives are mapped to [0, 1] with bounds shared by every run being compared: the ideal
 (per-objective minimum) and nadir (per-objective maximum) of the union of their fronts. The
-reference point is 1 in every objective unless stated otherwise. A run without a valid plan
+reference point is 1.1 in every objective unless stated otherwise (with 1, a plan worst in any
+objective adds nothing, and a small front whose every plan is worst in something, e.g. the
+integer number of UAVs, scored 0). The hypervolume is reported as the dominated fraction of the
+reference box (volume / reference^M), so that it lies in [0, 1] whatever the reference point;
+with reference 1 that is the plain volume, as in the paper. A run without a valid plan
 scores 0. An objective whose ideal equals its nadir (every compared plan scores the same on
 it) is mapped to 0, so it contributes a factor 1 and the volume is that of the other objectives.
 
@@ -21,7 +25,7 @@ import numpy as np
 
 __all__ = ["Normalisation", "shared_bounds", "normalise", "hypervolume", "hv_approx"]
 
-DEFAULT_REFERENCE = 1.0
+DEFAULT_REFERENCE = 1.1
 
 
 @dataclass(frozen=True, slots=True)
@@ -99,7 +103,12 @@ def hypervolume(objectives: np.ndarray, bounds: Normalisation | None) -> float:
     points = _prepared(objectives, bounds)
     if points is None or bounds is None:
         return 0.0
-    return float(moocore.hypervolume(points, ref=np.full(bounds.n_objectives, bounds.reference)))
+    return float(moocore.hypervolume(points, ref=np.full(bounds.n_objectives, bounds.reference))) / _box(bounds)
+
+
+def _box(bounds: Normalisation) -> float:
+    """The volume of the reference box [0, reference]^M."""
+    return float(bounds.reference) ** bounds.n_objectives
 
 
 def hv_approx(objectives: np.ndarray, bounds: Normalisation | None, n_samples: int = 4096) -> float:
@@ -109,7 +118,7 @@ def hv_approx(objectives: np.ndarray, bounds: Normalisation | None, n_samples: i
     if points is None or bounds is None:
         return 0.0
     if points.shape[1] <= 3:  # exact is instant in 2-3 D
-        return float(moocore.hypervolume(points, ref=np.full(bounds.n_objectives, bounds.reference)))
+        return float(moocore.hypervolume(points, ref=np.full(bounds.n_objectives, bounds.reference))) / _box(bounds)
     return float(
         moocore.hv_approx(points, ref=np.full(bounds.n_objectives, bounds.reference), nsamples=n_samples)
-    )
+    ) / _box(bounds)

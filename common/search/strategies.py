@@ -4,7 +4,10 @@ Each strategy maps a value v (a count for NUS, a distance in units of 60 NM for 
 to a weight; `weighted_random_value` draws one value with probability proportional to its
 weight. docs/MODEL.md fixes the numerics: geometric weights are 2^-(v - v_min) and harmonic ones
 1 / max(v, 1e-9) (same distributions, no underflow, no division by zero), and a zero total
-weight falls back to uniform.
+weight falls back to uniform. Arithmetic weights are the revised linear decay
+1 - (1 - 1/n) (v - v_min) / (v_max - v_min) over n candidates, from 1 at the nearest (smallest)
+down to 1/n at the farthest: the paper's (max - v) / max gave the farthest candidate weight 0,
+so that it could never be drawn (arithmetic DGS then found no valid plan on dataset 10).
 """
 from __future__ import annotations
 
@@ -34,7 +37,8 @@ class StrategyKind(str, Enum):
 
 
 def strategy_weight(value: float, max_value: float, kind: StrategyKind) -> float:
-    """Algorithm 2, `Strategy(value, max, strategy)`, exactly as the paper writes it."""
+    """Algorithm 2, `Strategy(value, max, strategy)`, exactly as the paper writes it (the
+    generator uses `strategy_weights`, whose arithmetic weight is the revised one)."""
     if kind is StrategyKind.ARITHMETIC:
         return (max_value - value) / max_value if max_value > 0 else 1.0
     if kind is StrategyKind.HARMONIC:
@@ -44,20 +48,22 @@ def strategy_weight(value: float, max_value: float, kind: StrategyKind) -> float
     return 1.0
 
 
-def strategy_weights(values: np.ndarray, kind: StrategyKind, max_value: float | None = None) -> np.ndarray:
+def strategy_weights(values: np.ndarray, kind: StrategyKind) -> np.ndarray:
     """Weights of candidate `values` (K,) under `kind`, normalised to sum 1 (K,) float64.
 
-    `max_value` is the paper's `max` (the largest value among the candidates unless given: for
-    NUS the paper uses U, the number of values). Geometric weights are shifted by the smallest
-    value, which leaves the distribution unchanged and avoids underflow; a zero total (e.g. the
-    arithmetic weight of a single candidate at the maximum) falls back to uniform.
+    Arithmetic: the revised linear decay (module docstring; for NUS, v = 1..n, (n + 1 - v) / n).
+    Geometric weights are shifted by the smallest value, which leaves the distribution unchanged
+    and avoids underflow. Equal values, or a zero total, give the uniform distribution.
     """
     values = np.asarray(values, dtype=float)
     if values.size == 0:
         return values
     if kind is StrategyKind.ARITHMETIC:
-        top = float(values.max()) if max_value is None else float(max_value)
-        weights = (top - values) / top if top > 0 else np.ones_like(values)
+        low, high = float(values.min()), float(values.max())
+        if high > low:
+            weights = 1.0 - (1.0 - 1.0 / values.size) * (values - low) / (high - low)
+        else:
+            weights = np.ones_like(values)
     elif kind is StrategyKind.HARMONIC:
         weights = 1.0 / np.maximum(values, _HARMONIC_FLOOR)
     elif kind is StrategyKind.GEOMETRIC:

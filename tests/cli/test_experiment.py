@@ -60,12 +60,20 @@ def test_tiny_experiment_writes_files_and_resumes(tmp_path: Path) -> None:
     # A directory made before an engine setting existed (so at its default) still resumes.
     marker = out / "experiment.json"
     recorded = json.loads(marker.read_text())
-    del recorded["signature"]["engine"]["stall_tolerance"]
+    current = json.loads(json.dumps(recorded))
+    del recorded["signature"]["engine"]["tournament_size"]
     marker.write_text(json.dumps(recorded))
     older = CliRunner().invoke(app, args, catch_exceptions=False)
     assert older.exit_code == 0 and "(22 kept from earlier)" in older.output, older.output
     other = CliRunner().invoke(app, [*args[:-4], "--max-generations", "5", "--out", str(out)])
     assert other.exit_code == 2 and "other" in other.output
+    # One made before the epsilon archive ran the paper's full archive: not the same runs.
+    del current["signature"]["engine"]["archive"], current["signature"]["engine"]["epsilon"]
+    current["signature"]["engine"]["stall_tolerance"] = 0.0
+    marker.write_text(json.dumps(current))
+    full = CliRunner().invoke(app, args)
+    assert full.exit_code == 2 and "'archive': 'full'" in full.output, full.output
+    assert CliRunner().invoke(app, [*args, "--archive", "full"]).exit_code == 0
 
 
 def test_dataset_ranges_expand() -> None:

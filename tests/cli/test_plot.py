@@ -20,7 +20,8 @@ DATA = Path(__file__).resolve().parents[1] / "data"
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("run")
-    wrnsga.solve(DATA / "tiny.json", seed=1, max_generations=40).save(out)
+    # The full archive: tiny's epsilon archive holds a handful of plans, too few for RadViz to show.
+    wrnsga.solve(DATA / "tiny.json", seed=1, max_generations=40, archive="full").save(out)
     return out
 
 

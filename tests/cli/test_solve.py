@@ -50,7 +50,10 @@ def test_solve_finds_valid_plans_and_writes_the_files(tmp_path: Path) -> None:
     hv = summary["hypervolume"]
     assert 0.0 <= hv["value"] <= 1.0
     assert hv["exact"] == (summary["valid_plans"] <= EXACT_HV_MAX_POINTS) and hv["method"]
-    assert set(hv["ideal"]) == set(OBJECTIVES) and set(hv["reference_point"].values()) == {1.0}
+    assert set(hv["ideal"]) == set(OBJECTIVES) and set(hv["reference_point"].values()) == {1.1}
+    archive = summary["archive"]
+    assert archive["kind"] == "epsilon" and list(archive["epsilon"]) == list(OBJECTIVES)
+    assert all(value > 0 for value in archive["epsilon"].values()) and list(archive["anchors"]) == list(OBJECTIVES)
     front = json.loads((out / "front.json").read_text())
     assert len(front["plans"]) == summary["valid_plans"] == summary["front_size"]
     for plan in front["plans"]:
@@ -66,22 +69,31 @@ def test_solve_finds_valid_plans_and_writes_the_files(tmp_path: Path) -> None:
     assert not list(out.glob(".*.tmp")), "temporary files left behind"
 
 
-def test_a_stall_tolerance_stops_the_run_by_the_rule(tmp_path: Path) -> None:
-    """Dataset 3 at 12 + 40 keeps gaining plans: 200 generations with the paper's rule, but
-    `--stall-tolerance 0.01` stops it by the stall rule sooner, and summary.json says both."""
+def test_the_epsilon_archive_stops_the_run_where_the_full_one_does_not(tmp_path: Path) -> None:
+    """Dataset 3 at 12 + 40 keeps gaining plans: with `--archive full` (the paper's rule) it
+    runs all 200 generations; with the default epsilon archive it stops by epsilon-progress
+    sooner, with far fewer plans; summary.json says which rule stopped each and which archive
+    (with its resolutions) each used; --epsilon sets a resolution by name, a bad one exits 2."""
     mission = str(REPO / "missions" / "dataset-03.json")
     small = ["--seed", "3", "--population-size", "12", "--offspring-size", "40", "--stall-generations", "3",
              "--max-generations", "200"]
-    strict, tolerant = tmp_path / "strict", tmp_path / "tolerant"
-    assert _solve(mission, "--out", str(strict), *small).exit_code == 0
-    assert _solve(mission, "--out", str(tolerant), *small, "--stall-tolerance", "0.01").exit_code == 0
-    strict_summary = json.loads((strict / "summary.json").read_text())
-    summary = json.loads((tolerant / "summary.json").read_text())
-    assert strict_summary["stopped_by"] == "max_generations" and strict_summary["generations"] == 200
+    full, boxes, coarse = tmp_path / "full", tmp_path / "epsilon", tmp_path / "coarse"
+    assert _solve(mission, "--out", str(full), *small, "--archive", "full").exit_code == 0
+    assert _solve(mission, "--out", str(boxes), *small).exit_code == 0
+    assert _solve(mission, "--out", str(coarse), *small, "--epsilon", "makespan_s=3600,fuel_kg=500").exit_code == 0
+    full_summary = json.loads((full / "summary.json").read_text())
+    summary = json.loads((boxes / "summary.json").read_text())
+    coarse_summary = json.loads((coarse / "summary.json").read_text())
+    assert full_summary["stopped_by"] == "max_generations" and full_summary["generations"] == 200
+    assert full_summary["archive"] == {"kind": "full"}
     assert summary["stopped_by"] == "stall" and summary["converged"] and summary["generations"] < 200
-    assert summary["settings"]["stall_tolerance"] == 0.01
-    bad = CliRunner().invoke(app, ["solve", mission, "--out", str(tmp_path / "bad"), "--stall-tolerance", "1.5"])
-    assert bad.exit_code == 2
+    assert summary["front_size"] < full_summary["front_size"]
+    assert coarse_summary["archive"]["epsilon"]["makespan_s"] == 3600 and coarse_summary["archive"]["epsilon"]["fuel_kg"] == 500
+    assert coarse_summary["archive"]["epsilon"]["cost"] == summary["archive"]["epsilon"]["cost"]
+    assert coarse_summary["front_size"] <= summary["front_size"]
+    for bad in (["--epsilon", "fuel=5"], ["--epsilon", "fuel_kg=-1"], ["--archive", "full", "--epsilon", "fuel_kg=5"]):
+        result = CliRunner().invoke(app, ["solve", mission, "--out", str(tmp_path / "bad"), *bad])
+        assert result.exit_code == 2, bad
 
 
 def test_same_seed_same_front_files(tmp_path: Path) -> None:

@@ -10,6 +10,7 @@ from common.search.pareto import front_of
 from common.search.strategies import StrategyMix, all_mixes
 from common.bus.wire import FrontMessage, IslandProgress, IslandStatus
 from coordinator.mixes import MixBook, island_seed
+from common.search.plan_archive import ArchiveKind, ArchiveSpec
 from coordinator.state import IslandState, RunState, StopRule
 
 
@@ -61,7 +62,7 @@ def test_stall_counts_rounds_in_which_every_island_reported() -> None:
         assert state.stop_reason(2.0) is None or seq == 4
         state.accept_report(report("i1", seq), None, 2.0)
     assert state.stalled_rounds == 3
-    assert state.stop_reason(3.0) == "global front unchanged for 3 rounds"
+    assert state.stop_reason(3.0) == "global archive without change for 3 rounds"
 
 
 def test_a_lost_island_does_not_hold_rounds_and_all_finished_stops() -> None:
@@ -166,24 +167,27 @@ def test_snapshot_and_restore_keep_the_front_islands_rounds_and_slots() -> None:
     assert fresh.assign("new", 1003.0).slot == 2
 
 
-def test_a_stall_tolerance_counts_rounds_with_few_new_plans_as_unchanged() -> None:
-    """With stall_tolerance 0.25, a round in which one plan enters a front of several counts as
-    unchanged (a stalled round); with the paper's rule (0) the same round is a change."""
+def test_a_better_plan_in_an_occupied_box_is_no_epsilon_progress() -> None:
+    """Epsilon archive: a round in which a plan replaces a dominated one inside its box is kept
+    (the front changes) but is no progress, a stalled round; the full archive counts the same
+    round as a change; the stop reason names epsilon-progress."""
     states = {}
-    for tolerance in (0.0, 0.25):
-        state = RunState(StopRule(expected_islands=1, stall_rounds=5, stall_tolerance=tolerance, grace_s=100.0), 1, None,
-                         began_at=0.0)
+    for kind in (ArchiveKind.FULL, ArchiveKind.EPSILON):
+        spec = ArchiveSpec.full() if kind is ArchiveKind.FULL else ArchiveSpec(kind, (1e12,) * 7, (0.0,) * 7)
+        state = RunState(StopRule(expected_islands=1, stall_rounds=1, grace_s=100.0), 1, None, began_at=0.0, archive=spec)
         state.assign("i0", 0.0)
         state.island_up("i0", 0.0)
-        states[tolerance] = state
+        states[kind] = state
     start = front_of(valid_plans(40, 0))
-    assert len(start) >= 5
     better = start.objectives[:1].copy()
-    better[0, 0] -= 1.0  # dominates start's first plan: it enters, that one leaves
+    better[0] *= 0.5  # dominates start's first plan (and, in one box, whatever holds it)
     newcomer = PlanBatch(valid_plans(1, 99).genomes, better, np.zeros(1, np.int32))
-    for tolerance, state in states.items():
+    for kind, state in states.items():
         state.accept_report(report("i0", 1, front=start), start, 1.0)
         assert state.rounds == 1 and state.stalled_rounds == 0
         assert state.accept_report(report("i0", 2, front=newcomer), newcomer, 2.0)
         assert state.rounds == 2
-    assert states[0.0].stalled_rounds == 0 and states[0.25].stalled_rounds == 1
+    assert states[ArchiveKind.FULL].stalled_rounds == 0 and states[ArchiveKind.EPSILON].stalled_rounds == 1
+    assert len(states[ArchiveKind.EPSILON].front) == 1
+    np.testing.assert_array_equal(states[ArchiveKind.EPSILON].front.objectives, better)
+    assert states[ArchiveKind.EPSILON].stop_reason(2.0) == "global archive without epsilon-progress for 1 rounds"

@@ -30,66 +30,54 @@ def _keys(batch: PlanBatch) -> frozenset[bytes]:
     return frozenset(bytes(k) for k in plan_keys(batch.genomes))
 
 
-def test_stall_rule_fires_exactly_after_s_unchanged_generations() -> None:
-    """Fed fronts: nothing valid for 3 generations (never counts), a front at generation 3,
-    a change at 5, then unchanged: converged first at generation 5 + S, not before."""
+def test_stall_rule_fires_exactly_after_s_generations_without_progress() -> None:
+    """Fed generations: nothing valid for 3 generations (never counts), a front at generation 3
+    (progress), progress again at 5, then none: converged first at generation 5 + S, not before."""
     s = 3
     rule = StallRule(s)
-    a, b = frozenset({b"a"}), frozenset({b"a", b"b"})
-    fronts = [frozenset(), frozenset(), frozenset(), a, a, b, b, b, b, b]
+    has_front = [False, False, False, True, True, True, True, True, True, True]
+    progressed = [False, False, False, True, False, True, False, False, False, False]
     seen = []
-    for generation, front in enumerate(fronts):
-        changed = rule.update(generation, front)
-        seen.append((changed, rule.stalled, rule.converged))
+    for generation, (front, progress) in enumerate(zip(has_front, progressed)):
+        rule.update(generation, front, progress)
+        seen.append((rule.changed, rule.stalled, rule.converged))
     assert rule.first_valid_generation == 3
-    assert [c for c, _, _ in seen] == [False, False, False, True, False, True, False, False, False, False]
+    assert [c for c, _, _ in seen] == progressed
     assert [n for _, n, _ in seen] == [0, 0, 0, 0, 1, 0, 1, 2, 3, 4]
     assert [v for _, _, v in seen] == [False] * 8 + [True, True]
 
 
-def test_stall_rule_with_a_tolerance_counts_small_gains_as_unchanged() -> None:
-    """Tolerance 0.1: a generation that adds 1 plan to a 20-plan front is unchanged, one that
-    adds 3 is a change; at tolerance 0 the same fronts all count as changes."""
-    keys = [bytes([i]) for i in range(40)]
-    fronts = [frozenset(keys[:20]), frozenset(keys[:21]), frozenset(keys[:22]), frozenset(keys[:25]),
-              frozenset(keys[1:26])]
-    entered = [20, 1, 1, 3, 1]
-    tolerant, strict = StallRule(2, tolerance=0.1), StallRule(2)
-    stalls = []
-    for generation, (front, n) in enumerate(zip(fronts, entered)):
-        tolerant.update(generation, front, n)
-        strict.update(generation, front, n)
-        stalls.append((tolerant.stalled, strict.stalled))
-    assert stalls == [(0, 0), (1, 0), (2, 0), (0, 0), (1, 0)]
-    assert tolerant.changed and strict.changed  # `changed` still says whether the front moved
-
-
-def test_a_tolerant_stall_rule_stops_a_real_run_sooner() -> None:
-    """Dataset 3 (fronts that keep growing): the paper's rule runs to the limit of 200
-    generations, tolerance 0.01 converges well before it; until then both runs are the same
-    search (same seed, same fronts), the rule only decides when to stop."""
+def test_the_epsilon_archive_stops_a_real_run_the_full_one_does_not() -> None:
+    """Dataset 3 (full fronts that keep growing): the paper's full archive runs to the limit of
+    200 generations, the epsilon archive converges well before it; until then both runs are the
+    same search (the archive never feeds back into selection), only the stopping differs; the
+    epsilon archive holds far fewer plans, one per box."""
     from common.fitness.evaluator import Fitness
     from common.files.mission_file import load_mission
 
     fitness = Fitness.of(load_mission(Path(__file__).resolve().parents[2] / "missions" / "dataset-03.json"))
     settings = EngineSettings(population_size=12, offspring_size=40, stall_generations=3, max_generations=200)
-    strict = Engine(fitness, StrategyMix.paper_best(), settings, seed=3)
-    tolerant = Engine(fitness, StrategyMix.paper_best(), EngineSettings(**{**settings.as_dict(), "stall_tolerance": 0.01}), seed=3)
-    while not tolerant.finished:
-        tolerant.step()
-        strict.step()
-        assert _keys(tolerant.front()) == _keys(strict.front())
-    while not strict.finished:
-        strict.step()
-    assert not strict.report().converged and strict.report().generation == 200
-    assert tolerant.report().converged and tolerant.report().generation < 150
+    full = Engine(fitness, StrategyMix.paper_best(), EngineSettings(**{**settings.as_dict(), "archive": "full"}), seed=3)
+    epsilon = Engine(fitness, StrategyMix.paper_best(), settings, seed=3)
+    while not epsilon.finished:
+        epsilon.step()
+        full.step()
+        assert _keys(epsilon.population()) == _keys(full.population())
+    while not full.finished:
+        full.step()
+    assert not full.report().converged and full.report().generation == 200
+    assert epsilon.report().converged and epsilon.report().generation < 150
+    front = epsilon.front()
+    spec = epsilon.archive_spec
+    boxes = np.floor((front.objectives - np.asarray(spec.anchors)) / np.asarray(spec.epsilon)).astype(np.int64)
+    assert len(np.unique(boxes, axis=0)) == len(front) < len(full.front())
 
 
 def test_stall_rule_never_converges_without_valid_plans() -> None:
-    """An empty front forever never stalls: a run without valid plans runs to max_generations."""
+    """No valid plan forever never stalls: a run without valid plans runs to max_generations."""
     rule = StallRule(2)
     for generation in range(20):
-        rule.update(generation, frozenset())
+        rule.update(generation, False, False)
     assert not rule.converged and rule.stalled == 0
 
 
@@ -101,12 +89,12 @@ def test_calls_out_of_order_raise(fitness) -> None:  # type: ignore[no-untyped-d
             call()
 
 
-def test_reports_follow_the_archive_and_the_rule(fitness) -> None:  # type: ignore[no-untyped-def]
-    """Each report's front_changed is 'archive keys differ from the previous generation's';
-    stalled_generations counts the trailing unchanged ones; the engine finishes exactly when
-    that count reaches stall_generations (or at max_generations); the archive is non-dominated
-    and no plan of any population dominates an archived plan; evaluations add up."""
-    engine = Engine(fitness, StrategyMix.paper_best(), SMALL, seed=3)
+def test_reports_follow_the_full_archive_and_the_rule(fitness) -> None:  # type: ignore[no-untyped-def]
+    """Full archive: each report's front_changed is 'archive keys differ from the previous
+    generation's'; stalled_generations counts the trailing unchanged ones; the engine finishes
+    exactly when that count reaches stall_generations (or at max_generations); the archive is
+    non-dominated and no plan of any population dominates an archived plan; evaluations add up."""
+    engine = Engine(fitness, StrategyMix.paper_best(), EngineSettings(**{**SMALL.as_dict(), "archive": "full"}), seed=3)
     previous: frozenset[bytes] = frozenset()
     stalled = 0
     seen_valid: list[np.ndarray] = []
@@ -201,5 +189,7 @@ def test_settings_are_validated() -> None:
         EngineSettings(mutation_rate=1.5)
     with pytest.raises(ValueError, match="population_size"):
         EngineSettings(population_size=0)
-    with pytest.raises(ValueError, match="stall_tolerance"):
-        EngineSettings(stall_tolerance=1.0)
+    with pytest.raises(ValueError, match="archive"):
+        EngineSettings(archive="every")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="epsilon"):
+        EngineSettings(epsilon=(1.0, 2.0))

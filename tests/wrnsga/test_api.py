@@ -106,12 +106,16 @@ def test_front_has_named_objective_columns() -> None:
 
 
 def test_same_seed_same_front_other_seed_other_front() -> None:
-    """Seeded runs are reproducible through the API; another seed searches differently."""
+    """Seeded runs are reproducible through the API, with either archive; another seed
+    searches differently (seen in the full archive: tiny's epsilon archive has a few boxes only)."""
     a = wrnsga.solve(TINY, seed=7, max_generations=12).front
     b = wrnsga.solve(TINY, seed=7, max_generations=12).front
-    c = wrnsga.solve(TINY, seed=8, max_generations=12).front
     np.testing.assert_array_equal(a.objectives, b.objectives)
-    assert a.objectives.shape != c.objectives.shape or not np.array_equal(a.objectives, c.objectives)
+    full_a = wrnsga.solve(TINY, seed=7, max_generations=12, archive="full").front
+    full_b = wrnsga.solve(TINY, seed=7, max_generations=12, archive="full").front
+    full_c = wrnsga.solve(TINY, seed=8, max_generations=12, archive="full").front
+    np.testing.assert_array_equal(full_a.objectives, full_b.objectives)
+    assert full_a.objectives.shape != full_c.objectives.shape or not np.array_equal(full_a.objectives, full_c.objectives)
 
 
 def test_evaluate_takes_a_plan_file_and_reports_like_the_command() -> None:

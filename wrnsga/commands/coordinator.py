@@ -10,6 +10,7 @@ import typer
 
 from common.errors import MissionError, ProtocolError
 from common.bus.keys import check_id, new_run_id
+from common.search.plan_archive import ArchiveKind, parse_epsilon
 from common.search.strategies import StrategyMix
 from common.bus.wire import RunSettings, TopologyKind
 from common.bus.zenoh_config import Mode, ZenohSettings
@@ -31,6 +32,22 @@ def _given_or_kept(given: object, kept: dict[str, object], key: str, default: ob
     return default if value is None else value
 
 
+def _resolutions(mission: Path, archive: ArchiveKind, epsilon: str | None) -> tuple[float, ...] | None:
+    """--epsilon as seven resolutions (the mission's defaults for those not named), or None
+    when not given (the coordinator then uses the defaults)."""
+    if not epsilon:
+        return None
+    if archive is not ArchiveKind.EPSILON:
+        raise ValueError("--epsilon needs --archive epsilon")
+    from common.fitness.evaluator import OBJECTIVES, Fitness
+    from common.fitness.scales import archive_spec_for
+    from common.files.mission_file import load_mission
+
+    overrides = parse_epsilon(epsilon, OBJECTIVES)
+    spec = archive_spec_for(Fitness.of(load_mission(mission)), ArchiveKind.EPSILON)
+    return spec.with_epsilon(overrides, OBJECTIVES).epsilon
+
+
 @app.command()
 def coordinator(
     mission: Annotated[Path, typer.Argument(help="Mission file (wrnsga-mission/1).")],
@@ -45,8 +62,9 @@ def coordinator(
     migration_interval: Annotated[int, typer.Option(min=1, help="Generations between migrations.")] = 5,
     migrants: Annotated[int, typer.Option(min=0, help="Best plans sent to each neighbour per migration.")] = 3,
     topology: Annotated[TopologyKind, typer.Option(help="Migration topology.")] = TopologyKind.RING,
-    stall_rounds: Annotated[int | None, typer.Option(min=1, help="Stop when the global front is unchanged this many rounds [10].")] = None,
-    stall_tolerance: Annotated[float | None, typer.Option(min=0.0, max=0.999, help="A round that adds at most this share of new plans to the global front counts as unchanged (also the islands' own rule) [0: the paper's].")] = None,
+    stall_rounds: Annotated[int | None, typer.Option(min=1, help="Stop after this many rounds without progress of the global archive [10].")] = None,
+    archive: Annotated[ArchiveKind, typer.Option(help="epsilon: at most one plan per box of --epsilon, progress = a new box (default); full: every non-dominated plan, the paper's rule. Islands use the same.")] = ArchiveKind.EPSILON,
+    epsilon: Annotated[str | None, typer.Option(help="Box sizes of the epsilon archive, e.g. makespan_s=300,fuel_kg=20 (names as in front.csv; others: the mission's defaults).")] = None,
     time_limit: Annotated[float | None, typer.Option(min=0.1, help="Stop after this many seconds of search (a resumed run counts the time before the crash).")] = None,
     grace: Annotated[float | None, typer.Option(min=0.0, help="Start with the islands present after this many seconds [60].")] = None,
     population_size: Annotated[int, typer.Option(min=2, help="mu: plans kept per generation.")] = 30,
@@ -89,7 +107,6 @@ def coordinator(
         kept = checkpoint.stop if checkpoint is not None else {}
         islands = int(_given_or_kept(islands, kept, "expected_islands", DEFAULT_ISLANDS))  # type: ignore[call-overload]
         stall_rounds = int(_given_or_kept(stall_rounds, kept, "stall_rounds", DEFAULT_STALL_ROUNDS))  # type: ignore[call-overload]
-        stall_tolerance = float(_given_or_kept(stall_tolerance, kept, "stall_tolerance", 0.0))  # type: ignore[arg-type]
         grace = float(_given_or_kept(grace, kept, "grace_s", DEFAULT_GRACE_S))  # type: ignore[arg-type]
         time_limit = _given_or_kept(time_limit, kept, "time_limit_s", None)  # type: ignore[assignment]
         mix = _given_or_kept(mix, kept, "mix", None)  # type: ignore[assignment]
@@ -99,7 +116,8 @@ def coordinator(
             offspring_size=offspring_size,
             mutation_rate=mutation_rate,
             max_generations=max_generations,
-            stall_tolerance=stall_tolerance,
+            archive=archive.value,
+            epsilon=_resolutions(mission, archive, epsilon),
             migration_interval=migration_interval,
             migrants=migrants,
             topology=topology,
@@ -111,14 +129,14 @@ def coordinator(
             settings=run_settings,
             seed=seed,
             mix=one_mix,
-            rule=StopRule(expected_islands=islands, stall_rounds=stall_rounds, stall_tolerance=stall_tolerance,
+            rule=StopRule(expected_islands=islands, stall_rounds=stall_rounds,
                           time_limit_s=time_limit, grace_s=grace,
                           join_timeout_s=max(120.0, grace)),
             checkpoint_dir=out,
             checkpoint_every_rounds=checkpoint_every,
             resume=checkpoint,
         )
-    except (ValueError, OSError, CheckpointError, ProtocolError) as error:
+    except (ValueError, OSError, CheckpointError, ProtocolError, MissionError) as error:
         typer.echo(f"error: {error}", err=True)
         raise typer.Exit(EXIT_INVALID_INPUT) from None
 

@@ -7,6 +7,8 @@ from typing import Annotated
 
 import typer
 
+from common.fitness.evaluator import OBJECTIVES
+from common.search.plan_archive import ArchiveKind, parse_epsilon
 from wrnsga.cli import app
 
 __all__ = ["experiment", "QUICK_DATASETS", "QUICK_RUNS", "QUICK_GENERATIONS"]
@@ -24,11 +26,13 @@ def experiment(
     runs: Annotated[int | None, typer.Option(min=1, help="Runs per dataset and configuration [10].")] = None,
     quick: Annotated[bool, typer.Option("--quick", help=f"Datasets {QUICK_DATASETS}, {QUICK_RUNS} runs, {QUICK_GENERATIONS} generations at most.")] = False,
     max_generations: Annotated[int | None, typer.Option(min=0, help="Generation limit [1000; quick: 30].")] = None,
-    stall_generations: Annotated[int, typer.Option(min=1, help="Stop when the front is unchanged this long.")] = 10,
+    stall_generations: Annotated[int, typer.Option(min=1, help="Stop after this many generations without progress of the archive.")] = 10,
+    archive: Annotated[ArchiveKind, typer.Option(help="epsilon (default; progress = a new box) or full (the paper's archive and rule).")] = ArchiveKind.EPSILON,
+    epsilon: Annotated[str | None, typer.Option(help="Box sizes of the epsilon archive by name, e.g. makespan_s=300 (others: each mission's defaults).")] = None,
     population_size: Annotated[int, typer.Option(min=1, help="mu.")] = 30,
     offspring_size: Annotated[int, typer.Option(min=1, help="lambda.")] = 300,
     mutation_rate: Annotated[float, typer.Option(min=0.0, max=1.0)] = 0.1,
-    reference: Annotated[float, typer.Option(help="Hypervolume reference point (normalised units).")] = 1.0,
+    reference: Annotated[float, typer.Option(help="Hypervolume reference point (normalised units; the value is the dominated fraction of [0, reference]^7).")] = 1.1,
     workers: Annotated[int, typer.Option(min=0, help="Worker processes (0: one per core).")] = 0,
 ) -> None:
     """The paper's study: NUS, DUS, DGS with four strategies each, then the best combination.
@@ -42,9 +46,12 @@ def experiment(
     try:
         engine = EngineSettings(
             population_size=population_size, offspring_size=offspring_size, mutation_rate=mutation_rate,
-            stall_generations=stall_generations,
+            stall_generations=stall_generations, archive=archive,
             max_generations=max_generations if max_generations is not None else (QUICK_GENERATIONS if quick else 1000),
         )
+        overrides = parse_epsilon(epsilon, OBJECTIVES) if epsilon else {}
+        if overrides and archive is not ArchiveKind.EPSILON:
+            raise ValueError("--epsilon needs --archive epsilon")
     except ValueError as error:
         typer.echo(f"error: {error}", err=True)
         raise typer.Exit(EXIT_INVALID_INPUT) from None
@@ -55,7 +62,7 @@ def experiment(
     if missing:
         typer.echo(f"error: no mission file for {', '.join(missing)}", err=True)
         raise typer.Exit(EXIT_INVALID_INPUT)
-    settings = ExperimentSettings(names, runs or (QUICK_RUNS if quick else 10), engine, reference, workers)
+    settings = ExperimentSettings(names, runs or (QUICK_RUNS if quick else 10), engine, reference, workers, overrides)
 
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn

@@ -15,6 +15,8 @@ import typer
 
 from common.errors import MissionError
 from common.reports.outputs import EXACT_HV_MAX_POINTS
+from common.fitness.evaluator import OBJECTIVES
+from common.search.plan_archive import ArchiveKind, parse_epsilon
 from common.search.strategies import StrategyKind, StrategyMix
 from common.bus.wire import TopologyKind
 from island.engine import Engine, EngineReport
@@ -76,8 +78,9 @@ def solve(
     dgs: Annotated[StrategyKind | None, typer.Option(help="DGS strategy (which GCS, by distance); default harmonic.")] = None,
     seed: Annotated[int, typer.Option(help="Random seed: same seed, same front.")] = 0,
     max_generations: Annotated[int, typer.Option(min=0, help="Stop after this many generations.")] = 1000,
-    stall_generations: Annotated[int, typer.Option(min=1, help="Stop when the front is unchanged this long.")] = 10,
-    stall_tolerance: Annotated[float, typer.Option(min=0.0, max=0.999, help="A generation (island model: a round) that adds at most this share of new plans to the front counts as unchanged; 0 is the paper's rule, 0.01 stops large fronts far sooner.")] = 0.0,
+    stall_generations: Annotated[int, typer.Option(min=1, help="Stop after this many generations without progress of the archive (island model: rounds of the global archive).")] = 10,
+    archive: Annotated[ArchiveKind, typer.Option(help="epsilon: at most one plan per box of --epsilon, progress = a new box (default); full: every non-dominated plan, the paper's rule.")] = ArchiveKind.EPSILON,
+    epsilon: Annotated[str | None, typer.Option(help="Box sizes of the epsilon archive, e.g. makespan_s=300,fuel_kg=20 (names as in front.csv; others keep the mission's defaults, written to summary.json).")] = None,
     population_size: Annotated[int, typer.Option(min=1, help="mu: plans kept per generation.")] = 30,
     offspring_size: Annotated[int, typer.Option(min=1, help="lambda: children per generation.")] = 300,
     mutation_rate: Annotated[float, typer.Option(min=0.0, max=1.0, help="Per-gene mutation probability.")] = 0.1,
@@ -100,12 +103,13 @@ def solve(
         nus or default.nus, dus or default.dus, dgs or default.dgs)
     callback: Callable[[Engine, EngineReport], None] | None = None
     stop: Callable[[], None] = lambda: None  # noqa: E731
-    if islands == 1 and sys.stderr.isatty():
-        callback, stop = _progress_callback(max_generations, stall_generations)
     try:
+        if islands == 1 and sys.stderr.isatty():
+            callback, stop = _progress_callback(max_generations, stall_generations)
         result = solve_mission(
             mission, islands=islands, in_process=in_process, seed=seed, strategies=chosen,
-            max_generations=max_generations, stall_generations=stall_generations, stall_tolerance=stall_tolerance,
+            max_generations=max_generations, stall_generations=stall_generations, archive=archive,
+            epsilon=parse_epsilon(epsilon, OBJECTIVES) if epsilon else None,
             population_size=population_size, offspring_size=offspring_size, mutation_rate=mutation_rate,
             migration_interval=migration_interval, migrants=migrants, topology=topology, time_limit_s=time_limit,
             restart=not no_restart, exact_hypervolume=exact_hypervolume, on_generation=callback,

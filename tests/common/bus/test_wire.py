@@ -71,7 +71,7 @@ def decode_any(payload: bytes, dims: Dims | None = DIMS) -> object:
 def test_mission_round_trip() -> None:
     """A mission message comes back equal, assignment included."""
     settings_ = RunSettings(migration_interval=3, migrants=2, topology=TopologyKind.FULL, max_generations=50,
-                            stall_tolerance=0.02)
+                            epsilon=(100.0, 60.0, 1.0, 1.0, 5.0, 60.0, 2.0))
     for mix in all_mixes()[:3]:
         message = MissionMessage(RUN, "coordinator", {"name": "x", "tasks": [{"id": "t1"}]}, DIMS, settings_,
                                  Assignment("island-1", 2, mix, 123))
@@ -80,15 +80,20 @@ def test_mission_round_trip() -> None:
     assert MissionMessage.decode(bare.encode(), run=RUN) == bare
 
 
-def test_settings_without_a_stall_tolerance_read_as_the_papers_rule() -> None:
-    """Settings from before the tolerance existed (an older checkpoint or peer) read as 0;
-    a tolerance out of [0, 1) is refused."""
-    plain = RunSettings(stall_tolerance=0.3).to_wire()
-    assert RunSettings.from_plain(plain).stall_tolerance == 0.3
-    del plain["stall_tolerance"]
-    assert RunSettings.from_plain(plain) == RunSettings()
-    with pytest.raises(ProtocolError, match="stall_tolerance"):
-        RunSettings.from_plain({**RunSettings().to_wire(), "stall_tolerance": 1.5})
+def test_settings_carry_the_archive_and_older_ones_read_as_the_full_archive() -> None:
+    """The archive kind and resolutions travel in the settings; settings from before the epsilon
+    archive (an older checkpoint or peer, maybe with a `stall_tolerance`) read as the paper's
+    full archive; an unknown kind or a bad resolution list is refused."""
+    chosen = RunSettings(epsilon=(100.0, 60.0, 1.0, 1.0, 5.0, 60.0, 2.0))
+    assert RunSettings.from_plain(chosen.to_wire()) == chosen
+    plain = RunSettings().to_wire()
+    del plain["archive"], plain["epsilon"]
+    plain["stall_tolerance"] = 0.0
+    assert RunSettings.from_plain(plain) == RunSettings(archive="full")
+    with pytest.raises(ProtocolError, match="archive"):
+        RunSettings.from_plain({**RunSettings().to_wire(), "archive": "boxes"})
+    with pytest.raises(ProtocolError, match="epsilon"):
+        RunSettings.from_plain({**RunSettings().to_wire(), "epsilon": [1.0, -2.0]})
 
 
 def test_topology_and_stop_round_trip() -> None:

@@ -36,29 +36,40 @@ def test_strategy_weight_is_algorithm_2(value: float, max_value: float, kind: St
 
 
 @pytest.mark.parametrize(
-    ("values", "kind", "max_value", "expected"),
+    ("values", "kind", "expected"),
     [
-        ([1, 2, 3, 4], StrategyKind.ARITHMETIC, None, [1 / 2, 1 / 3, 1 / 6, 0.0]),  # (4 - v)/4 over 1.5
-        ([1, 2, 3, 4], StrategyKind.ARITHMETIC, 5.0, [0.4, 0.3, 0.2, 0.1]),  # (5 - v)/5 over 2
-        ([1, 2, 4], StrategyKind.HARMONIC, None, [4 / 7, 2 / 7, 1 / 7]),  # 1, 1/2, 1/4 over 7/4
-        ([1, 2, 3], StrategyKind.GEOMETRIC, None, [4 / 7, 2 / 7, 1 / 7]),  # 1/2, 1/4, 1/8 over 7/8
-        ([5, 1, 3], StrategyKind.CONSTANT, None, [1 / 3, 1 / 3, 1 / 3]),
-        ([0, 1], StrategyKind.HARMONIC, None, [1e9 / (1e9 + 1), 1 / (1e9 + 1)]),  # 1/max(v, 1e-9)
-        ([3], StrategyKind.ARITHMETIC, None, [1.0]),  # zero total -> uniform
-        ([2, 2], StrategyKind.ARITHMETIC, None, [0.5, 0.5]),  # zero total -> uniform
+        ([1, 2, 3, 4], StrategyKind.ARITHMETIC, [0.4, 0.3, 0.2, 0.1]),  # NUS n = 4: (5 - v)/4 over 2.5
+        ([0.0, 10.0], StrategyKind.ARITHMETIC, [2 / 3, 1 / 3]),  # 1 and 1/n = 1/2, over 3/2
+        ([2.0, 5.0, 8.0], StrategyKind.ARITHMETIC, [3 / 6, 2 / 6, 1 / 6]),  # 1, 2/3, 1/3 over 2
+        ([1, 2, 4], StrategyKind.HARMONIC, [4 / 7, 2 / 7, 1 / 7]),  # 1, 1/2, 1/4 over 7/4
+        ([1, 2, 3], StrategyKind.GEOMETRIC, [4 / 7, 2 / 7, 1 / 7]),  # 1/2, 1/4, 1/8 over 7/8
+        ([5, 1, 3], StrategyKind.CONSTANT, [1 / 3, 1 / 3, 1 / 3]),
+        ([0, 1], StrategyKind.HARMONIC, [1e9 / (1e9 + 1), 1 / (1e9 + 1)]),  # 1/max(v, 1e-9)
+        ([3], StrategyKind.ARITHMETIC, [1.0]),  # one candidate
+        ([2, 2], StrategyKind.ARITHMETIC, [0.5, 0.5]),  # all equal -> uniform
     ],
 )
-def test_strategy_weights_hand_computed(
-    values: list[float], kind: StrategyKind, max_value: float | None, expected: list[float]
-) -> None:
-    """Normalised weights equal the hand-computed Algorithm 2 costs divided by their total."""
-    weights = strategy_weights(np.array(values, float), kind, max_value)
+def test_strategy_weights_hand_computed(values: list[float], kind: StrategyKind, expected: list[float]) -> None:
+    """Normalised weights equal the hand-computed weights (arithmetic: the revised decay of
+    docs/MODEL.md) divided by their total."""
+    weights = strategy_weights(np.array(values, float), kind)
     np.testing.assert_allclose(weights, expected, rtol=1e-12, atol=1e-15)
 
 
-@pytest.mark.parametrize("kind", KINDS)
+def test_revised_arithmetic_keeps_the_farthest_drawable() -> None:
+    """The revised arithmetic weight of the farthest of n candidates is 1/n of the nearest's,
+    never 0 (the paper's (max - v) / max made it undrawable)."""
+    for n in (2, 3, 7, 20):
+        weights = strategy_weights(np.linspace(3.0, 40.0, n), StrategyKind.ARITHMETIC)
+        assert weights[-1] > 0 and weights[-1] / weights[0] == pytest.approx(1 / n)
+        assert np.all(np.diff(weights) < 0)
+    assert strategy_weight(4.0, 4.0, StrategyKind.ARITHMETIC) == 0.0  # the paper's own formula
+
+
+@pytest.mark.parametrize("kind", [k for k in KINDS if k is not StrategyKind.ARITHMETIC])
 def test_strategy_weights_match_scalar_algorithm(kind: StrategyKind) -> None:
-    """The vector form is the scalar Algorithm 2 with max = the largest value, normalised."""
+    """Apart from the revised arithmetic weight, the vector form is the scalar Algorithm 2 with
+    max = the largest value, normalised."""
     values = np.array([0.5, 1.0, 2.5, 3.0, 4.0])
     raw = np.array([strategy_weight(v, values.max(), kind) for v in values])
     np.testing.assert_allclose(strategy_weights(values, kind), raw / raw.sum(), rtol=1e-12)

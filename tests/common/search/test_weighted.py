@@ -40,19 +40,19 @@ def _fits(observed: np.ndarray, probs: np.ndarray) -> None:
 
 DUS_TASK0 = {  # UAVs 0, 1 capable at distances 1, 2; UAV 2 incapable
     StrategyKind.CONSTANT: [0.5, 0.5, 0.0],
-    StrategyKind.ARITHMETIC: [1.0, 0.0, 0.0],  # (2 - 1)/2, (2 - 2)/2
+    StrategyKind.ARITHMETIC: [2 / 3, 1 / 3, 0.0],  # revised: 1 and 1/n = 1/2, over 3/2
     StrategyKind.HARMONIC: [2 / 3, 1 / 3, 0.0],  # 1, 1/2
     StrategyKind.GEOMETRIC: [2 / 3, 1 / 3, 0.0],  # 2^0, 2^-1 (shifted by the minimum)
 }
 NUS_TASK1_CDF = {  # 3 capable UAVs: k = 1, 2, 3
     StrategyKind.CONSTANT: [1 / 3, 2 / 3, 1.0],
-    StrategyKind.ARITHMETIC: [2 / 3, 1.0, 1.0],  # (3 - k)/3 = 2/3, 1/3, 0
+    StrategyKind.ARITHMETIC: [1 / 2, 5 / 6, 1.0],  # revised (4 - k)/3 = 1, 2/3, 1/3 over 2
     StrategyKind.HARMONIC: [6 / 11, 9 / 11, 1.0],  # 1, 1/2, 1/3 over 11/6
     StrategyKind.GEOMETRIC: [4 / 7, 6 / 7, 1.0],  # 1/2, 1/4, 1/8 over 7/8
 }
 DGS_UAV1 = {  # both GCSs accept UAV 1, distances 2, 1
     StrategyKind.CONSTANT: [0.5, 0.5],
-    StrategyKind.ARITHMETIC: [0.0, 1.0],  # (2 - 2)/2, (2 - 1)/2
+    StrategyKind.ARITHMETIC: [1 / 3, 2 / 3],  # revised: 1/2 (farther), 1 (nearer)
     StrategyKind.HARMONIC: [1 / 3, 2 / 3],
     StrategyKind.GEOMETRIC: [1 / 3, 2 / 3],
 }
@@ -60,7 +60,8 @@ DGS_UAV1 = {  # both GCSs accept UAV 1, distances 2, 1
 
 @pytest.mark.parametrize("kind", KINDS)
 def test_tables_on_tiny_space(kind: StrategyKind) -> None:
-    """NUS, DUS and DGS tables equal Algorithm 2's costs worked by hand: DUS among capable UAVs
+    """NUS, DUS and DGS tables equal the strategies' weights worked by hand (arithmetic: the
+    revised decay of docs/MODEL.md): DUS among capable UAVs
     only, uniform when no UAV can do the task; DGS among accepting GCSs, any GCS when none
     accepts; a single-UAV task always gets 1 UAV; sensors drawn among the valid ones."""
     tables = build_weight_tables(tiny_space(), StrategyMix(kind, kind, kind))
@@ -188,9 +189,6 @@ def test_dus_draws_without_replacement(kind: StrategyKind) -> None:
             for a, b in names
         ]
     )
-    if kind is StrategyKind.ARITHMETIC:
-        # UAV 2 (the farthest) has weight 0: only drawn when nothing else is left, so {0, 1}
-        probs = np.array([1.0, 0.0, 0.0])
     _fits(observed, probs)
 
 

@@ -1,0 +1,260 @@
+"""The archive of a search: which valid plans a run keeps, and whether a generation (or a
+coordinator's round) made progress (docs/MODEL.md, "Archives and stopping").
+
+Two kinds:
+  * `full`: every valid non-dominated plan, one per distinct objective vector (the paper's
+    archive; progress = a plan entered it). Kept for reproducing the paper's rule.
+  * `epsilon` (the default): an epsilon-dominance archive (`common.search.epsilon_archive`),
+    at most one plan per box of `epsilon` per objective from fixed `anchors`; progress = a plan
+    entered a box that was not occupied (epsilon-progress, as in the Borg MOEA).
+
+`ArchiveSpec` is the plain description that travels in summaries, wire settings and
+checkpoints; `PlanArchive` keeps the plans (genomes with objectives) of either kind.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from enum import Enum
+
+import numpy as np
+
+from common.mission.encoding import PlanBatch
+from common.search.epsilon_archive import EpsilonArchive
+from common.search.pareto import dominance_update
+
+__all__ = ["ArchiveKind", "ArchiveSpec", "ArchiveChange", "ArchiveLog", "PlanArchive", "parse_epsilon", "nice_resolution"]
+
+N_OBJECTIVES = 7
+
+
+class ArchiveKind(str, Enum):
+    EPSILON = "epsilon"
+    FULL = "full"
+
+
+def nice_resolution(value: float) -> float:
+    """The 1, 2 or 5 x 10^k nearest to `value` (> 0) in ratio: resolutions an operator reads at
+    a glance (200 s, 20 kg, 5 NM)."""
+    if not math.isfinite(value) or value <= 0:
+        raise ValueError(f"a resolution must be a positive number, got {value}")
+    exponent = math.floor(math.log10(value))
+    candidates = [m * 10.0**e for e in (exponent - 1, exponent, exponent + 1) for m in (1.0, 2.0, 5.0)]
+    best = min(candidates, key=lambda c: abs(math.log(c / value)))
+    return float(f"{best:.12g}")
+
+
+@dataclass(frozen=True, slots=True)
+class ArchiveSpec:
+    """kind; epsilon and anchors: (7,) per objective, in `names` order and the objectives'
+    own units (epsilon only; the `full` archive ignores them)."""
+
+    kind: ArchiveKind
+    epsilon: tuple[float, ...]
+    anchors: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        if len(self.epsilon) != N_OBJECTIVES or len(self.anchors) != N_OBJECTIVES:
+            raise ValueError(f"epsilon and anchors need {N_OBJECTIVES} values each")
+        if any(not math.isfinite(e) or e <= 0 for e in self.epsilon):
+            raise ValueError(f"every epsilon must be a positive number, got {list(self.epsilon)}")
+        if any(not math.isfinite(a) for a in self.anchors):
+            raise ValueError("every anchor must be finite")
+
+    @classmethod
+    def full(cls) -> "ArchiveSpec":
+        return cls(ArchiveKind.FULL, (1.0,) * N_OBJECTIVES, (0.0,) * N_OBJECTIVES)
+
+    def with_epsilon(self, overrides: Mapping[str, float], names: Sequence[str]) -> "ArchiveSpec":
+        """This spec with some objectives' epsilon set by name (names as in front.csv)."""
+        epsilon = list(self.epsilon)
+        for name, value in overrides.items():
+            epsilon[list(names).index(name)] = float(value)
+        return ArchiveSpec(self.kind, tuple(epsilon), self.anchors)
+
+    def as_summary(self, names: Sequence[str]) -> dict[str, object]:
+        """summary.json's `archive`: {kind, epsilon: {name: value}, anchors: {name: value}}."""
+        summary: dict[str, object] = {"kind": self.kind.value}
+        if self.kind is ArchiveKind.EPSILON:
+            summary["epsilon"] = dict(zip(names, self.epsilon))
+            summary["anchors"] = dict(zip(names, self.anchors))
+        return summary
+
+    def to_plain(self) -> dict[str, object]:
+        return {"kind": self.kind.value, "epsilon": list(self.epsilon), "anchors": list(self.anchors)}
+
+    @classmethod
+    def from_plain(cls, data: Mapping[str, object]) -> "ArchiveSpec":
+        return cls(
+            ArchiveKind(str(data["kind"])),
+            tuple(float(v) for v in data["epsilon"]),  # type: ignore[union-attr]
+            tuple(float(v) for v in data["anchors"]),  # type: ignore[union-attr]
+        )
+
+
+def parse_epsilon(text: str, names: Sequence[str]) -> dict[str, float]:
+    """`makespan_s=300,fuel_kg=20` -> {"makespan_s": 300.0, "fuel_kg": 20.0}; ValueError naming
+    the part that is wrong and the valid names."""
+    values: dict[str, float] = {}
+    for part in (p.strip() for p in text.split(",")):
+        if not part:
+            continue
+        name, equals, number = part.partition("=")
+        name = name.strip()
+        if not equals or name not in names:
+            raise ValueError(f"--epsilon {part!r}: expected NAME=VALUE with NAME one of {', '.join(names)}")
+        try:
+            value = float(number)
+        except ValueError:
+            raise ValueError(f"--epsilon {part!r}: {number.strip()!r} is not a number") from None
+        if not math.isfinite(value) or value <= 0:
+            raise ValueError(f"--epsilon {part!r}: a resolution must be a positive number")
+        values[name] = value
+    return values
+
+
+@dataclass(frozen=True, slots=True)
+class ArchiveChange:
+    """What one offer did: plans that entered (0 if none), and whether it was progress."""
+
+    entered: int
+    progress: bool
+
+
+class PlanArchive:
+    """The valid plans a run keeps, of either kind (see the module docstring).
+
+    `offer(batch)` takes valid plans only (violations 0) and reports the change; `front()` is
+    the archive as a PlanBatch: the `full` kind in the order plans entered, the `epsilon` kind
+    in the lexicographic order of their boxes. Both are deterministic functions of what was
+    offered, in order.
+    """
+
+    def __init__(self, spec: ArchiveSpec) -> None:
+        self.spec = spec
+        self._plans: PlanBatch | None = None
+        self._boxes: EpsilonArchive | None = None
+        if spec.kind is ArchiveKind.EPSILON:
+            self._boxes = EpsilonArchive(np.asarray(spec.epsilon), np.asarray(spec.anchors))
+        self._next_id = 0
+        self._ids = np.zeros(0, dtype=np.int64)  # aligned with self._plans (epsilon kind)
+
+    def __len__(self) -> int:
+        return 0 if self._plans is None else len(self._plans)
+
+    def front(self) -> PlanBatch | None:
+        """The archived plans (None before any valid plan)."""
+        return self._plans if self._plans is not None and len(self._plans) else None
+
+    def offer(self, batch: PlanBatch) -> ArchiveChange:
+        if len(batch) == 0:
+            return ArchiveChange(0, False)
+        if bool((batch.violations != 0).any()):
+            raise ValueError("only valid plans can be archived")
+        if self._boxes is None:
+            return self._offer_full(batch)
+        return self._offer_epsilon(batch)
+
+    def would_enter(self, batch: PlanBatch) -> np.ndarray:
+        """(n,) bool: which valid plans of `batch` would be kept if offered now (a dry run)."""
+        if len(batch) == 0:
+            return np.zeros(0, dtype=bool)
+        if self._boxes is None:
+            current = self._plans.objectives if self._plans is not None else np.zeros((0, batch.objectives.shape[1]))
+            enter, _ = dominance_update(current, batch.objectives)
+            return enter
+        trial = self._boxes.copy()
+        return trial.update(batch.objectives, self._next_id + np.arange(len(batch), dtype=np.int64)).accepted
+
+    def _offer_full(self, batch: PlanBatch) -> ArchiveChange:
+        current = self._plans.objectives if self._plans is not None else np.zeros((0, batch.objectives.shape[1]))
+        enter, leave = dominance_update(current, batch.objectives)
+        if not enter.any():
+            return ArchiveChange(0, False)
+        entering = batch.take(np.flatnonzero(enter))
+        if self._plans is None:
+            self._plans = entering
+        else:
+            self._plans = PlanBatch.concat([self._plans.take(np.flatnonzero(~leave)), entering])
+        return ArchiveChange(len(entering), True)
+
+    def _offer_epsilon(self, batch: PlanBatch) -> ArchiveChange:
+        assert self._boxes is not None
+        ids = self._next_id + np.arange(len(batch), dtype=np.int64)
+        self._next_id += len(batch)
+        update = self._boxes.update(batch.objectives, ids)
+        if not update.accepted.any() and not len(update.removed_ids):
+            return ArchiveChange(0, False)
+        pool = batch.take(np.flatnonzero(update.accepted))
+        pool_ids = ids[update.accepted]
+        if self._plans is not None and len(self._plans):
+            pool = PlanBatch.concat([self._plans, pool])
+            pool_ids = np.concatenate([self._ids, pool_ids])
+        position = {int(i): k for k, i in enumerate(pool_ids)}
+        order = np.asarray([position[int(i)] for i in self._boxes.ids], dtype=np.int64)
+        self._plans = pool.take(order)
+        self._ids = self._boxes.ids.copy()
+        return ArchiveChange(int(update.accepted.sum()), bool(update.progress))
+
+    def restore(self, plans: PlanBatch | None) -> None:
+        """Refill an empty archive with the plans of an earlier `front()` (a checkpoint)."""
+        if len(self):
+            raise ValueError("restore needs an empty archive")
+        if plans is not None and len(plans):
+            self.offer(plans)
+
+
+class ArchiveLog:
+    """Every plan that entered an archive, identified by its plan key: its objectives, the
+    generation (or coordinator round) it entered and the one it left (-1 while it stays), and
+    the evaluation count at each step in which the archive changed. The archive at step t is
+    the rows with entered <= t and (left == -1 or left > t)."""
+
+    def __init__(self) -> None:
+        self._open: dict[bytes, int] = {}  # plan key -> row, for plans in the archive now
+        self._objectives: list[np.ndarray] = []
+        self._entered: list[int] = []
+        self._left: list[int] = []
+        self._evaluations: dict[int, int] = {}
+
+    def record(self, generation: int, evaluations: int, objectives: np.ndarray, keys: list[bytes]) -> None:
+        """The archive after `generation` is `objectives` (n, 7) with plan `keys` (n,)."""
+        current = set(keys)
+        for key in [k for k in self._open if k not in current]:
+            self._left[self._open.pop(key)] = generation
+        for i, key in enumerate(keys):
+            if key not in self._open:
+                self._open[key] = len(self._entered)
+                self._objectives.append(np.asarray(objectives[i], dtype=np.float64))
+                self._entered.append(generation)
+                self._left.append(-1)
+        self._evaluations[generation] = evaluations
+
+    def document(self) -> dict[str, object]:
+        objectives = np.asarray(self._objectives, dtype=np.float64).reshape(-1, N_OBJECTIVES)
+        return {
+            "objectives": objectives.tolist(),
+            "entered": list(self._entered),
+            "left": list(self._left),
+            "evaluations": {str(g): e for g, e in sorted(self._evaluations.items())},
+        }
+
+    def to_plain(self) -> dict[str, object]:
+        return {
+            "objectives": np.asarray(self._objectives, dtype="<f8").reshape(-1, N_OBJECTIVES).tobytes(),
+            "entered": list(self._entered),
+            "left": list(self._left),
+            "open": [[key, row] for key, row in self._open.items()],
+            "evaluations": [[g, e] for g, e in self._evaluations.items()],
+        }
+
+    @classmethod
+    def from_plain(cls, data: dict[str, object]) -> "ArchiveLog":
+        log = cls()
+        log._objectives = list(np.frombuffer(bytes(data["objectives"]), dtype="<f8").reshape(-1, N_OBJECTIVES).copy())  # type: ignore[arg-type]
+        log._entered = [int(g) for g in data["entered"]]  # type: ignore[union-attr]
+        log._left = [int(g) for g in data["left"]]  # type: ignore[union-attr]
+        log._open = {bytes(key): int(row) for key, row in data["open"]}  # type: ignore[union-attr, misc]
+        log._evaluations = {int(g): int(e) for g, e in data["evaluations"]}  # type: ignore[union-attr, misc]
+        return log
