@@ -1,5 +1,6 @@
-"""What a run hands to people: its output files, GeoJSON routes, statistics of strategy studies
-and the choice of a few plans for an operator.
+"""What a run hands to people: its output files, GeoJSON routes, autopilot missions
+(QGroundControl plans, WPL waypoint files, KML), statistics of strategy studies and the choice
+of a few plans for an operator.
 """
 
 from .outputs import (
@@ -26,6 +27,57 @@ from .geojson import (
     GEOJSON_FORMAT,
     trajectory_feature,
     plan_feature_collection,
+)
+from .survey import (
+    MIN_LANE_SPACING_NM,
+    MAX_LANES,
+    SurveyPattern,
+    survey_lanes,
+    plan_survey,
+)
+from .autopilot import (
+    METRES_PER_FOOT,
+    METRES_PER_NM,
+    TAKEOFF_HEIGHT_FT,
+    TAKEOFF_PITCH_DEG,
+    MavCmd,
+    MavFrame,
+    SpeedType,
+    ItemRole,
+    MissionItem,
+    UavMission,
+    plan_missions,
+    file_names,
+)
+from .qgc_plan import (
+    PLAN_FILE_VERSION,
+    MISSION_VERSION,
+    GEOFENCE_VERSION,
+    FENCE_POLYGON_VERSION,
+    RALLY_POINTS_VERSION,
+    MAV_TYPE_FIXED_WING,
+    Firmware,
+    AltitudeMode,
+    simple_item,
+    geofence,
+    plan_document,
+    write_plan_files,
+)
+from .waypoint_file import (
+    WPL_HEADER,
+    WAYPOINTS_SUFFIX,
+    waypoint_line,
+    waypoint_text,
+    write_waypoint_files,
+)
+from .kml import (
+    KML_NS,
+    GX_NS,
+    DEFAULT_START,
+    kml_time,
+    kml_document,
+    kml_bytes,
+    write_kml,
 )
 from .statistics import (
     ALPHA,
@@ -73,6 +125,47 @@ __all__ = [
     "GEOJSON_FORMAT",
     "trajectory_feature",
     "plan_feature_collection",
+    "MIN_LANE_SPACING_NM",
+    "MAX_LANES",
+    "SurveyPattern",
+    "survey_lanes",
+    "plan_survey",
+    "METRES_PER_FOOT",
+    "METRES_PER_NM",
+    "TAKEOFF_HEIGHT_FT",
+    "TAKEOFF_PITCH_DEG",
+    "MavCmd",
+    "MavFrame",
+    "SpeedType",
+    "ItemRole",
+    "MissionItem",
+    "UavMission",
+    "plan_missions",
+    "file_names",
+    "PLAN_FILE_VERSION",
+    "MISSION_VERSION",
+    "GEOFENCE_VERSION",
+    "FENCE_POLYGON_VERSION",
+    "RALLY_POINTS_VERSION",
+    "MAV_TYPE_FIXED_WING",
+    "Firmware",
+    "AltitudeMode",
+    "simple_item",
+    "geofence",
+    "plan_document",
+    "write_plan_files",
+    "WPL_HEADER",
+    "WAYPOINTS_SUFFIX",
+    "waypoint_line",
+    "waypoint_text",
+    "write_waypoint_files",
+    "KML_NS",
+    "GX_NS",
+    "DEFAULT_START",
+    "kml_time",
+    "kml_document",
+    "kml_bytes",
+    "write_kml",
     "ALPHA",
     "Summary",
     "summarise",
