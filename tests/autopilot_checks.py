@@ -97,10 +97,11 @@ def assert_mission_follows_plan(fitness: Fitness, genomes: Genomes, i: int, miss
             start_s, end_s = float(segment.points[0, 0]), float(segment.points[-1, 0])
             assert abs(own[0].start_s - start_s) < 1e-6 and abs(own[-1].end_s - end_s) < 1e-3, f"{where}: {task.id} times"
             lonlat = np.array([[it.longitude_deg, it.latitude_deg] for it in own])
+            assert own[0].command == MavCmd.NAV_WAYPOINT, f"{where}: {task.id} starts with a waypoint at its entry"
             if task.zone.type == "Point":
-                assert len(own) == 1 and own[0].command == MavCmd.NAV_LOITER_TIME
+                assert [it.command for it in own] == [MavCmd.NAV_WAYPOINT, MavCmd.NAV_LOITER_TIME]
                 assert np.all(np.abs(lonlat - task.zone.coordinates[0]) < DEG_TOL)
-                assert abs(own[0].params[0] - (end_s - start_s)) < 1e-6
+                assert abs(own[1].params[0] - (end_s - start_s)) < 1e-6
             elif task.zone.type == "LineString":
                 assert np.allclose(lonlat, np.asarray(task.zone.coordinates), atol=DEG_TOL)
             else:
@@ -117,5 +118,125 @@ def assert_mission_follows_plan(fitness: Fitness, genomes: Genomes, i: int, miss
             assert abs(item.params[0] - (wait.points[-1, 0] - wait.points[0, 0])) < 1e-6
             assert abs(item.altitude_m - wait.points[0, 3] * FT_TO_M) < ALT_TOL_M
 
+        # Speeds: the speed in force on the way to each item (the last DO_CHANGE_SPEED before
+        # it) is the model's: the task's (min_consumption) inside a task and while waiting,
+        # else climb or descent speed while the altitude changes, else the leg's profile.
+        u = uav_index[flight.uav]
+        speed_m_s, previous_m, previous_task = None, base_m, None
+        for item in items[1:]:
+            if item.command == MavCmd.DO_CHANGE_SPEED:
+                speed_m_s = item.params[1]
+                continue
+            inside_task = item.role in (ItemRole.TASK_LOITER, ItemRole.WAIT) or (
+                item.role == ItemRole.TASK_PATH and previous_task == item.task)
+            if inside_task:
+                expected_kn = uav.profiles.min_consumption.speed_kn
+            elif item.altitude_m > previous_m + 1e-6:
+                expected_kn = uav.profiles.climb.speed_kn
+            elif item.altitude_m < previous_m - 1e-6:
+                expected_kn = uav.profiles.descent.speed_kn
+            else:
+                gene = (int(genomes.return_profile[i][u]) if item.task is None
+                        else int(genomes.path_profile[i][mission.task_index(item.task), u]))
+                expected_kn = uav.profiles.cruise(gene).speed_kn
+            assert speed_m_s is not None and abs(speed_m_s - expected_kn * 1852 / 3600) < 1e-6, \
+                f"{where}: flies to item {item.role.value} {item.task} at {speed_m_s} m/s, not {expected_kn} kn"
+            previous_m = item.altitude_m
+            previous_task = item.task if item.role in (ItemRole.TASK_PATH, ItemRole.TASK_LOITER) else None
+
         path = [[base_lon, base_lat]] + [[it.longitude_deg, it.latitude_deg] for it in items if it.positional]
         assert_legs_clear(fitness, np.asarray(path), where)
+
+
+# --- QGroundControl's plan format, from its developer guide ("Plan File Format") -------------
+
+MAV_CMDS = {16: "NAV_WAYPOINT", 19: "NAV_LOITER_TIME", 20: "NAV_RETURN_TO_LAUNCH", 21: "NAV_LAND",
+            22: "NAV_TAKEOFF", 178: "DO_CHANGE_SPEED"}
+MAV_AUTOPILOT = {0, 3, 12}  # generic, ArduPilot, PX4
+MAV_FRAMES = {0, 2, 3}  # GLOBAL (AMSL), MISSION (no position), GLOBAL_RELATIVE_ALT
+
+
+def _number(value: object) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _lat_lon(pair: object) -> bool:
+    return (isinstance(pair, list) and len(pair) >= 2 and all(_number(v) for v in pair)
+            and -90 <= pair[0] <= 90 and -180 <= pair[1] <= 180)
+
+
+def plan_format_problems(document: object) -> list[str]:
+    """What in `document` (a parsed .plan) breaks the documented format: the required keys and
+    their types at every level, the documented versions, SimpleItem fields (7 params with
+    latitude, longitude and altitude in params 5-7, doJumpId numbered from 1, known commands and
+    frames, QGroundControl's Altitude / AltitudeMode / AMSLAltAboveTerrain all or none), geofence
+    polygons of [lat, lon] vertices wound clockwise and rally points."""
+    problems: list[str] = []
+
+    def need(ok: bool, message: str) -> None:
+        if not ok:
+            problems.append(message)
+
+    if not isinstance(document, dict):
+        return ["the document is not a JSON object"]
+    need(document.get("fileType") == "Plan", "fileType must be \"Plan\"")
+    need(document.get("version") == 1, "version must be 1")
+    need(isinstance(document.get("groundStation"), str), "groundStation must be a string")
+    mission = document.get("mission")
+    if not isinstance(mission, dict):
+        return problems + ["mission must be an object"]
+    need(mission.get("version") == 2, "mission.version must be 2")
+    need(mission.get("firmwareType") in MAV_AUTOPILOT, "mission.firmwareType must be a MAV_AUTOPILOT value")
+    need(isinstance(mission.get("vehicleType"), int), "mission.vehicleType must be a MAV_TYPE value")
+    need(isinstance(mission.get("globalPlanAltitudeMode"), int), "mission.globalPlanAltitudeMode must be an integer")
+    for key in ("cruiseSpeed", "hoverSpeed"):
+        need(_number(mission.get(key)) and mission.get(key) > 0, f"mission.{key} must be a positive number")
+    home = mission.get("plannedHomePosition")
+    need(_lat_lon(home) and len(home) == 3, "mission.plannedHomePosition must be [lat, lon, alt]")
+    items = mission.get("items")
+    if not isinstance(items, list) or not items:
+        return problems + ["mission.items must be a non-empty list"]
+    for k, item in enumerate(items):
+        where = f"mission.items[{k}]"
+        if not isinstance(item, dict):
+            problems.append(f"{where} is not an object")
+            continue
+        need(item.get("type") == "SimpleItem", f"{where}.type must be SimpleItem")
+        need(isinstance(item.get("autoContinue"), bool), f"{where}.autoContinue must be a boolean")
+        need(item.get("command") in MAV_CMDS, f"{where}.command {item.get('command')!r} is not a command the exports use")
+        need(item.get("doJumpId") == k + 1, f"{where}.doJumpId must be {k + 1}")
+        need(item.get("frame") in MAV_FRAMES, f"{where}.frame {item.get('frame')!r} is not a MAV_FRAME the exports use")
+        params = item.get("params")
+        if not (isinstance(params, list) and len(params) == 7 and all(p is None or _number(p) for p in params)):
+            problems.append(f"{where}.params must be 7 numbers or nulls")
+            continue
+        altitude_keys = [key in item for key in ("Altitude", "AltitudeMode", "AMSLAltAboveTerrain")]
+        need(all(altitude_keys) or not any(altitude_keys), f"{where}: Altitude, AltitudeMode, AMSLAltAboveTerrain: all or none")
+        if item.get("frame") != 2:
+            need(_lat_lon(params[4:6]), f"{where}.params[4:6] must be latitude and longitude")
+            need(_number(params[6]), f"{where}.params[6] must be the altitude")
+            if all(altitude_keys):
+                need(item["Altitude"] == params[6], f"{where}.Altitude must equal params[6]")
+                need(isinstance(item["AltitudeMode"], int), f"{where}.AltitudeMode must be an integer")
+                need(item["AMSLAltAboveTerrain"] is None or _number(item["AMSLAltAboveTerrain"]),
+                     f"{where}.AMSLAltAboveTerrain must be a number or null")
+    fence = document.get("geoFence")
+    if not isinstance(fence, dict):
+        return problems + ["geoFence must be an object"]
+    need(fence.get("version") == 2, "geoFence.version must be 2")
+    need(isinstance(fence.get("circles"), list), "geoFence.circles must be a list")
+    for k, polygon in enumerate(fence.get("polygons", None) or []):
+        where = f"geoFence.polygons[{k}]"
+        need(isinstance(polygon.get("inclusion"), bool), f"{where}.inclusion must be a boolean")
+        need(polygon.get("version") == 1, f"{where}.version must be 1")
+        vertices = polygon.get("polygon")
+        if not (isinstance(vertices, list) and len(vertices) >= 3 and all(_lat_lon(v) and len(v) == 2 for v in vertices)):
+            problems.append(f"{where}.polygon must be 3 or more [lat, lon] vertices")
+            continue
+        ring = shapely.LinearRing([(lon, lat) for lat, lon in vertices])
+        need(not ring.is_ccw, f"{where}.polygon must be wound clockwise")
+    need(isinstance(fence.get("polygons"), list), "geoFence.polygons must be a list")
+    rally = document.get("rallyPoints")
+    need(isinstance(rally, dict) and isinstance(rally.get("points"), list) and isinstance(rally.get("version"), int),
+         "rallyPoints must be {points: [...], version: N}")
+    return problems

@@ -261,29 +261,31 @@ class _Surveys:
 
 
 def _task_items(builder: _Builder, fitness: Fitness, segment: Segment, surveys: _Surveys) -> None:
-    """The items of performing one task, from its entry: a loiter for its duration at a Point;
-    its vertices at a LineString; at a Polygon the survey and a loiter for the time left (or
-    a loiter for the whole duration when no survey fits)."""
+    """The items of performing one task: a waypoint at its entry, the change to the task's
+    speed (min_consumption: a DO_ item acts when the item before it is reached, so it must come
+    after the entry, not before), then a loiter for its duration at a Point; the rest of its
+    vertices at a LineString; at a Polygon the survey and a loiter for the time left, or a
+    loiter for the whole duration when no survey fits."""
     task_id = segment.task
     assert task_id is not None
     zone_type = fitness.mission.tasks[fitness.mission.task_index(task_id)].zone.type
-    points = segment.points
-    entry, start_s, end_s = points[0], float(points[0, 0]), float(points[-1, 0])
-    speed_kn = builder.uav.profiles.min_consumption.speed_kn
+    points = _distinct(segment.points)
+    entry, start_s, end_s = points[0], float(segment.points[0, 0]), float(segment.points[-1, 0])
+    builder.waypoint(entry, ItemRole.TASK_PATH, task_id)
+    builder.speed(builder.uav.profiles.min_consumption.speed_kn, task_id, start_s)
     if zone_type == "LineString":
-        builder.speed(speed_kn, task_id, start_s)
-        for point in _distinct(points):
+        for point in points[1:]:
             builder.waypoint(point, ItemRole.TASK_PATH, task_id)
         return
     path = surveys.path(task_id, builder.uav.id, end_s - start_s) if zone_type == "Polygon" else None
     if path is None:
-        builder.loiter(entry, end_s - start_s, ItemRole.TASK_LOITER, task_id)
+        builder.loiter(np.array([start_s, *entry[1:]]), end_s - start_s, ItemRole.TASK_LOITER, task_id)
         return
-    builder.speed(speed_kn, task_id, start_s)
+    speed_kn = builder.uav.profiles.min_consumption.speed_kn
     flown_nm = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(path, axis=0).T))])
     times = start_s + flown_nm / speed_kn * 3600.0
     z = float(entry[3])
-    for (x, y), time_s in zip(path[:-1], times[:-1]):
+    for (x, y), time_s in zip(path[1:-1], times[1:-1]):
         builder.waypoint(np.array([time_s, x, y, z]), ItemRole.TASK_PATH, task_id)
     back = np.array([times[-1], *path[-1], z])
     left_s = end_s - float(times[-1])
