@@ -76,7 +76,8 @@ def test_every_format_of_real_plans(run: Path, tmp_path: Path):
         for flight in flights:
             plan_path, wpl_path = out / "qgc" / f"{flight.uav}.plan", out / "wpl" / f"{flight.uav}.waypoints"
             assert f"{flight.uav}: {len(flight.items)} mission items written to {plan_path}" in result.output
-            assert f"{flight.uav}: {len(flight.items)} mission items written to {wpl_path}" in result.output
+            assert f"{flight.uav}: {len(flight.items)} mission items written to {wpl_path} " \
+                   f"(take-off {flight.takeoff_s:.0f} s after mission start)" in result.output
             document = json.loads(plan_path.read_text())
             assert plan_format_problems(document) == []
             loader = mavwp.MAVWPLoader()

@@ -42,6 +42,12 @@ def parse_start(text: str) -> datetime:
     return moment if moment.tzinfo is not None else moment.replace(tzinfo=timezone.utc)
 
 
+def _takeoff(takeoff_s: float) -> str:
+    # The autopilot files carry no clock: the take-off time is the one thing the operator
+    # must add to fly the plan's schedule.
+    return f" (take-off {takeoff_s:.0f} s after mission start)"
+
+
 def _fail(message: str) -> typer.Exit:
     typer.echo(message, err=True)
     return typer.Exit(EXIT_INVALID_INPUT)
@@ -104,10 +110,10 @@ def export(
     flights = plan_missions(fitness, genomes, 0)
     if qgc is not None:
         for path, flight in zip(write_plan_files(qgc, loaded, flights), flights):
-            typer.echo(f"plan {plan}: {flight.uav}: {len(flight.items)} mission items written to {path}")
+            typer.echo(f"plan {plan}: {flight.uav}: {len(flight.items)} mission items written to {path}{_takeoff(flight.takeoff_s)}")
     if waypoints is not None:
         for path, flight in zip(write_waypoint_files(waypoints, flights), flights):
-            typer.echo(f"plan {plan}: {flight.uav}: {len(flight.items)} mission items written to {path}")
+            typer.echo(f"plan {plan}: {flight.uav}: {len(flight.items)} mission items written to {path}{_takeoff(flight.takeoff_s)}")
     if kml is not None:
         write_kml(kml, loaded, flights, f"{loaded.name}: plan {plan}", start_time)
         typer.echo(f"plan {plan}: {len(flights)} UAV flights written to {kml} (mission time 0 = {start_time.isoformat()})")
