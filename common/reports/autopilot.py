@@ -19,7 +19,6 @@ from dataclasses import dataclass
 from enum import Enum, IntEnum
 
 import numpy as np
-import shapely
 
 from common.fitness.evaluator import Fitness
 from common.fitness.trajectory import Segment, UavTrajectory, plan_trajectories

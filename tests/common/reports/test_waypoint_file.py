@@ -15,7 +15,7 @@ from autopilot_checks import assert_legs_clear
 from common.files.mission_file import load_mission
 from common.files.plan_file import plan_from_dict
 from common.fitness.evaluator import Fitness
-from common.reports.autopilot import UavMission, plan_missions
+from common.reports.autopilot import plan_missions
 from common.reports.qgc_plan import write_plan_files
 from common.reports.waypoint_file import WPL_HEADER, waypoint_line, write_waypoint_files
 
