@@ -19,10 +19,8 @@ from common.files.mission_file import load_mission
 from common.files.plan_file import plan_from_dict
 from common.fitness.evaluator import Fitness
 from common.reports.autopilot import plan_missions
-from common.search.strategies import StrategyMix
-from island.engine import EngineSettings
 from wrnsga.cli import app
-from wrnsga.commands.solve import solve_single_island
+import wrnsga
 
 ROOT = Path(__file__).resolve().parents[2]
 runner = CliRunner()
@@ -32,8 +30,7 @@ pytestmark = pytest.mark.slow  # each front is a real (short) run of the solver
 @pytest.fixture(scope="module", params=["dataset-01", "dataset-03"])
 def run(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp(request.param) / "run"
-    solve_single_island(ROOT / "missions" / f"{request.param}.json", out, StrategyMix(),
-                        EngineSettings(max_generations=5), seed=1)
+    wrnsga.solve(ROOT / "missions" / f"{request.param}.json", seed=1, max_generations=5).save(out)
     return out
 
 
