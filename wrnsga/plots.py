@@ -8,8 +8,6 @@ front always gets the same colours.
 """
 from __future__ import annotations
 
-import json
-import logging
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -22,13 +20,29 @@ import numpy as np  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.patches import Circle, Patch, Polygon as PolygonPatch  # noqa: E402
-from scipy.cluster.vq import kmeans2  # noqa: E402
 
 from common.fitness.evaluator import Fitness  # noqa: E402
 from common.fitness.trajectory import UavTrajectory  # noqa: E402
+# The data the figures draw lives in run_data, shared with the interactive report; re-exported
+# here because callers and tests know these names as `plots.*`.
+from wrnsga.run_data import (  # noqa: E402
+    CATEGORY_COLOURS,
+    CLUSTER_SEED,
+    OBJECTIVE_LABELS,
+    cluster_labels,
+    convergence_series,
+    gantt_bars,
+    map_extent,
+    mission_layers,
+    read_history,
+    short_name,
+    zscores,
+)
 
 __all__ = [
     "OBJECTIVE_LABELS",
+    "CLUSTER_SEED",
+    "PALETTE",
     "zscores",
     "cluster_labels",
     "short_name",
@@ -41,41 +55,7 @@ __all__ = [
     "read_history",
 ]
 
-logger = logging.getLogger(__name__)
-
-OBJECTIVE_LABELS = ("cost", "makespan", "risk", "UAVs", "fuel", "flight time", "distance")
-CLUSTER_SEED = 12345
-PALETTE = plt.get_cmap("tab10").colors
-
-
-def zscores(objectives: np.ndarray) -> np.ndarray:
-    """(N, M) -> (N, M) (f - mean) / std per objective; a constant objective -> 0."""
-    points = np.asarray(objectives, dtype=np.float64)
-    std = points.std(axis=0)
-    return np.where(std > 0, (points - points.mean(axis=0)) / np.where(std > 0, std, 1.0), 0.0)
-
-
-def cluster_labels(z: np.ndarray, n_clusters: int | None = None, seed: int = CLUSTER_SEED) -> np.ndarray:
-    """(N,) cluster ids 0..k-1 of z-scored plans (N, M), k-means with a fixed seed; k defaults
-    to round(sqrt(N / 2)) clamped to [1, 7]. Clusters are numbered by size, largest first."""
-    n = z.shape[0]
-    if n == 0:
-        return np.zeros(0, dtype=np.int64)
-    k = n_clusters or int(np.clip(round(np.sqrt(n / 2)), 1, 7))
-    k = min(k, len(np.unique(z, axis=0)))
-    if k <= 1:
-        return np.zeros(n, dtype=np.int64)
-    _, labels = kmeans2(z, k, minit="++", seed=np.random.default_rng(seed))
-    sizes = np.bincount(labels, minlength=k)
-    renumber = np.empty(k, dtype=np.int64)
-    renumber[np.argsort(-sizes, kind="stable")] = np.arange(k)
-    return renumber[labels]
-
-
-def short_name(mission_name: str) -> str:
-    """A mission's name cut for a figure title: before any ':' or ' (', at most 40 characters."""
-    head = mission_name.split(":")[0].split(" (")[0].strip() or mission_name
-    return head if len(head) <= 40 else head[:39] + "…"
+PALETTE = CATEGORY_COLOURS
 
 
 def save_figure(figure: Figure, out_dir: Path, stem: str) -> list[Path]:
@@ -88,7 +68,7 @@ def save_figure(figure: Figure, out_dir: Path, stem: str) -> list[Path]:
     return paths
 
 
-def _colour(label: int) -> tuple[float, float, float]:
+def _colour(label: int) -> str:
     return PALETTE[int(label) % len(PALETTE)]
 
 
@@ -153,40 +133,35 @@ def radviz_figure(objectives: np.ndarray, labels: np.ndarray, title: str) -> Fig
 def map_figure(fitness: Fitness, flights: Sequence[UavTrajectory], title: str) -> Figure:
     """The mission in its local plane (NM east/north of the centre): terrain shading, no-fly
     zones (and their grown margin), GCS ranges, bases, tasks and the plan's routes per UAV."""
-    geometry, mission, terrain = fitness.geometry, fitness.mission, fitness.terrain
+    layers = mission_layers(fitness)
     figure, ax = plt.subplots(figsize=(8, 7))
-    if terrain.terrain is not None:
-        ny, nx = terrain.grid_ft.shape
-        extent = (terrain.x0, terrain.x0 + (nx - 1) * terrain.dx, terrain.y0, terrain.y0 + (ny - 1) * terrain.dy)
-        shade = ax.imshow(terrain.grid_ft, origin="lower", extent=extent, cmap="terrain", alpha=0.55, zorder=0)
+    if layers.terrain_ft is not None:
+        shade = ax.imshow(layers.terrain_ft, origin="lower", extent=layers.terrain_extent_nm, cmap="terrain",
+                          alpha=0.55, zorder=0)
         figure.colorbar(shade, ax=ax, shrink=0.6, label="terrain (ft)")
-    for ring, grown in zip(geometry.nfz_xy, geometry.grown_nfz):
-        ax.add_patch(PolygonPatch(np.asarray(grown.exterior.coords), closed=True, fc="none", ec="red", ls="--", lw=0.8))
+    for ring, grown in zip(layers.nfz_rings, layers.grown_nfz_rings):
+        ax.add_patch(PolygonPatch(grown, closed=True, fc="none", ec="red", ls="--", lw=0.8))
         ax.add_patch(PolygonPatch(ring, closed=True, fc=(1, 0, 0, 0.3), ec="red", lw=1.2))
-    for station, xy in zip(mission.ground_stations, geometry.gcs_xy):
-        ax.add_patch(Circle(xy, station.range_nm, fill=False, ec="purple", ls=":", lw=1))
+    for station_id, xy, range_nm in layers.stations:
+        ax.add_patch(Circle(xy, range_nm, fill=False, ec="purple", ls=":", lw=1))
         ax.plot(*xy, "^", color="purple", ms=9)
-        ax.annotate(station.id, xy, xytext=(4, 4), textcoords="offset points", color="purple", fontsize=8)
-    for task, path in zip(mission.tasks, geometry.task_paths):
-        if task.zone.type == "Polygon":
-            ring = geometry.projection.to_local(np.array(task.zone.coordinates))
-            ax.add_patch(PolygonPatch(ring, closed=True, fc=(0, 0.6, 0, 0.25), ec="green"))
-        elif len(path) > 1:
-            ax.plot(path[:, 0], path[:, 1], color="green", lw=3, alpha=0.6)
-        ax.plot(*path[0], "s", color="green", ms=7)
-        ax.annotate(task.id, path[0], xytext=(4, -10), textcoords="offset points", color="darkgreen", fontsize=8)
-    for uav, xy in zip(mission.uavs, geometry.base_xy):
+        ax.annotate(station_id, xy, xytext=(4, 4), textcoords="offset points", color="purple", fontsize=8)
+    for task in layers.tasks:
+        if task.ring is not None:
+            ax.add_patch(PolygonPatch(task.ring, closed=True, fc=(0, 0.6, 0, 0.25), ec="green"))
+        elif len(task.path) > 1:
+            ax.plot(task.path[:, 0], task.path[:, 1], color="green", lw=3, alpha=0.6)
+        ax.plot(*task.entry, "s", color="green", ms=7)
+        ax.annotate(task.id, task.entry, xytext=(4, -10), textcoords="offset points", color="darkgreen", fontsize=8)
+    for uav_id, xy in layers.bases:
         ax.plot(*xy, "o", color="black", ms=7)
-        ax.annotate(uav.id, xy, xytext=(-12, 6), textcoords="offset points", fontsize=8)
+        ax.annotate(uav_id, xy, xytext=(-12, 6), textcoords="offset points", fontsize=8)
     for k, flight in enumerate(flights):
         points = flight.points
         ax.plot(points[:, 1], points[:, 2], color=_colour(k), lw=1.8, label=f"{flight.uav} (GCS {flight.gcs})")
-    everything = [geometry.base_xy, geometry.gcs_xy, *geometry.task_paths, *geometry.nfz_xy,
-                  *(f.points[:, 1:3] for f in flights)]
-    allxy = np.concatenate([np.asarray(a).reshape(-1, 2) for a in everything if len(a)])
-    pad = max(5.0, 0.08 * float(np.ptp(allxy, axis=0).max()))
-    ax.set_xlim(allxy[:, 0].min() - pad, allxy[:, 0].max() + pad)
-    ax.set_ylim(allxy[:, 1].min() - pad, allxy[:, 1].max() + pad)
+    x_min, x_max, y_min, y_max = map_extent(layers, flights)
+    ax.set_xlim(x_min, x_max)
+    ax.set_ylim(y_min, y_max)
     ax.set_aspect("equal")
     ax.set_xlabel("east (NM)")
     ax.set_ylabel("north (NM)")
@@ -201,17 +176,16 @@ def gantt_figure(flights: Sequence[UavTrajectory], title: str) -> Figure:
     speed), tasks (green, labelled) and airborne waits (hatched), in minutes."""
     figure, ax = plt.subplots(figsize=(9, 0.7 * max(len(flights), 1) + 1.5))
     styles = {"min": ("#9ecae1", None), "max": ("#3182bd", None)}
-    for row, flight in enumerate(flights):
-        for segment in flight.segments:
-            start, end = segment.points[0, 0] / 60, segment.points[-1, 0] / 60
-            if segment.kind == "leg":
-                colour, hatch = styles.get(segment.profile or "min", styles["min"])
-                ax.barh(row, end - start, left=start, height=0.5, color=colour, hatch=hatch, ec="white")
-            elif segment.kind == "task":
-                ax.barh(row, end - start, left=start, height=0.7, color="#31a354", ec="black", lw=0.5)
-                ax.text((start + end) / 2, row, segment.task or "", ha="center", va="center", fontsize=7, color="white")
-            else:
-                ax.barh(row, end - start, left=start, height=0.5, color="white", hatch="///", ec="0.5")
+    for bar in gantt_bars(flights):
+        start, width = bar.start_min, bar.end_min - bar.start_min
+        if bar.kind == "leg":
+            colour, hatch = styles.get(bar.profile or "min", styles["min"])
+            ax.barh(bar.row, width, left=start, height=0.5, color=colour, hatch=hatch, ec="white")
+        elif bar.kind == "task":
+            ax.barh(bar.row, width, left=start, height=0.7, color="#31a354", ec="black", lw=0.5)
+            ax.text(start + width / 2, bar.row, bar.task or "", ha="center", va="center", fontsize=7, color="white")
+        else:
+            ax.barh(bar.row, width, left=start, height=0.5, color="white", hatch="///", ec="0.5")
     ax.set_yticks(range(len(flights)), [f.uav for f in flights])
     ax.invert_yaxis()
     ax.set_xlabel("minutes since mission start")
@@ -228,40 +202,17 @@ def gantt_figure(flights: Sequence[UavTrajectory], title: str) -> Figure:
     return figure
 
 
-def read_history(run_dir: Path) -> list[Mapping[str, object]] | None:
-    """The per-generation history of a run, if it kept one: `history.json`
-    ({"generations": [{"generation", "front_size", "hypervolume"?, "island"?}, ...]}, written by
-    `wrnsga solve`, see docs/FORMATS.md; a null hypervolume: not measured then) or a
-    `history` list inside summary.json. None when neither exists."""
-    for path, key in ((run_dir / "history.json", "generations"), (run_dir / "summary.json", "history")):
-        if not path.exists():
-            continue
-        try:
-            data = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, json.JSONDecodeError) as error:
-            logger.warning("history unreadable path=%s error=%s", path, error)
-            continue
-        rows = data.get(key) if isinstance(data, dict) else None
-        if isinstance(rows, list) and rows:
-            return rows
-    return None
-
-
 def convergence_figure(history: Sequence[Mapping[str, object]], title: str) -> Figure:
     """Front size (and hypervolume, when recorded) over generations, one line per island
     (`island` key; absent: one global line)."""
-    has_hv = any(row.get("hypervolume") is not None for row in history)
+    series = convergence_series(history)
+    has_hv = any(s.hypervolumes for s in series)
     figure, axes = plt.subplots(1, 2 if has_hv else 1, figsize=(10 if has_hv else 6, 4), squeeze=False)
-    islands = sorted({str(row.get("island", "global")) for row in history})
-    for k, island in enumerate(islands):
-        rows = [row for row in history if str(row.get("island", "global")) == island]
-        generations = [float(row["generation"]) for row in rows]  # type: ignore[arg-type]
-        axes[0, 0].plot(generations, [float(row["front_size"]) for row in rows], color=_colour(k), label=island)  # type: ignore[arg-type]
-        measured = [row for row in rows if row.get("hypervolume") is not None]
-        if has_hv and measured:  # rows without a hypervolume were not measured: skipped, not 0
-            axes[0, 1].plot([float(row["generation"]) for row in measured],  # type: ignore[arg-type]
-                            [float(row["hypervolume"]) for row in measured],  # type: ignore[arg-type]
-                            color=_colour(k), marker="." if len(measured) < 30 else None, label=island)
+    for k, island in enumerate(series):
+        axes[0, 0].plot(island.generations, island.front_sizes, color=_colour(k), label=island.island)
+        if has_hv and island.hypervolumes:
+            axes[0, 1].plot(island.hypervolume_generations, island.hypervolumes, color=_colour(k),
+                            marker="." if len(island.hypervolumes) < 30 else None, label=island.island)
     axes[0, 0].set_xlabel("generation")
     axes[0, 0].set_ylabel("non-dominated valid plans")
     if has_hv:

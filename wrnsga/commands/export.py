@@ -10,28 +10,11 @@ import typer
 from common.errors import MissionError, PlanError, Problem
 from common.reports.outputs import write_json_atomic
 from wrnsga.cli import app
+from wrnsga.run_data import front_mission_path  # kept importable from here, where it used to live
 
 __all__ = ["export", "front_mission_path"]
 
 EXIT_INVALID_INPUT = 2
-
-
-def front_mission_path(front_path: Path, mission: Path | None) -> Path:
-    """The mission of a run: `mission` when given, else `mission_file` of the run's
-    summary.json (relative paths tried against the working directory, then the run's folder)."""
-    if mission is not None:
-        return mission
-    summary = front_path.parent / "summary.json"
-    try:
-        recorded = json.loads(summary.read_text(encoding="utf-8")).get("mission_file")
-    except (OSError, json.JSONDecodeError):
-        recorded = None
-    if not recorded:
-        raise PlanError(str(summary), [Problem("$.mission_file", "no mission recorded: pass --mission")])
-    candidate = Path(recorded)
-    if not candidate.exists() and (front_path.parent / candidate).exists():
-        candidate = front_path.parent / candidate
-    return candidate
 
 
 @app.command()

@@ -1,7 +1,6 @@
 """`wrnsga plot RUN_DIR --out DIR`: the figures of a solved run (PNG and SVG)."""
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Annotated
 
@@ -19,18 +18,13 @@ def plot_run(run_dir: Path, out_dir: Path, plan: int | None = None, mission: Pat
              clusters: int | None = None) -> tuple[list[Path], list[str]]:
     """Draw every figure a run allows into `out_dir`; returns (files written, notes on figures
     skipped). `plan` (index in front.json) defaults to the balanced pick (`common.reports.choice`)."""
-    from common.reports.choice import ChoiceProfile, pick_plans, profile_weights, read_front
     from common.fitness.evaluator import Fitness
-    from common.files.mission_file import load_mission
-    from common.files.plan_file import plan_from_dict
-    from common.fitness.trajectory import plan_trajectories
     from wrnsga import plots
-    from wrnsga.commands.export import front_mission_path
+    from wrnsga.run_data import balanced_plan, plan_flights, read_run
 
-    front_path = run_dir / "front.json"
-    front = read_front(front_path)
-    loaded = load_mission(front_mission_path(front_path, mission))
-    name = plots.short_name(loaded.name)
+    run = read_run(run_dir, mission)
+    front = run.front
+    name = plots.short_name(run.mission.name)
     written: list[Path] = []
     notes: list[str] = []
     if len(front) >= 2:
@@ -41,20 +35,12 @@ def plot_run(run_dir: Path, out_dir: Path, plan: int | None = None, mission: Pat
             front.objectives, labels, f"{name}: RadViz of the front"), out_dir, "front_radviz")
     else:
         notes.append(f"parallel coordinates and RadViz skipped: the front has {len(front)} valid plan(s), need 2")
-    document = json.loads(front_path.read_text(encoding="utf-8"))
-    entries = {int(p["index"]): p for p in document["plans"]}
     if plan is None:
-        if len(front):
-            plan = pick_plans(front.objectives, profile_weights(ChoiceProfile.BALANCED), 1, indices=front.indices)[0].index
-        else:
-            plan = min(entries) if entries else None
+        plan = balanced_plan(run)
     if plan is not None:
-        if plan not in entries:
-            raise PlanError(str(front_path), [])
-        fitness = Fitness.of(loaded)
-        genomes = plan_from_dict(loaded, entries[plan]["plan"], f"{front_path}:plans[{plan}]")
-        flights = plan_trajectories(fitness, genomes, 0)
-        state = "valid" if entries[plan].get("valid") else "INVALID"
+        fitness = Fitness.of(run.mission)
+        flights = plan_flights(fitness, run, plan)
+        state = "valid" if run.entries[plan].get("valid") else "INVALID"
         written += plots.save_figure(plots.map_figure(fitness, flights, f"{name}: plan {plan} ({state})"), out_dir, "map")
         written += plots.save_figure(plots.gantt_figure(flights, f"{name}: plan {plan} timeline"), out_dir, "gantt")
     history = plots.read_history(run_dir)
@@ -78,7 +64,7 @@ def plot(
     try:
         written, notes = plot_run(run_dir, out, plan, mission, clusters)
     except (MissionError, PlanError) as error:
-        typer.echo(str(error) or f"error: {run_dir}: plan {plan} is not in front.json", err=True)
+        typer.echo(str(error), err=True)
         raise typer.Exit(EXIT_INVALID_INPUT) from None
     for note in notes:
         typer.echo(f"note: {note}", err=True)
