@@ -2,7 +2,9 @@
 // docs/REPORT.md) with the inline plotly.js, and wires brushing, the picks table and the plan
 // selector. Nothing is fetched; every DOM text is set with textContent (mission strings are data).
 "use strict";
-(function () {
+// body[data-ready] is "true" once every figure is drawn, "failed" if anything threw: tests and
+// scripts wait for the attribute instead of guessing a delay; the error also goes to the console.
+function reportPage() {
   const DATA = JSON.parse(document.getElementById("report-data").textContent);
   const NAMES = DATA.objectives;
   const TABLE = DATA.table;
@@ -193,8 +195,14 @@
     document.getElementById("convergence-note").textContent = "The run kept no per-generation history.";
   }
 
-  // Tests and scripts wait for this mark; a failure is logged as a console error.
-  Promise.all(rendering).then(
+  return Promise.all(rendering);
+}
+
+try {
+  reportPage().then(
     () => { document.body.dataset.ready = "true"; },
-    (error) => { console.error("report: a figure failed to draw:", error); });
-})();
+    (error) => { document.body.dataset.ready = "failed"; console.error("report: a figure failed to draw:", error); });
+} catch (error) {
+  document.body.dataset.ready = "failed";
+  throw error;
+}
