@@ -124,6 +124,18 @@ def test_brushing_an_axis_with_the_mouse_filters_the_plans(loaded: LoadedPage) -
     count = page.locator("#brush-count")
     assert int(count.get_attribute("data-selected")) == expected
     assert count.text_content().startswith(f"{expected} of {n} plans")
+    # dragging the cost axis's title past the third axis reorders the axes (plotly emits a
+    # restyle and the page counts again): the brush and the count must go with the axis
+    title = page.locator("#parcoords .axis-title").first.bounding_box()
+    third = page.locator("#parcoords .axis-brush").nth(2).bounding_box()
+    y = title["y"] + title["height"] / 2
+    page.mouse.move(title["x"] + title["width"] / 2, y)
+    page.mouse.down()
+    page.mouse.move(third["x"] + 40, y, steps=15)
+    page.mouse.up()
+    labels = page.evaluate("() => document.getElementById('parcoords').data[0].dimensions.map(d => d.label)")
+    assert labels[2] == loaded.payload["labels"][0] and sorted(labels) == sorted(loaded.payload["labels"])
+    assert int(count.get_attribute("data-selected")) == expected
     page.click("#clear-brush")
     page.wait_for_function(f"() => document.getElementById('brush-count').dataset.selected === '{n}'")
     assert loaded.console_errors == []

@@ -5,7 +5,7 @@ chart and the convergence curves.
 
 Figures carry no plotly template (`template=None`): the default one adds ~6 KB of styling to
 every figure, and the page holds two figures per embedded plan. Numbers are rounded to what a
-figure can show (0.001 NM, 0.1 s, 1 ft) for the same reason; the objective table is not.
+figure can show (0.001 NM, 0.1 min, 1 ft) for the same reason; the objective table is not.
 """
 from __future__ import annotations
 
@@ -204,7 +204,8 @@ def gantt_figure(flights: Sequence[UavTrajectory], title: str) -> go.Figure:
     uavs = [f.uav for f in flights]
     figure = go.Figure(traces)
     figure.update_layout(**_layout(
-        title, barmode="overlay", height=140 + 45 * max(len(uavs), 1), legend=dict(orientation="h", y=-0.35),
+        title, barmode="overlay", height=150 + 45 * max(len(uavs), 1),
+        legend=dict(orientation="h", x=1, xanchor="right", y=1.02, yanchor="bottom"),
         xaxis=dict(title=dict(text="minutes since mission start"), showgrid=True, gridcolor="#eee", zeroline=False),
         yaxis=dict(categoryorder="array", categoryarray=uavs, autorange="reversed")))
     return figure

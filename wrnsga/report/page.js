@@ -77,13 +77,11 @@ function reportPage() {
 
   function brushedRows() {
     const dimensions = parcoordsDiv.data ? parcoordsDiv.data[0].dimensions : [];
-    const active = dimensions.map((d, m) => [m, ranges(d.constraintrange)]).filter((pair) => pair[1] !== null);
+    // each axis's own values: dragging an axis title reorders `dimensions`
+    const active = dimensions.map((d) => [d.values, ranges(d.constraintrange)]).filter((pair) => pair[1] !== null);
     const rows = [];
     for (let row = 0; row < N; row++) {
-      const inside = active.every(([m, rs]) => {
-        const value = TABLE[NAMES[m]][row];
-        return rs.some((r) => value >= r[0] && value <= r[1]);
-      });
+      const inside = active.every(([values, rs]) => rs.some((r) => values[row] >= r[0] && values[row] <= r[1]));
       if (inside) rows.push(row);
     }
     return { rows: rows, brushed: active.length };
@@ -93,7 +91,7 @@ function reportPage() {
     const { rows, brushed } = brushedRows();
     const count = document.getElementById("brush-count");
     count.textContent = brushed
-      ? rows.length + " of " + N + " plans inside the brushed ranges (" + brushed + " axis/axes brushed)"
+      ? rows.length + " of " + N + " plans inside the brushed ranges (on " + brushed + (brushed === 1 ? " axis)" : " axes)")
       : "No brushing: all " + N + " plans shown.";
     count.dataset.selected = String(rows.length);
     const list = document.getElementById("brushed-plans");
