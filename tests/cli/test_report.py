@@ -229,3 +229,21 @@ def test_page_payload_is_plain_json(run_dir: Path) -> None:
 
     data = page_payload(collect_report(run_dir))
     assert json.loads(json.dumps(data, allow_nan=False)) == data
+
+
+def test_report_runs_as_a_process(run_dir: Path, tmp_path: Path) -> None:
+    """`python -m wrnsga report` in its own process writes the page and prints its size, and a
+    missing run directory exits 2 with the message on stderr."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "r.html"
+    done = subprocess.run([sys.executable, "-m", "wrnsga", "report", str(run_dir), "--out", str(out)],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith(f"{out}: ") and " MB (plotly.js " in done.stdout
+    assert read_payload(out.read_text(encoding="utf-8"))["table"]["index"]  # type: ignore[index]
+    missing = subprocess.run([sys.executable, "-m", "wrnsga", "report", str(tmp_path / "nowhere"), "--out", str(out)],
+                             capture_output=True, text=True, timeout=120)
+    assert missing.returncode == 2
+    assert "no such directory" in missing.stderr
