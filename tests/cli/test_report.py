@@ -17,10 +17,8 @@ from typer.testing import CliRunner
 
 from common.fitness.evaluator import OBJECTIVES
 from common.reports.choice import ChoiceProfile
-from common.search.strategies import StrategyMix
-from island.engine import EngineSettings
+import wrnsga
 from wrnsga.cli import app
-from wrnsga.commands.solve import solve_single_island
 from wrnsga.report import page_payload, plotly_js, read_payload, render_page
 from wrnsga.report.figures import parallel_coordinates_figure
 
@@ -31,7 +29,7 @@ MISSION = Path(__file__).resolve().parents[2] / "missions" / "dataset-01.json"
 def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A small real run: dataset 1, five generations (a front of ~200 valid plans)."""
     out = tmp_path_factory.mktemp("run")
-    solve_single_island(MISSION, out, StrategyMix(), EngineSettings(max_generations=5), seed=1)
+    wrnsga.solve(MISSION, seed=1, max_generations=5).save(out)
     return out
 
 

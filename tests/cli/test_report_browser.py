@@ -17,10 +17,8 @@ from playwright.sync_api import Page, sync_playwright
 from typer.testing import CliRunner
 
 from common.fitness.evaluator import OBJECTIVES
-from common.search.strategies import StrategyMix
-from island.engine import EngineSettings
+import wrnsga
 from wrnsga.cli import app
-from wrnsga.commands.solve import solve_single_island
 from wrnsga.report import read_payload
 
 CHROMIUM = Path("/usr/bin/chromium")
@@ -49,7 +47,7 @@ class LoadedPage:
 def report_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """The report of a small real run (dataset 1, five generations)."""
     run = tmp_path_factory.mktemp("run")
-    solve_single_island(MISSION, run, StrategyMix(), EngineSettings(max_generations=5), seed=1)
+    wrnsga.solve(MISSION, seed=1, max_generations=5).save(run)
     out = run / "report.html"
     result = CliRunner().invoke(app, ["report", str(run), "--out", str(out)], catch_exceptions=False)
     assert result.exit_code == 0, result.output
