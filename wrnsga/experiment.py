@@ -31,6 +31,7 @@ from common.fitness.evaluator import OBJECTIVES
 from common.search.hypervolume import Normalisation, hv_approx, hypervolume, shared_bounds
 from common.atomic import write_bytes_atomic, write_text_atomic
 from common.reports.outputs import write_json_atomic
+from common.reports.time_to_target import TARGETS, TTT_SAMPLES, ArchiveHistory, target_key
 from common.search.plan_archive import ArchiveKind
 from common.search.strategies import StrategyMix
 from island.engine import EngineSettings
@@ -340,15 +341,10 @@ def _aggregate(records: list[dict[str, object]], settings: ExperimentSettings, w
             "reference_hypervolume": references,
             "method": (f"moocore.hv_approx with {TTT_SAMPLES} directions on the dataset's shared bounds; the "
                        "reference is the union of every run's final front; the generation is found by bisection "
-                       "over the generations in which the archive changed (its hypervolume rises but for small "
-                       "dips when a box is replaced)"),
+                       "over the generations in which the archive changed (common/reports/time_to_target.py)"),
         },
         "runs": rows,
     }
-
-
-TARGETS = (0.90, 0.95, 0.99)
-TTT_SAMPLES = 1 << 14
 
 
 def _reference_hv(runs: Sequence[Mapping[str, object]], bounds: Normalisation | None) -> float | None:
@@ -361,41 +357,11 @@ def _reference_hv(runs: Sequence[Mapping[str, object]], bounds: Normalisation | 
 
 def _time_to_target(record: Mapping[str, object], bounds: Normalisation | None, reference: float | None) -> dict[str, object]:
     """ttt_90_generation, ttt_90_evaluations, ... of one run (None: never reached, or no log)."""
-    figures: dict[str, object] = {}
-    for target in TARGETS:
-        figures[f"ttt_{round(target * 100)}_generation"] = None
-        figures[f"ttt_{round(target * 100)}_evaluations"] = None
     log = record.get("archive_log")
-    if not log or bounds is None or not reference:
-        return figures
-    objectives = np.asarray(log["objectives"], dtype=np.float64).reshape(-1, len(OBJECTIVES))  # type: ignore[index]
-    entered = np.asarray(log["entered"], dtype=np.int64)  # type: ignore[index]
-    left = np.asarray(log["left"], dtype=np.int64)  # type: ignore[index]
-    evaluations = {int(g): int(e) for g, e in log["evaluations"].items()}  # type: ignore[index, union-attr]
-    steps = sorted(evaluations)
-    cache: dict[int, float] = {}
-
-    def hv_at(k: int) -> float:
-        if k not in cache:
-            g = steps[k]
-            alive = (entered <= g) & ((left < 0) | (left > g))
-            cache[k] = hv_approx(objectives[alive], bounds, n_samples=TTT_SAMPLES)
-        return cache[k]
-
-    for target in TARGETS:
-        goal = target * reference
-        if not steps or hv_at(len(steps) - 1) < goal:
-            continue
-        low, high = -1, len(steps) - 1  # hv_at(high) reaches the goal; low is before it
-        while high - low > 1:
-            middle = (low + high) // 2
-            if hv_at(middle) >= goal:
-                high = middle
-            else:
-                low = middle
-        figures[f"ttt_{round(target * 100)}_generation"] = steps[high]
-        figures[f"ttt_{round(target * 100)}_evaluations"] = evaluations[steps[high]]
-    return figures
+    history = ArchiveHistory.of(log) if isinstance(log, Mapping) else None
+    if history is None:
+        return {target_key(t, unit): None for t in TARGETS for unit in ("generation", "evaluations")}
+    return dict(history.time_to_target(bounds, reference))
 
 
 CSV_COLUMNS = ("dataset", "mix", "run", "seed", "hypervolume", "hypervolume_method", "generations", "converged",

@@ -25,6 +25,7 @@ from common.fitness.evaluator import Fitness  # noqa: E402
 from common.fitness.trajectory import UavTrajectory  # noqa: E402
 # The data the figures draw lives in run_data, shared with the interactive report; re-exported
 # here because callers and tests know these names as `plots.*`.
+from wrnsga.run_data import TimeToTarget  # noqa: E402
 from wrnsga.run_data import (  # noqa: E402
     CATEGORY_COLOURS,
     CLUSTER_SEED,
@@ -52,6 +53,7 @@ __all__ = [
     "map_figure",
     "gantt_figure",
     "convergence_figure",
+    "time_to_target_figure",
     "read_history",
 ]
 
@@ -198,6 +200,25 @@ def gantt_figure(flights: Sequence[UavTrajectory], title: str) -> Figure:
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False, fontsize=8)
     ax.set_axisbelow(True)
     ax.grid(axis="x", color="0.9")
+    ax.set_title(title)
+    return figure
+
+
+def time_to_target_figure(curve: TimeToTarget, title: str) -> Figure:
+    """The archive's hypervolume over generations (or rounds) with the 90, 95 and 99 % targets
+    of its final value and where the run first reached each."""
+    figure, ax = plt.subplots(figsize=(7, 4))
+    ax.step(curve.steps, curve.hypervolumes, where="post", color=_colour(0), label="archive")
+    final = float(curve.hypervolumes[-1])
+    for k, (target, step) in enumerate(curve.reached.items()):
+        colour = _colour(k + 1)
+        ax.axhline(target * final, color=colour, linestyle=":", linewidth=1)
+        if step is not None:
+            ax.axvline(step, color=colour, linestyle="--", linewidth=1,
+                       label=f"{target:.0%} of final at {curve.unit.split()[0].rstrip('s')} {step}")
+    ax.set_xlabel(curve.unit.split(" (")[0])
+    ax.set_ylabel("hypervolume (approx., final archive's bounds, ref. 1.1)")
+    ax.legend(frameon=False, fontsize=8, loc="lower right")
     ax.set_title(title)
     return figure
 

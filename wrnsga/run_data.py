@@ -19,6 +19,8 @@ from scipy.cluster.vq import kmeans2
 
 from common.errors import PlanError, Problem
 from common.fitness.evaluator import Fitness
+from common.reports.time_to_target import TARGETS, ArchiveHistory
+from common.search.hypervolume import shared_bounds
 from common.fitness.trajectory import UavTrajectory, plan_trajectories
 from common.mission.model import Mission
 from common.reports.choice import ChoiceProfile, FrontFile, pick_plans, profile_weights, read_front
@@ -181,6 +183,48 @@ def read_history(run_dir: Path) -> list[Mapping[str, object]] | None:
         if isinstance(rows, list) and rows:
             return rows
     return None
+
+
+def read_archive_log(run_dir: Path) -> Mapping[str, object] | None:
+    """history.json's `archive_log` (every plan that entered the archive, with the generation
+    or round it entered and left), or None when the run did not keep one."""
+    path = run_dir / "history.json"
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError):
+        return None
+    log = data.get("archive_log") if isinstance(data, dict) else None
+    return log if isinstance(log, dict) and log.get("entered") else None
+
+
+@dataclass(frozen=True, slots=True)
+class TimeToTarget:
+    """A run's archive hypervolume over its logged steps, on the bounds of its final archive
+    (reference 1.1), and the first step reaching each target share of the final value."""
+
+    steps: np.ndarray
+    evaluations: np.ndarray
+    hypervolumes: np.ndarray
+    unit: str
+    reached: dict[float, int | None]
+
+
+def time_to_target(log: Mapping[str, object]) -> TimeToTarget | None:
+    """The time-to-target curve of one run (None when its archive never held a valid plan).
+    With no study to compare against, the reference is the run's own final archive."""
+    history = ArchiveHistory.of(log)
+    if not len(history.steps):
+        return None
+    final = history.archive_at(int(history.steps[-1]))
+    bounds = shared_bounds([final])
+    if bounds is None:
+        return None
+    curve = history.hypervolume_curve(bounds)
+    reached: dict[float, int | None] = {}
+    for target in TARGETS:
+        hits = np.flatnonzero(curve >= target * curve[-1])
+        reached[target] = int(history.steps[hits[0]]) if hits.size else None
+    return TimeToTarget(history.steps, history.evaluations, curve, str(log.get("unit", "generations")), reached)
 
 
 @dataclass(frozen=True, slots=True)

@@ -15,6 +15,7 @@ import wrnsga
 from images import assert_not_blank
 
 DATA = Path(__file__).resolve().parents[1] / "data"
+REPO_MISSIONS = Path(__file__).resolve().parents[2] / "missions"
 
 
 @pytest.fixture(scope="module")
@@ -100,3 +101,29 @@ def test_radviz_positions_by_hand() -> None:
     points = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
     positions, anchors = plots.radviz_positions(points)
     assert np.allclose(positions, anchors)
+
+
+def test_time_to_target_is_drawn_from_the_archive_log(tmp_path: Path) -> None:
+    """A solved run's history.json keeps its archive log; `plot` draws the hypervolume over
+    generations with the 90/95/99 % targets, reached in that order, the last at or before the
+    final generation, and the archive at the last step is the front the run wrote."""
+    from wrnsga.run_data import read_archive_log, time_to_target
+
+    run = tmp_path / "run"
+    wrnsga.solve(REPO_MISSIONS / "dataset-01.json", seed=2, max_generations=40).save(run)
+    log = read_archive_log(run)
+    assert log is not None
+    curve = time_to_target(log)
+    assert curve is not None
+    reached = [curve.reached[t] for t in (0.90, 0.95, 0.99)]
+    assert all(r is not None for r in reached) and reached == sorted(reached) and reached[-1] <= 40
+    from common.reports.time_to_target import ArchiveHistory
+
+    history = ArchiveHistory.of(log)
+    final = history.archive_at(int(history.steps[-1]))
+    front = np.loadtxt(run / "front.csv", delimiter=",", skiprows=1)[:, 1:]
+    np.testing.assert_allclose(np.sort(final, axis=0), np.sort(front.reshape(-1, 7), axis=0), rtol=1e-9)
+    out = tmp_path / "fig"
+    result = CliRunner().invoke(app, ["plot", str(run), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    assert_not_blank(out / "time_to_target.png")

@@ -20,7 +20,7 @@ def plot_run(run_dir: Path, out_dir: Path, plan: int | None = None, mission: Pat
     skipped). `plan` (index in front.json) defaults to the balanced pick (`common.reports.choice`)."""
     from common.fitness.evaluator import Fitness
     from wrnsga import plots
-    from wrnsga.run_data import balanced_plan, plan_flights, read_run
+    from wrnsga.run_data import balanced_plan, plan_flights, read_archive_log, read_run, time_to_target
 
     run = read_run(run_dir, mission)
     front = run.front
@@ -49,6 +49,13 @@ def plot_run(run_dir: Path, out_dir: Path, plan: int | None = None, mission: Pat
                      "(neither history.json nor a 'history' list in summary.json)")
     else:
         written += plots.save_figure(plots.convergence_figure(history, f"{name}: convergence"), out_dir, "convergence")
+    log = read_archive_log(run_dir)
+    curve = time_to_target(log) if log is not None else None
+    if curve is None:
+        notes.append("time to target skipped: history.json has no archive log with a valid plan")
+    else:
+        written += plots.save_figure(plots.time_to_target_figure(curve, f"{name}: time to target"), out_dir,
+                                     "time_to_target")
     return written, notes
 
 
