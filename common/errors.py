@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["Problem", "WrnsgaError", "MissionError", "PlanError", "ProtocolError"]
+__all__ = ["Problem", "SourcedProblem", "WrnsgaError", "MissionError", "MissionBuildError", "PlanError", "ProtocolError"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -15,6 +15,17 @@ class Problem:
 
     def __str__(self) -> str:
         return f"{self.path}: {self.message}" if self.path else self.message
+
+
+@dataclass(frozen=True, slots=True)
+class SourcedProblem:
+    """A problem in one of several input files: the file, then the JSON path inside it."""
+
+    source: str
+    problem: Problem
+
+    def __str__(self) -> str:
+        return f"{self.source}: {self.problem}"
 
 
 class WrnsgaError(Exception):
@@ -35,6 +46,15 @@ class MissionError(_FileError):
     """A mission file that breaks `wrnsga-mission/1`: nothing of it was loaded."""
 
     kind = "mission"
+
+
+class MissionBuildError(WrnsgaError):
+    """GIS inputs (features, fleet, DEM) that make no mission: every problem names its file."""
+
+    def __init__(self, problems: list[SourcedProblem]) -> None:
+        self.problems = list(problems)
+        lines = "\n".join(f"  {p}" for p in self.problems)
+        super().__init__(f"{len(self.problems)} problem(s) in the GIS input\n{lines}")
 
 
 class PlanError(_FileError):

@@ -13,6 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from common.files.fleet_file import UavSpec
+from common.mission.model import ClimbProfile, CruiseProfile, Profiles, Sensor
+
 __all__ = [
     "REGION_NAME",
     "REGION_BOUNDS",
@@ -29,6 +32,8 @@ __all__ = [
     "SENSOR_TYPES",
     "region_elevation_ft",
     "elevation_at_ft",
+    "uav_specs",
+    "site_names",
 ]
 
 REGION_NAME = "Central Spain: Sistema Central (Gredos, Guadarrama, Ayllón), Duero and Tajo basins"
@@ -174,6 +179,32 @@ UAV_TYPES: dict[str, UavType] = {
         sensors=(SensorSpec("EOIR", 1.5, 25.0), SensorSpec("MPR", 4.0, 60.0)),
     ),
 }
+
+def uav_specs() -> dict[str, UavSpec]:
+    """The UAV types as a fleet file names them (`wrnsga mission build --fleet`, docs/GIS.md),
+    every sensor the type may carry listed in its order."""
+    def climb(c: ClimbSpec) -> ClimbProfile:
+        return ClimbProfile(c.speed_kn, c.rate_ft_min, c.fuel_kg_h)
+
+    def cruise(c: CruiseSpec) -> CruiseProfile:
+        return CruiseProfile(c.speed_kn, c.altitude_ft, c.fuel_kg_h)
+
+    return {
+        name: UavSpec(
+            name, kind.fuel_kg, kind.cost_per_h, kind.max_flight_time_h, kind.range_nm, kind.max_altitude_ft,
+            tuple(Sensor(s.type, s.fuel_kg_h, s.cost_per_h) for s in kind.sensors),
+            Profiles(climb(kind.climb), climb(kind.descent), cruise(kind.min_consumption), cruise(kind.max_speed)),
+        )
+        for name, kind in UAV_TYPES.items()
+    }
+
+
+def site_names() -> dict[tuple[float, float], str]:
+    """[lon, lat] -> name of every airfield and GCS site, to label exported bases and stations."""
+    names = {site.lonlat: site.name for site in GCS_SITES}
+    names.update({site.lonlat: site.name for site in AIRFIELDS})
+    return names
+
 
 # Crest lines (lon, lat, crest height ft, half-width km) of the synthesised ridges.
 _SISTEMA_CENTRAL = (

@@ -28,7 +28,9 @@ def main(
 
 
 # Each module under wrnsga/commands/ adds its command(s) to `app` when imported.
-COMMAND_MODULES = ("validate", "evaluate", "generate", "solve", "coordinator", "island", "pick", "export", "plot", "experiment")
+COMMAND_MODULES = (
+    "validate", "evaluate", "generate", "solve", "coordinator", "island", "pick", "export", "plot", "experiment", "mission",
+)
 
 
 def _register() -> None:

@@ -1,5 +1,6 @@
 """Mission and plan files: reading, validating (JSON Schema, then meaning) and writing
-`wrnsga-mission/1` and `wrnsga-plan/1`, and the summary `wrnsga validate` prints.
+`wrnsga-mission/1` and `wrnsga-plan/1`, the summary `wrnsga validate` prints, and missions
+built from and exported to GIS files (GeoJSON features, a fleet file, a GeoTIFF DEM).
 """
 
 from .mission_file import (
@@ -28,6 +29,40 @@ from .mission_summary import (
     MissionSummary,
     summarize,
 )
+from .fleet_file import (
+    FLEET_FORMAT,
+    UavSpec,
+    Fleet,
+    FleetUav,
+    fleet_from_dict,
+    load_fleet,
+    fleet_to_dict,
+)
+from .gis_features import (
+    Role,
+    GisFeature,
+    ROLE_PROPERTIES,
+    features_from_dict,
+    mission_features,
+)
+from .dem import (
+    MAX_TERRAIN_NODES,
+    TERRAIN_MARGIN_NM,
+    VerticalUnit,
+    Extent,
+    DemReading,
+    read_dem,
+    dem_bytes,
+    write_dem,
+)
+from .gis_mission import (
+    FEATURES_FILE,
+    FLEET_FILE,
+    TERRAIN_FILE,
+    BuiltMission,
+    build_mission,
+    export_mission,
+)
 
 __all__ = [
     "DEFAULT_ANTENNA_FT",
@@ -50,4 +85,30 @@ __all__ = [
     "log10_int",
     "MissionSummary",
     "summarize",
+    "FLEET_FORMAT",
+    "UavSpec",
+    "Fleet",
+    "FleetUav",
+    "fleet_from_dict",
+    "load_fleet",
+    "fleet_to_dict",
+    "Role",
+    "GisFeature",
+    "ROLE_PROPERTIES",
+    "features_from_dict",
+    "mission_features",
+    "MAX_TERRAIN_NODES",
+    "TERRAIN_MARGIN_NM",
+    "VerticalUnit",
+    "Extent",
+    "DemReading",
+    "read_dem",
+    "dem_bytes",
+    "write_dem",
+    "FEATURES_FILE",
+    "FLEET_FILE",
+    "TERRAIN_FILE",
+    "BuiltMission",
+    "build_mission",
+    "export_mission",
 ]
