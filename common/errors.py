@@ -51,8 +51,9 @@ class MissionError(_FileError):
 class MissionBuildError(WrnsgaError):
     """GIS inputs (features, fleet, DEM) that make no mission: every problem names its file."""
 
-    def __init__(self, problems: list[SourcedProblem]) -> None:
+    def __init__(self, problems: list[SourcedProblem], warnings: list[SourcedProblem] | None = None) -> None:
         self.problems = list(problems)
+        self.warnings = list(warnings or [])
         lines = "\n".join(f"  {p}" for p in self.problems)
         super().__init__(f"{len(self.problems)} problem(s) in the GIS input\n{lines}")
 

@@ -123,17 +123,10 @@ def _horizontal(crs: "CRS") -> "CRS":
     return crs
 
 
-def _vertical_metres(crs: "CRS | None") -> float | None:
-    """Metres per unit of a compound CRS's vertical part (WKT1 VERT_CS ... UNIT), or None."""
-    if crs is None:
-        return None
-    match = re.search(r'VERT_CS\[.*?UNIT\["[^"]*",\s*([0-9.eE+-]+)', crs.to_wkt())
-    return float(match.group(1)) if match else None
-
-
 def _metres_per_unit(source: "DatasetReader", stated: VerticalUnit | None) -> tuple[float, str, list[Problem]]:
     """(metres per DEM unit, how it was decided, problems): the operator's word, else the band's
-    unit, else the vertical CRS's unit, else metres."""
+    unit (GDAL reports a GeoTIFF's vertical CRS unit there too, e.g. `US survey foot` for
+    EPSG:4326+6360), else metres."""
     if stated is not None:
         return stated.metres, f"{stated.value} (as stated)", []
     unit = (source.units[0] or "").strip() if source.units else ""
@@ -143,9 +136,6 @@ def _metres_per_unit(source: "DatasetReader", stated: VerticalUnit | None) -> tu
             return 1.0, "", [Problem("", f"unknown vertical unit {unit!r} of band 1: expected metres or feet "
                                          "(or state it with --dem-unit m|ft)")]
         return factor, f"{unit} (the band's unit)", []
-    vertical = _vertical_metres(source.crs)
-    if vertical is not None:
-        return vertical, f"{vertical:g} m (the vertical CRS's unit)", []
     return 1.0, "m (no unit in the file)", []
 
 
@@ -177,7 +167,7 @@ def _native_window(source: "DatasetReader", area: Extent) -> tuple[slice, slice]
 
 def _resampled(source: "DatasetReader", area: Extent) -> tuple[np.ndarray, Extent]:
     """The DEM warped onto a [lon, lat] grid of nodes over `area`, (rows north to south, cols)."""
-    from rasterio.transform import from_origin
+    from rasterio.transform import Affine
     from rasterio.warp import Resampling, calculate_default_transform, reproject
 
     default, _, _ = calculate_default_transform(source.crs, "EPSG:4326", source.width, source.height, *source.bounds)
@@ -202,7 +192,7 @@ def _resampled(source: "DatasetReader", area: Extent) -> tuple[np.ndarray, Exten
         src_transform=source.transform,
         src_crs=_horizontal(source.crs),
         src_nodata=source.nodata,
-        dst_transform=from_origin(area.west - dx / 2, area.north + dy / 2, dx, dy),
+        dst_transform=Affine(dx, 0.0, area.west - dx / 2, 0.0, -dy, area.north + dy / 2),
         dst_crs="EPSG:4326",
         dst_nodata=np.nan,
         # Averaging where the grid is coarser than the DEM keeps its mean relief; bilinear where not.
@@ -296,7 +286,7 @@ def dem_bytes(terrain: Terrain) -> bytes:
     """The terrain as a GeoTIFF: EPSG:4326, one float32 band in feet (band unit `ft`), one pixel
     per grid node centred on it (row 0 on the north edge, as in the mission), deflate-compressed."""
     from rasterio.io import MemoryFile
-    from rasterio.transform import from_origin
+    from rasterio.transform import Affine
 
     grid = np.asarray(terrain.elevation_ft, dtype=np.float32)
     rows, cols = grid.shape
@@ -304,7 +294,7 @@ def dem_bytes(terrain: Terrain) -> bytes:
     dy = (terrain.north - terrain.south) / (rows - 1)
     profile = {
         "driver": "GTiff", "width": cols, "height": rows, "count": 1, "dtype": "float32", "crs": "EPSG:4326",
-        "transform": from_origin(terrain.west - dx / 2, terrain.north + dy / 2, dx, dy), "compress": "deflate",
+        "transform": Affine(dx, 0.0, terrain.west - dx / 2, 0.0, -dy, terrain.north + dy / 2), "compress": "deflate",
     }
     with MemoryFile() as memory:
         with memory.open(**profile) as target:

@@ -103,11 +103,13 @@ class FleetUav:
 
 @dataclass(frozen=True, slots=True)
 class Fleet:
-    """A read fleet: the mission's name and settings when given, and its UAVs in file order."""
+    """A read fleet: the mission's name and settings when given, its UAVs in file order, and the
+    base every group names, (group index, base), sound groups or not (to check them all)."""
 
     name: str | None
     settings: Json | None
     uavs: tuple[FleetUav, ...]
+    bases: tuple[tuple[int, str], ...] = ()
 
 
 def _catalog_names(catalog: Mapping[str, UavSpec]) -> str:
@@ -215,8 +217,10 @@ def fleet_from_dict(data: object, catalog: Mapping[str, UavSpec]) -> tuple[Fleet
         uavs.append(FleetUav({"id": name, **doc}, str(group["base"]), e, given))
     name = data.get("name")
     settings = data.get("settings")
+    bases = tuple((e, g["base"]) for e, g in enumerate(groups if isinstance(groups, list) else [])
+                  if isinstance(g, dict) and isinstance(g.get("base"), str) and g["base"])
     return Fleet(name if isinstance(name, str) else None, dict(settings) if isinstance(settings, dict) else None,
-                 tuple(uavs)), problems
+                 tuple(uavs), bases), problems
 
 
 def load_fleet(path: str | Path, catalog: Mapping[str, UavSpec]) -> tuple[Fleet, list[Problem]]:

@@ -268,7 +268,7 @@ def _geometries(role: Role, geometry: object, where: Path_
     """The feature's geometry as (part, single geometry) items, problems and warnings."""
     here = json_path((*where, "geometry"))
     allowed = _ROLE_GEOMETRIES[role]
-    wanted = " or ".join(allowed)
+    wanted = allowed[0] if len(allowed) == 1 else f"{', '.join(allowed[:-1])} or {allowed[-1]}"
     if geometry is None:
         return [], [Problem(here, f"missing geometry: a {role.value} is a {wanted}")], []
     kind = geometry.get("type") if isinstance(geometry, dict) else None

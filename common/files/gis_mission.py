@@ -129,45 +129,48 @@ def _assign_ids(placed: list[tuple[str, GisFeature]]) -> tuple[list[_Placed], li
     return out, problems
 
 
-def _base_lookup(bases: list[_Placed]) -> tuple[dict[str, _Placed], dict[str, list[_Placed]]]:
-    by_id = {b.id: b for b in bases}
-    by_name: dict[str, list[_Placed]] = {}
-    for base in bases:
-        if base.feature.name is not None:
-            by_name.setdefault(base.feature.name, []).append(base)
-    return by_id, by_name
+def _resolve_base(ref: str, by_id: Mapping[str, _Placed], by_name: Mapping[str, list[_Placed]], known: str
+                  ) -> tuple[_Placed | None, str]:
+    """The base feature a fleet group names (id first, then name), or None and why not."""
+    if ref in by_id:
+        return by_id[ref], ""
+    named = by_name.get(ref, [])
+    if len(named) == 1:
+        return named[0], ""
+    if named:
+        places = ", ".join(f"features[{b.feature.index}]" for b in named)
+        return None, f"base name '{ref}' names {len(named)} base features ({places}): use an id"
+    return None, f"unknown base '{ref}': expected the id or name of a base feature (bases: {known})"
 
 
 def _fleet_uavs(fleet: Fleet, fleet_source: str, bases: list[_Placed], locator: _Locator
                 ) -> tuple[list[Json], list[SourcedProblem], set[str]]:
-    """The mission's `uavs[]` (each at its base feature's position), problems, and the ids of
-    the bases used."""
-    by_id, by_name = _base_lookup(bases)
+    """The mission's `uavs[]` (each at its base feature's position), problems (bases no feature
+    answers to, in every group), and the ids of the bases named."""
+    by_id: dict[str, _Placed] = {b.id: b for b in bases}
+    by_name: dict[str, list[_Placed]] = {}
+    for base in bases:
+        if base.feature.name is not None:
+            by_name.setdefault(base.feature.name, []).append(base)
     known = ", ".join(b.id + (f" ({b.feature.name})" if b.feature.name else "") for b in bases) or "none"
-    uavs: list[Json] = []
     problems: list[SourcedProblem] = []
-    used: set[str] = set()
+    resolved: dict[int, _Placed] = {}
+    for e, ref in fleet.bases:
+        base, why = _resolve_base(ref, by_id, by_name, known)
+        if base is None:
+            problems.append(SourcedProblem(fleet_source, Problem(json_path(("uavs", e, "base")), why)))
+        else:
+            resolved[e] = base
+    uavs: list[Json] = []
     for uav in fleet.uavs:
+        base = resolved.get(uav.group)
+        if base is None or not base.feature.sound or base.feature.geometry is None:
+            continue
         group: Where = ("uavs", uav.group)
-        base = by_id.get(uav.base)
-        if base is None:
-            named = by_name.get(uav.base, [])
-            if len(named) > 1:
-                places = ", ".join(f"features[{b.feature.index}]" for b in named)
-                problems.append(SourcedProblem(fleet_source, Problem(json_path((*group, "base")),
-                                f"base name '{uav.base}' names {len(named)} base features ({places}): use an id")))
-                continue
-            base = named[0] if named else None
-        if base is None:
-            problems.append(SourcedProblem(fleet_source, Problem(json_path((*group, "base")),
-                            f"unknown base '{uav.base}': expected the id or name of a base feature (bases: {known})")))
-            continue
-        used.add(base.id)
-        if not base.feature.sound or base.feature.geometry is None:
-            continue
         k = len(uavs)
         uavs.append({**uav.document, "base": base.feature.geometry["coordinates"]})
         locator.add(("uavs", k), fleet_source, group)
+        locator.add(("uavs", k, "id"), fleet_source, group)
         locator.add(("uavs", k, "base"), base.source, (*base.feature.where, "geometry"), exact_only=True)
         locator.add(("uavs", k, "base"), base.source, base.feature.coordinates_path)
         for key in uav.document:
@@ -176,8 +179,7 @@ def _fleet_uavs(fleet: Fleet, fleet_source: str, bases: list[_Placed], locator: 
             elif key != "id":
                 # A figure the catalog supplied: the group's type chose it.
                 locator.add(("uavs", k, key), fleet_source, (*group, "type"))
-        locator.add(("uavs", k, "id"), fleet_source, group)
-    return uavs, problems, used
+    return uavs, problems, {b.id for b in resolved.values()}
 
 
 def _task_document(task: _Placed, locator: _Locator, k: int) -> Json:
@@ -342,7 +344,7 @@ def build_mission(
     uavs, base_problems, used_bases = _fleet_uavs(fleet_read, fleet_source, by_role[Role.BASE], locator)
     problems += base_problems
     for base in by_role[Role.BASE]:
-        if base.id not in used_bases and (fleet_read.uavs or not fleet_problems):
+        if base.id not in used_bases and fleet_read.bases:
             warnings.append(SourcedProblem(base.source, Problem(json_path(base.feature.where),
                                                                 f"no UAV of the fleet flies from base '{base.id}'")))
     sound_task_ids = {t.id for t in sound[Role.TASK]}
@@ -379,15 +381,15 @@ def build_mission(
                                    "elevation_ft": t.elevation_ft.tolist()}
             locator.add(("terrain",), dem_source, ())
 
-    complete = bool(uavs and stations and tasks)
     mission: Mission | None = None
-    if complete:
-        try:
-            mission = mission_from_dict(document, sources[0])
-        except MissionError as error:
-            problems += [locator.locate(p) for p in error.problems]
+    try:
+        mission = mission_from_dict(document, sources[0])
+    except MissionError as error:
+        # An empty list here is the consequence of features or groups already reported.
+        emptied = {key for key in ("uavs", "ground_stations", "tasks") if not document[key]}
+        problems += [locator.locate(p) for p in error.problems if p.path not in emptied]
     if problems or mission is None:
-        raise MissionBuildError(_unique(problems) or [SourcedProblem(fleet_source, Problem("", "no UAV to fly"))])
+        raise MissionBuildError(_unique(problems), _unique(warnings))
     warnings += [locator.locate(w) for w in mission_warnings(mission)]
     return BuiltMission(mission, _unique(warnings), terrain_unit)
 

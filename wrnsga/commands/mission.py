@@ -2,7 +2,6 @@
 GeoTIFF DEM) and back (docs/GIS.md)."""
 from __future__ import annotations
 
-import json
 from enum import Enum
 from pathlib import Path
 from typing import Annotated, Optional
@@ -13,6 +12,7 @@ from common.errors import MissionBuildError, MissionError
 from common.files import TERRAIN_FILE, VerticalUnit, build_mission, export_mission, load_mission, mission_to_dict
 from common.atomic import write_text_atomic
 from missions.catalog import site_names, uav_specs
+from missions.documents import to_json
 from wrnsga.cli import app
 
 __all__ = ["mission_app", "build", "export"]
@@ -53,10 +53,13 @@ def build(
         typer.echo(f"mission build: {len(error.problems)} problem(s); nothing written:", err=True)
         for problem in error.problems:
             typer.echo(str(problem), err=True)
+        for warning in error.warnings:
+            typer.echo(f"warning: {warning}", err=True)
         raise typer.Exit(EXIT_INVALID_INPUT) from None
     for warning in built.warnings:
         typer.echo(f"warning: {warning}", err=True)
-    write_text_atomic(out, json.dumps(mission_to_dict(built.mission), indent=2) + "\n")
+    # The bundled datasets' layout: one grid row, position or id list a line.
+    write_text_atomic(out, to_json(mission_to_dict(built.mission)))
     mission = built.mission
     terrain = mission.terrain
     relief = (
