@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -68,11 +68,12 @@ class _Locator:
     exact: dict[str, tuple[str, str]] = field(default_factory=dict)
     prefix: dict[str, tuple[str, str]] = field(default_factory=dict)
 
-    def add(self, mission_path: Where, source: str, file_path: Where, exact_only: bool = False) -> None:
+    def add(self, mission_path: Where, source: str, file_path: Where, below: Where | None = None) -> None:
+        """`mission_path` itself is at `file_path`; what lies under it, under `below` (default
+        `file_path`): `tasks[3]` is the feature, `tasks[3].kind` is under its properties."""
         key = json_path(mission_path)
         self.exact[key] = (source, json_path(file_path))
-        if not exact_only:
-            self.prefix[key] = (source, json_path(file_path))
+        self.prefix[key] = (source, json_path(file_path if below is None else below))
 
     def locate(self, problem: Problem) -> SourcedProblem:
         path = problem.path
@@ -102,17 +103,19 @@ def _assign_ids(placed: list[tuple[str, GisFeature]]) -> tuple[list[_Placed], li
     features (t1, t2, ...) unless taken. An id given twice within a role is a problem."""
     problems: list[SourcedProblem] = []
     first: dict[tuple[Role, str], tuple[str, int]] = {}
+    kept: list[tuple[str, GisFeature]] = []
     for source, feature in placed:
-        if feature.id is None or feature.part not in (None, 0):
-            continue
-        key = (feature.role, feature.id)
-        if key in first:
+        key = (feature.role, feature.id or "")
+        if feature.id is not None and key in first and first[key] != (source, feature.index):
             where = first[key]
             problems.append(SourcedProblem(source, Problem(json_path((*feature.where, "properties", "id")),
                                                            f"duplicate {feature.role.value} id '{feature.id}' (also "
                                                            f"{where[0]}: features[{where[1]}])")))
-        else:
+            feature = replace(feature, sound=False)  # left out of the mission: its id is the first's
+        elif feature.id is not None:
             first[key] = (source, feature.index)
+        kept.append((source, feature))
+    placed = kept
     taken = {ident for _, ident in first} | {f.id for _, f in placed if f.id is not None}
     out: list[_Placed] = []
     seen: dict[Role, int] = {}
@@ -171,8 +174,7 @@ def _fleet_uavs(fleet: Fleet, fleet_source: str, bases: list[_Placed], locator: 
         uavs.append({**uav.document, "base": base.feature.geometry["coordinates"]})
         locator.add(("uavs", k), fleet_source, group)
         locator.add(("uavs", k, "id"), fleet_source, group)
-        locator.add(("uavs", k, "base"), base.source, (*base.feature.where, "geometry"), exact_only=True)
-        locator.add(("uavs", k, "base"), base.source, base.feature.coordinates_path)
+        locator.add(("uavs", k, "base"), base.source, (*base.feature.where, "geometry"), base.feature.coordinates_path)
         for key in uav.document:
             if key in uav.given or key == "type":
                 locator.add(("uavs", k, key), fleet_source, (*group, key))
@@ -198,12 +200,11 @@ def _task_document(task: _Placed, locator: _Locator, k: int) -> Json:
     if "window_end_s" in values:
         doc["window_s"] = [values.get("window_start_s", 0.0), values["window_end_s"]]
     where, props = task.feature.where, (*task.feature.where, "properties")
-    locator.add(("tasks", k), task.source, where, exact_only=True)
-    locator.add(("tasks", k), task.source, props)
+    locator.add(("tasks", k), task.source, where, props)
     locator.add(("tasks", k, "id"), task.source, (*props, "id") if task.feature.id is not None else where)
     locator.add(("tasks", k, "zone"), task.source, (*where, "geometry"))
     locator.add(("tasks", k, "zone", "coordinates"), task.source, task.feature.coordinates_path)
-    locator.add(("tasks", k, "window_s"), task.source, (*props, "window_end_s"), exact_only=True)
+    locator.add(("tasks", k, "window_s"), task.source, (*props, "window_end_s"))
     locator.add(("tasks", k, "window_s", 0), task.source, (*props, "window_start_s"))
     locator.add(("tasks", k, "window_s", 1), task.source, (*props, "window_end_s"))
     return doc
@@ -325,8 +326,7 @@ def build_mission(
     for k, nfz in enumerate(sound[Role.NO_FLY_ZONE]):
         assert nfz.feature.geometry is not None
         no_fly_zones.append({"id": nfz.id, "polygon": nfz.feature.geometry})
-        locator.add(("no_fly_zones", k), nfz.source, nfz.feature.where, exact_only=True)
-        locator.add(("no_fly_zones", k), nfz.source, (*nfz.feature.where, "properties"))
+        locator.add(("no_fly_zones", k), nfz.source, nfz.feature.where, (*nfz.feature.where, "properties"))
         locator.add(("no_fly_zones", k, "polygon"), nfz.source, (*nfz.feature.where, "geometry"))
         locator.add(("no_fly_zones", k, "polygon", "coordinates"), nfz.source, nfz.feature.coordinates_path)
     stations: list[Json] = []
@@ -337,10 +337,8 @@ def build_mission(
                          "uav_types": values["uav_types"], "range_nm": values["range_nm"],
                          "antenna_ft": values.get("antenna_ft", DEFAULT_ANTENNA_FT)})
         where = gcs.feature.where
-        locator.add(("ground_stations", k), gcs.source, where, exact_only=True)
-        locator.add(("ground_stations", k), gcs.source, (*where, "properties"))
-        locator.add(("ground_stations", k, "position"), gcs.source, (*where, "geometry"), exact_only=True)
-        locator.add(("ground_stations", k, "position"), gcs.source, gcs.feature.coordinates_path)
+        locator.add(("ground_stations", k), gcs.source, where, (*where, "properties"))
+        locator.add(("ground_stations", k, "position"), gcs.source, (*where, "geometry"), gcs.feature.coordinates_path)
     uavs, base_problems, used_bases = _fleet_uavs(fleet_read, fleet_source, by_role[Role.BASE], locator)
     problems += base_problems
     for base in by_role[Role.BASE]:
