@@ -274,6 +274,75 @@ def _positions(doc: Json) -> np.ndarray:
     return np.array(found, dtype=float).reshape(-1, 2)
 
 
+@dataclass(slots=True)
+class _Gathered:
+    """What the build has found so far: problems and warnings, each in its file."""
+
+    problems: list[SourcedProblem] = field(default_factory=list)
+    warnings: list[SourcedProblem] = field(default_factory=list)
+
+    def add(self, source: str, problems: Iterable[Problem] = (), warnings: Iterable[Problem] = ()) -> None:
+        self.problems += [SourcedProblem(source, p) for p in problems]
+        self.warnings += [SourcedProblem(source, w) for w in warnings]
+
+
+def _read_feature_files(paths: Sequence[str | Path], gathered: _Gathered) -> tuple[list[tuple[str, GisFeature]], str | None, bool]:
+    """Every feature of every file, in order; the first collection's `name`; whether some file
+    could not be read at all."""
+    placed: list[tuple[str, GisFeature]] = []
+    name: str | None = None
+    unreadable = False
+    for path in paths:
+        source = str(path)
+        data, read_problems = read_json(path)
+        if read_problems:
+            gathered.add(source, read_problems)
+            unreadable = True
+            continue
+        if name is None and isinstance(data, dict) and isinstance(data.get("name"), str):
+            name = str(data["name"])
+        found, problems, warnings = features_from_dict(data)
+        placed += [(source, f) for f in found]
+        gathered.add(source, problems, warnings)
+    return placed, name, unreadable
+
+
+def _area_documents(nfzs: list[_Placed], stations: list[_Placed], locator: _Locator) -> tuple[list[Json], list[Json]]:
+    """The mission's `no_fly_zones[]` and `ground_stations[]` from sound features."""
+    no_fly_zones: list[Json] = []
+    for k, nfz in enumerate(nfzs):
+        assert nfz.feature.geometry is not None
+        where = nfz.feature.where
+        no_fly_zones.append({"id": nfz.id, "polygon": nfz.feature.geometry})
+        locator.add(("no_fly_zones", k), nfz.source, where, (*where, "properties"))
+        locator.add(("no_fly_zones", k, "polygon"), nfz.source, (*where, "geometry"))
+        locator.add(("no_fly_zones", k, "polygon", "coordinates"), nfz.source, nfz.feature.coordinates_path)
+    ground_stations: list[Json] = []
+    for k, gcs in enumerate(stations):
+        assert gcs.feature.geometry is not None
+        values, where = gcs.feature.values, gcs.feature.where
+        ground_stations.append({"id": gcs.id, "position": gcs.feature.geometry["coordinates"], "max_uavs": values["max_uavs"],
+                                "uav_types": values["uav_types"], "range_nm": values["range_nm"],
+                                "antenna_ft": values.get("antenna_ft", DEFAULT_ANTENNA_FT)})
+        locator.add(("ground_stations", k), gcs.source, where, (*where, "properties"))
+        locator.add(("ground_stations", k, "position"), gcs.source, (*where, "geometry"), gcs.feature.coordinates_path)
+    return no_fly_zones, ground_stations
+
+
+def _add_terrain(document: Json, dem: str | Path, unit: VerticalUnit | None, gathered: _Gathered, locator: _Locator) -> str:
+    """Put the DEM's grid over the document's extent into it; returns how the unit was decided."""
+    source = str(dem)
+    points = _positions(document)
+    reading = read_dem(dem, Extent.around(points) if len(points) else None, unit)
+    gathered.add(source, reading.problems, reading.warnings)
+    if reading.terrain is not None:
+        t = reading.terrain
+        document["terrain"] = {"west": t.west, "south": t.south, "east": t.east, "north": t.north,
+                               "elevation_ft": t.elevation_ft.tolist()}
+        locator.add(("terrain",), source, ())
+    return reading.unit
+
+
 def build_mission(
     features: Sequence[str | Path],
     fleet: str | Path,
@@ -282,7 +351,8 @@ def build_mission(
     dem_unit: VerticalUnit | None = None,
 ) -> BuiltMission:
     """Build a mission from GeoJSON feature files (one or more, read in order), a fleet file
-    whose types are named from `catalog` or given in full, and an optional DEM.
+    whose types are named from `catalog` or given in full, and an optional DEM (`dem_unit`
+    overrides the unit the file states).
 
     Raises `MissionBuildError` listing every problem of every file (feature index and property,
     fleet entry, DEM), including those the mission's own validation finds, located back in the
@@ -290,71 +360,37 @@ def build_mission(
     """
     if not features:
         raise ValueError("build_mission: at least one features file is needed")
-    sources = [str(p) for p in features]
-    problems: list[SourcedProblem] = []
-    warnings: list[SourcedProblem] = []
-    placed: list[tuple[str, GisFeature]] = []
-    collection_name: str | None = None
-    unreadable = False
-    for path, source in zip(features, sources):
-        data, read_problems = read_json(path)
-        if read_problems:
-            problems += [SourcedProblem(source, p) for p in read_problems]
-            unreadable = True
-            continue
-        if collection_name is None and isinstance(data, dict) and isinstance(data.get("name"), str):
-            collection_name = str(data["name"])
-        found, found_problems, found_warnings = features_from_dict(data)
-        placed += [(source, f) for f in found]
-        problems += [SourcedProblem(source, p) for p in found_problems]
-        warnings += [SourcedProblem(source, p) for p in found_warnings]
+    first_source = str(features[0])
+    gathered = _Gathered()
+    placed, collection_name, unreadable = _read_feature_files(features, gathered)
     located, id_problems = _assign_ids(placed)
-    problems += id_problems
+    gathered.problems += id_problems
     by_role = {role: [p for p in located if p.feature.role is role] for role in Role}
     for role, noun in ((Role.TASK, "task"), (Role.GROUND_STATION, "ground station")):
         if not by_role[role] and not unreadable:
-            problems.append(SourcedProblem(sources[0], Problem("features", f"no feature with role '{role.value}': a mission "
-                                                                            f"needs at least one {noun}")))
+            gathered.add(first_source, [Problem("features", f"no feature with role '{role.value}': a mission needs at "
+                                                            f"least one {noun}")])
     fleet_source = str(fleet)
     fleet_read, fleet_problems = load_fleet(fleet, catalog)
-    problems += [SourcedProblem(fleet_source, p) for p in fleet_problems]
+    gathered.add(fleet_source, fleet_problems)
 
-    locator = _Locator(sources[0])
+    locator = _Locator(first_source)
     sound = {role: [p for p in items if p.feature.sound] for role, items in by_role.items()}
     tasks = [_task_document(t, locator, k) for k, t in enumerate(sound[Role.TASK])]
-    no_fly_zones: list[Json] = []
-    for k, nfz in enumerate(sound[Role.NO_FLY_ZONE]):
-        assert nfz.feature.geometry is not None
-        no_fly_zones.append({"id": nfz.id, "polygon": nfz.feature.geometry})
-        locator.add(("no_fly_zones", k), nfz.source, nfz.feature.where, (*nfz.feature.where, "properties"))
-        locator.add(("no_fly_zones", k, "polygon"), nfz.source, (*nfz.feature.where, "geometry"))
-        locator.add(("no_fly_zones", k, "polygon", "coordinates"), nfz.source, nfz.feature.coordinates_path)
-    stations: list[Json] = []
-    for k, gcs in enumerate(sound[Role.GROUND_STATION]):
-        assert gcs.feature.geometry is not None
-        values = gcs.feature.values
-        stations.append({"id": gcs.id, "position": gcs.feature.geometry["coordinates"], "max_uavs": values["max_uavs"],
-                         "uav_types": values["uav_types"], "range_nm": values["range_nm"],
-                         "antenna_ft": values.get("antenna_ft", DEFAULT_ANTENNA_FT)})
-        where = gcs.feature.where
-        locator.add(("ground_stations", k), gcs.source, where, (*where, "properties"))
-        locator.add(("ground_stations", k, "position"), gcs.source, (*where, "geometry"), gcs.feature.coordinates_path)
+    no_fly_zones, ground_stations = _area_documents(sound[Role.NO_FLY_ZONE], sound[Role.GROUND_STATION], locator)
     uavs, base_problems, used_bases = _fleet_uavs(fleet_read, fleet_source, by_role[Role.BASE], locator)
-    problems += base_problems
+    gathered.problems += base_problems
     for base in by_role[Role.BASE]:
         if base.id not in used_bases and fleet_read.bases:
-            warnings.append(SourcedProblem(base.source, Problem(json_path(base.feature.where),
-                                                                f"no UAV of the fleet flies from base '{base.id}'")))
-    sound_task_ids = {t.id for t in sound[Role.TASK]}
-    time_deps, vehicle_deps, dep_problems, dep_warnings = _dependencies(by_role[Role.TASK], sound_task_ids, locator)
-    problems += dep_problems
-    warnings += dep_warnings
-
+            gathered.add(base.source, warnings=[Problem(json_path(base.feature.where), f"no UAV of the fleet flies from base '{base.id}'")])
+    time_deps, vehicle_deps, dep_problems, dep_warnings = _dependencies(by_role[Role.TASK], {t.id for t in sound[Role.TASK]}, locator)
+    gathered.problems += dep_problems
+    gathered.warnings += dep_warnings
     document: Json = {
         "format": MISSION_FORMAT,
-        "name": fleet_read.name or collection_name or Path(sources[0]).stem,
+        "name": fleet_read.name or collection_name or Path(first_source).stem,
         "uavs": uavs,
-        "ground_stations": stations,
+        "ground_stations": ground_stations,
         "tasks": tasks,
         "no_fly_zones": no_fly_zones,
         "time_dependencies": time_deps,
@@ -364,32 +400,19 @@ def build_mission(
         document["settings"] = fleet_read.settings
         locator.add(("settings",), fleet_source, ("settings",))
     locator.add(("name",), fleet_source, ("name",))
-
-    terrain_unit = ""
-    if dem is not None:
-        dem_source = str(dem)
-        points = _positions(document)
-        reading = read_dem(dem, Extent.around(points) if len(points) else None, dem_unit)
-        problems += [SourcedProblem(dem_source, p) for p in reading.problems]
-        warnings += [SourcedProblem(dem_source, p) for p in reading.warnings]
-        terrain_unit = reading.unit
-        if reading.terrain is not None:
-            t = reading.terrain
-            document["terrain"] = {"west": t.west, "south": t.south, "east": t.east, "north": t.north,
-                                   "elevation_ft": t.elevation_ft.tolist()}
-            locator.add(("terrain",), dem_source, ())
+    terrain_unit = _add_terrain(document, dem, dem_unit, gathered, locator) if dem is not None else ""
 
     mission: Mission | None = None
     try:
-        mission = mission_from_dict(document, sources[0])
+        mission = mission_from_dict(document, first_source)
     except MissionError as error:
         # An empty list here is the consequence of features or groups already reported.
         emptied = {key for key in ("uavs", "ground_stations", "tasks") if not document[key]}
-        problems += [locator.locate(p) for p in error.problems if p.path not in emptied]
-    if problems or mission is None:
-        raise MissionBuildError(_unique(problems), _unique(warnings))
-    warnings += [locator.locate(w) for w in mission_warnings(mission)]
-    return BuiltMission(mission, _unique(warnings), terrain_unit)
+        gathered.problems += [locator.locate(p) for p in error.problems if p.path not in emptied]
+    if gathered.problems or mission is None:
+        raise MissionBuildError(_unique(gathered.problems), _unique(gathered.warnings))
+    gathered.warnings += [locator.locate(w) for w in mission_warnings(mission)]
+    return BuiltMission(mission, _unique(gathered.warnings), terrain_unit)
 
 
 def _dumps(value: object, indent: int = 0) -> str:

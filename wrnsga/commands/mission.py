@@ -39,7 +39,7 @@ def build(
     out: Annotated[Path, typer.Option("--out", "-o", help="Mission file to write (wrnsga-mission/1).")],
     dem: Annotated[Optional[Path], typer.Option("--dem", help="Elevation model (GeoTIFF, any CRS); none: sea level.")] = None,
     dem_unit: Annotated[
-        Optional[DemUnit], typer.Option("--dem-unit", help="Unit of the DEM's values when the file does not say (default: metres).")
+        Optional[DemUnit], typer.Option("--dem-unit", help="Unit of the DEM's values, over what the file says (default: the band's unit, else metres).")
     ] = None,
 ) -> None:
     """Build a mission from GIS files, check it like any mission file and write it atomically.

@@ -74,7 +74,7 @@ def test_a_dataset_through_a_utm_dem_stays_valid_and_close(tmp_path: Path) -> No
     """Dataset 4's terrain warped to UTM 30N at 1 km (bilinear) and built back through
     reprojection: the plan stays valid and every objective but risk is within 1 % (risk counts
     samples near the ground or out of sight, which twice-resampled ridges move: measured 0 %
-    for dataset 4, up to 7 % elsewhere)."""
+    for dataset 4 at 1 km, up to 6.7 % on other datasets; docs/GIS.md, "The round trip")."""
     mission_path, plan_path = dataset(4)
     original = load_mission(mission_path)
     export_mission(original, tmp_path, CATALOG)
@@ -269,3 +269,19 @@ def test_a_dem_in_feet_and_the_same_in_metres(tmp_path: Path) -> None:
     assert np.all(feet.mission.terrain.elevation_ft == 1000.0)
     assert np.all(metres.mission.terrain.elevation_ft == 3280.84)
     assert metres.terrain_unit == "m (no unit in the file)"
+
+
+def test_the_example_of_docs_gis_md_builds(tmp_path: Path) -> None:
+    """The first two JSON blocks of docs/GIS.md, the example map and fleet, build a mission
+    with the tasks, dependencies and UAVs the page describes, without warnings."""
+    text = (ROOT / "docs" / "GIS.md").read_text(encoding="utf-8")
+    blocks = [block.split("```", 1)[0] for block in text.split("```json\n")[1:3]]
+    features = write(tmp_path / "features.geojson", json.loads(blocks[0]))
+    fleet = write(tmp_path / "fleet.json", json.loads(blocks[1]))
+    built = build_mission([features], fleet, CATALOG)
+    assert [str(w) for w in built.warnings] == []
+    mission = built.mission
+    assert mission.task_ids == ("bridge", "road", "fields") and mission.uav_ids == ("u1", "u2", "q1")
+    assert [(d.a, d.relation.value, d.b) for d in mission.time_dependencies] == [("bridge", "before", "road")]
+    assert [(d.a, d.relation.value, d.b) for d in mission.vehicle_dependencies] == [("fields", "different", "road")]
+    assert [s.type for s in mission.uavs[0].sensors] == ["EOIR", "MPR"] and mission.uavs[2].type == "Quad"
