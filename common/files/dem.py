@@ -167,6 +167,7 @@ def _native_window(source: "DatasetReader", area: Extent) -> tuple[slice, slice]
 
 def _resampled(source: "DatasetReader", area: Extent) -> tuple[np.ndarray, Extent]:
     """The DEM warped onto a [lon, lat] grid of nodes over `area`, (rows north to south, cols)."""
+    from rasterio import band
     from rasterio.transform import Affine
     from rasterio.warp import Resampling, calculate_default_transform, reproject
 
@@ -187,11 +188,9 @@ def _resampled(source: "DatasetReader", area: Extent) -> tuple[np.ndarray, Exten
     dy = (area.north - area.south) / (rows - 1)
     grid = np.full((rows, cols), np.nan, dtype=np.float64)
     reproject(
-        source=source.read(1, masked=False).astype(np.float64),
+        # The band, not its array: GDAL reads the DEM by blocks, so a DEM larger than memory warps.
+        source=band(source, 1),
         destination=grid,
-        src_transform=source.transform,
-        src_crs=_horizontal(source.crs),
-        src_nodata=source.nodata,
         dst_transform=Affine(dx, 0.0, area.west - dx / 2, 0.0, -dy, area.north + dy / 2),
         dst_crs="EPSG:4326",
         dst_nodata=np.nan,
@@ -255,7 +254,7 @@ def read_dem(path: str | Path, extent: Extent | None, unit: VerticalUnit | None 
             window = _native_window(source, area)
             if window is not None and (window[0].stop - window[0].start) * (window[1].stop - window[1].start) <= MAX_TERRAIN_NODES:
                 rows, cols = window
-                grid = source.read(1, window=(( rows.start, rows.stop), (cols.start, cols.stop))).astype(np.float64)
+                grid = source.read(1, window=((rows.start, rows.stop), (cols.start, cols.stop))).astype(np.float64)
                 if source.nodata is not None:
                     grid[grid == source.nodata] = np.nan
                 t = source.transform

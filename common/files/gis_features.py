@@ -11,9 +11,10 @@ be strings holding one, lists may be comma-separated strings.
 """
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Callable, Iterator, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import Enum
 
 from common.errors import Problem
@@ -32,7 +33,7 @@ __all__ = [
 ]
 
 Json = dict[str, object]
-Path_ = tuple[str | int, ...]
+Where = tuple[str | int, ...]
 
 
 class Role(str, Enum):
@@ -72,8 +73,6 @@ class _Bad(Exception):
 
 
 def _got(value: object) -> str:
-    import json
-
     text = json.dumps(value, ensure_ascii=False)
     return text if len(text) <= 40 else text[:37] + "..."
 
@@ -234,13 +233,13 @@ class GisFeature:
     sound: bool = True
 
     @property
-    def where(self) -> Path_:
+    def where(self) -> Where:
         return ("features", self.index)
 
     @property
-    def coordinates_path(self) -> Path_:
+    def coordinates_path(self) -> Where:
         """Where the geometry's coordinates are in the file."""
-        base: Path_ = ("features", self.index, "geometry", "coordinates")
+        base: Where = ("features", self.index, "geometry", "coordinates")
         return base if self.part is None else (*base, self.part)
 
 
@@ -263,7 +262,7 @@ def _strip_positions(coordinates: object, depth: int) -> tuple[object, bool]:
 _DEPTH = {"Point": 0, "LineString": 1, "Polygon": 2}
 
 
-def _geometries(role: Role, geometry: object, where: Path_
+def _geometries(role: Role, geometry: object, where: Where
                 ) -> tuple[list[tuple[int | None, Json]], list[Problem], list[Problem]]:
     """The feature's geometry as (part, single geometry) items, problems and warnings."""
     here = json_path((*where, "geometry"))
@@ -303,7 +302,7 @@ def _geometries(role: Role, geometry: object, where: Path_
     return out, [], warnings
 
 
-def _feature_id(feature: Mapping[str, object], properties: Mapping[str, object], where: Path_
+def _feature_id(feature: Mapping[str, object], properties: Mapping[str, object], where: Where
                 ) -> tuple[str | None, list[Problem]]:
     for value, path in ((properties.get("id"), (*where, "properties", "id")), (feature.get("id"), (*where, "id"))):
         if _blank(value):
@@ -318,7 +317,7 @@ def _feature_id(feature: Mapping[str, object], properties: Mapping[str, object],
 
 def _read_feature(i: int, feature: object) -> tuple[list[GisFeature], list[Problem], list[Problem]]:
     """One `features[i]`: its features (several for a multi-part no-fly zone), problems, warnings."""
-    where: Path_ = ("features", i)
+    where: Where = ("features", i)
     if not isinstance(feature, dict) or feature.get("type") != "Feature":
         return [], [Problem(json_path(where), f"expected a GeoJSON Feature, got {_got(feature)}")], []
     properties = feature.get("properties")
@@ -382,7 +381,7 @@ def _read_feature(i: int, feature: object) -> tuple[list[GisFeature], list[Probl
     return features, problems, warnings
 
 
-def _role_value_problems(role: Role, values: Mapping[str, object], where: Path_) -> list[Problem]:
+def _role_value_problems(role: Role, values: Mapping[str, object], where: Where) -> list[Problem]:
     problems: list[Problem] = []
     if role is Role.TASK:
         start, end = values.get("window_start_s"), values.get("window_end_s")
@@ -471,8 +470,6 @@ def _crs_transform(member: object) -> tuple[_Transform | None, list[Problem], li
 
 
 def _reprojected(feature: GisFeature, to_lonlat: _Transform) -> GisFeature:
-    from dataclasses import replace
-
     if feature.geometry is None:
         return feature
     positions: list[list[float]] = []

@@ -180,7 +180,8 @@ def test_nodata_is_sea_level_with_a_warning(tmp_path: Path) -> None:
 
 def test_dems_that_cannot_be_used(tmp_path: Path) -> None:
     """A missing file, a file that is no raster, a raster without a CRS, a unit that is neither
-    metres nor feet, and a DEM that misses the mission: one problem each, no terrain."""
+    metres nor feet, a DEM that misses the mission and one with no data over it: one problem
+    each, no terrain."""
     def problems(path: Path) -> list[str]:
         reading = read_dem(path, EXTENT)
         assert reading.terrain is None
@@ -198,6 +199,8 @@ def test_dems_that_cannot_be_used(tmp_path: Path) -> None:
     ]
     far = write_tif(tmp_path / "far.tif", np.zeros((10, 10)), "EPSG:4326", from_origin(10.0, 50.0, 0.1, 0.1))
     assert problems(far)[0].startswith("the DEM (lon 10.0000..11.0000, lat 49.0000..50.0000) does not overlap")
+    empty = write_tif(tmp_path / "empty.tif", np.full((24, 30), -1.0), "EPSG:4326", from_origin(-4.5, 41.0, 0.05, 0.05), nodata=-1.0)
+    assert problems(empty) == ["the DEM has no data over the mission's extent"]
 
 
 def test_a_dem_that_misses_part_of_the_mission_is_warned_about(tmp_path: Path) -> None:

@@ -285,3 +285,35 @@ def test_the_example_of_docs_gis_md_builds(tmp_path: Path) -> None:
     assert [(d.a, d.relation.value, d.b) for d in mission.time_dependencies] == [("bridge", "before", "road")]
     assert [(d.a, d.relation.value, d.b) for d in mission.vehicle_dependencies] == [("fields", "different", "road")]
     assert [s.type for s in mission.uavs[0].sensors] == ["EOIR", "MPR"] and mission.uavs[2].type == "Quad"
+
+
+def as_qgis_saves(collection: dict[str, object], layer: str) -> dict[str, object]:
+    """A FeatureCollection the way QGIS (OGR's GeoJSON driver) saves a layer: every column on
+    every feature, null where the feature has no value, polygons promoted to one-part
+    MultiPolygons (a multi-polygon layer), and the `name` and legacy `crs` members."""
+    features = collection["features"]
+    assert isinstance(features, list)
+    columns: dict[str, None] = {}
+    for item in features:
+        columns.update(dict.fromkeys(item["properties"]))
+    saved = []
+    for item in features:
+        geometry = item["geometry"]
+        if geometry["type"] == "Polygon":
+            geometry = {"type": "MultiPolygon", "coordinates": [geometry["coordinates"]]}
+        saved.append({"type": "Feature", "properties": {c: item["properties"].get(c) for c in columns}, "geometry": geometry})
+    return {"type": "FeatureCollection", "name": layer,
+            "crs": {"type": "name", "properties": {"name": "urn:ogc:def:crs:OGC:1.3:CRS84"}}, "features": saved}
+
+
+@pytest.mark.parametrize("n", [4, 16])
+def test_features_as_qgis_saves_them_build_the_same_mission(n: int, tmp_path: Path) -> None:
+    """Dataset n's exported features, saved as QGIS saves a layer, build the same mission as
+    the export itself (up to dependency order), without warnings."""
+    original = load_mission(dataset(n)[0])
+    export_mission(original, tmp_path, CATALOG)
+    exported = json.loads((tmp_path / FEATURES_FILE).read_text())
+    saved = write(tmp_path / "saved.geojson", as_qgis_saves(exported, "features"))
+    built = build_mission([saved], tmp_path / FLEET_FILE, CATALOG, tmp_path / TERRAIN_FILE)
+    assert [str(w) for w in built.warnings] == []
+    assert same_but_dependency_order(original, built.mission)
