@@ -317,3 +317,16 @@ def test_features_as_qgis_saves_them_build_the_same_mission(n: int, tmp_path: Pa
     built = build_mission([saved], tmp_path / FLEET_FILE, CATALOG, tmp_path / TERRAIN_FILE)
     assert [str(w) for w in built.warnings] == []
     assert same_but_dependency_order(original, built.mission)
+
+
+def test_the_missions_warnings_are_located_on_features_and_fleet(tmp_path: Path) -> None:
+    """`validate`'s warnings of the built mission point at the GIS files: a task no UAV has a
+    sensor for at its feature, a UAV type no station accepts at its fleet group's type."""
+    features = [BASE, GCS, feature({**TASK, "sensors": ["LIDAR"]}, pt(-3.9, 40.5))]
+    fleet = {"format": "wrnsga-fleet/1", "uavs": [{"type": "MALE", "base": "getafe"}, {"type": "HALE", "base": "getafe"}]}
+    path = write(tmp_path / "features.geojson", {"type": "FeatureCollection", "features": features})
+    built = build_mission([path], write(tmp_path / "fleet.json", fleet), CATALOG)
+    assert [str(w) for w in built.warnings] == [
+        f"{path}: features[2]: no UAV carries any of its sensors (LIDAR): every plan violates the sensor constraint",
+        f"{tmp_path / 'fleet.json'}: uavs[1].type: no ground station accepts type 'HALE'",
+    ]
