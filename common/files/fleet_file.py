@@ -180,8 +180,8 @@ def _group_uavs(e: int, group: Mapping[str, object], catalog: Mapping[str, UavSp
 def fleet_from_dict(data: object, catalog: Mapping[str, UavSpec]) -> tuple[Fleet, list[Problem]]:
     """Read a parsed fleet document: (the fleet of every sound group, problems by JSON path).
 
-    UAVs without ids get `u1`, `u2`, ... by their place in the fleet, skipping ids already given;
-    an id given twice is a problem.
+    UAVs without ids get `u1`, `u2`, ... in fleet order, skipping ids the file gives; an id
+    given twice is a problem.
     """
     if not isinstance(data, dict):
         return Fleet(None, None, ()), [Problem("", "expected a JSON object at the top level")]
