@@ -28,8 +28,10 @@ def main(
 
 
 # Each module under wrnsga/commands/ adds its command(s) to `app` when imported.
-COMMAND_MODULES = ("validate", "evaluate", "generate", "solve", "coordinator", "island", "pick", "export", "plot", "report",
-                   "experiment")
+COMMAND_MODULES = (
+    "validate", "evaluate", "generate", "solve", "coordinator", "island", "pick", "export", "plot", "report",
+    "experiment", "mission",
+)
 
 
 def _register() -> None:
