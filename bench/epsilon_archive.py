@@ -1,15 +1,24 @@
-"""Micro-benchmark: EpsilonArchive.update of ~300 archived points with batches of 300, 7 objectives.
+"""The epsilon archive's update cost: an archive of ~300 points in 7 objectives offered batches
+of 300 newcomers (an island's offspring), in scenarios from a late run (almost all rejected) to
+a front being swept, and from an empty archive.
 
-Run: python bench_archive.py
+    python bench/epsilon_archive.py [--json PATH]
+
+Bar: well under a generation's fitness time (dataset 16: ~80 ms for 300 plans).
 """
-
 from __future__ import annotations
 
+import argparse
+import json
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
-from epsilon_archive import EpsilonArchive
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from common.search.epsilon_archive import EpsilonArchive  # noqa: E402
 
 N_OBJECTIVES = 7
 BATCH = 300
@@ -51,7 +60,7 @@ def time_updates(archive: EpsilonArchive, batches: list[np.ndarray]) -> tuple[np
     return seconds, accepted / len(batches), progress / len(batches)
 
 
-def main() -> None:
+def main() -> dict[str, object]:
     rng = np.random.default_rng(2024)
     archive = archive_of_size(rng, TARGET_SIZE)
     epsilon = archive.epsilon[0]
@@ -77,19 +86,28 @@ def main() -> None:
             0.9 * front_points(rng, BATCH) for _ in range(REPEATS)
         ],
     }
-    print(f"numpy {np.__version__}; archive n={len(archive)}, k={N_OBJECTIVES}, "
-          f"epsilon={epsilon:.4f}, batch m={BATCH}, {REPEATS} updates per scenario")
+    rows = []
     for name, batches in scenarios.items():
         seconds, accepted, progress = time_updates(archive, batches)
-        print(f"  {name}:\n    median {1e3 * np.median(seconds):.3f} ms, "
-              f"p95 {1e3 * np.percentile(seconds, 95):.3f} ms, min {1e3 * seconds.min():.3f} ms; "
-              f"mean accepted {accepted:.1f}/{BATCH}, progress rate {progress:.2f}")
+        rows.append({"scenario": name, "median_ms": 1e3 * float(np.median(seconds)),
+                     "p95_ms": 1e3 * float(np.percentile(seconds, 95)), "accepted": accepted, "progress_rate": progress})
     empty = EpsilonArchive(archive.epsilon, archive.anchors)
-    seconds, accepted, _ = time_updates(empty, scenarios["fresh front samples (replacements and new boxes)"])
-    print(f"  cold start (empty archive, fresh front samples):\n    median "
-          f"{1e3 * np.median(seconds):.3f} ms, p95 {1e3 * np.percentile(seconds, 95):.3f} ms; "
-          f"mean accepted {accepted:.1f}/{BATCH}")
+    seconds, accepted, progress = time_updates(empty, scenarios["fresh front samples (replacements and new boxes)"])
+    rows.append({"scenario": "cold start (empty archive, fresh front samples)", "median_ms": 1e3 * float(np.median(seconds)),
+                 "p95_ms": 1e3 * float(np.percentile(seconds, 95)), "accepted": accepted, "progress_rate": progress})
+    print(f"archive n={len(archive)}, k={N_OBJECTIVES}, batch m={BATCH}, {REPEATS} updates per scenario "
+          f"(numpy {np.__version__})")
+    print(f"{'scenario':<68} {'median ms':>9} {'p95 ms':>7} {'accepted':>8} {'progress':>8}")
+    for row in rows:
+        print(f"{row['scenario']:<68} {row['median_ms']:>9.3f} {row['p95_ms']:>7.3f} {row['accepted']:>8.1f} "
+              f"{row['progress_rate']:>8.2f}")
+    return {"archive_size": len(archive), "batch": BATCH, "repeats": REPEATS, "rows": rows}
 
 
 if __name__ == "__main__":
-    main()
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--json", type=Path, help="write the figures here")
+    arguments = parser.parse_args()
+    figures = main()
+    if arguments.json:
+        arguments.json.write_text(json.dumps(figures, indent=2) + "\n")
