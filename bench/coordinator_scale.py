@@ -20,7 +20,7 @@ and the machine's load (1-minute load average, CPU busy over the window, the rep
 share) since on 2 cores the replaying islands compete with the coordinator.
 
     python bench/coordinator_scale.py [--islands 16 32 64] [--duration-s 30] [--dataset 8]
-        [--traces 8] [--trace-generations 600] [--processes 4] [--speed 1] [--mesh]
+        [--traces 8] [--trace-generations 600] [--report-interval 1 [5 ...]] [--processes 4] [--speed 1] [--mesh]
         [--profile DIR] [--quick] [--json PATH]
 
 `--quick`: 16 islands, 10 s, a small trace (4 x 150 generations). `--profile DIR`: the
@@ -117,7 +117,7 @@ def traces_for(mission_path: Path, fitness: Fitness, dims: Dims, settings: RunSe
                seed: int, path: Path | None) -> tuple[Path, TraceFile]:
     """The cached traces, recorded first if missing."""
     if path is None:
-        name = f"traces-{mission_path.stem}-k{traces}-g{generations}-s{seed}-o{settings.offspring_size}.msgpack"
+        name = f"traces-v2-{mission_path.stem}-k{traces}-g{generations}-s{seed}-o{settings.offspring_size}.msgpack"
         path = Path(tempfile.gettempdir()) / "wrnsga-bench" / name
     if not path.exists():
         print(f"recording {traces} traces x {generations} generations of {mission_path.name} -> {path}", file=sys.stderr)
@@ -133,10 +133,9 @@ def traces_for(mission_path: Path, fitness: Fitness, dims: Dims, settings: RunSe
 
 def describe_traces(traces: TraceFile) -> dict[str, object]:
     cpu = np.concatenate([t.step_cpu_s for t in traces.traces])
-    plans = sum(int(sum(len(s) for s in t.sent)) for t in traces.traces)
     return {"traces": len(traces.traces), "generations": traces.traces[0].generations,
-            "generation_cpu_ms_mean": 1000.0 * float(cpu.mean()), "plans_sent_per_trace": plans / len(traces.traces),
-            "final_front_sizes": [len(t.fronts[-1]) for t in traces.traces]}
+            "generation_cpu_ms_mean": 1000.0 * float(cpu.mean()), "recorded_s": float(cpu.sum()) / len(traces.traces),
+            "pool_plans": [len(t.pool) for t in traces.traces], "final_front_sizes": [len(t.fronts[-1]) for t in traces.traces]}
 
 
 # -- one measurement --------------------------------------------------------------------------
@@ -147,13 +146,14 @@ def box_set(batch: PlanBatch | None, spec: ArchiveSpec) -> set[tuple[int, ...]]:
     return {tuple(int(x) for x in row) for row in boxes}
 
 
-def merge_check(traces: TraceFile, results: list[ReplayResult], front: PlanBatch | None,
-                spec: ArchiveSpec) -> dict[str, object]:
+def merge_check(traces: TraceFile, results: list[ReplayResult], front: PlanBatch | None, spec: ArchiveSpec,
+                options: ReplayOptions) -> dict[str, object]:
     """The global archive against the offline epsilon merge of everything the islands sent."""
+    streams = {k: options.stream(trace) for k, trace in enumerate(traces.traces)}
     chosen: dict[int, set[int]] = {}
     for result in results:
         if result.trace >= 0:
-            chosen.setdefault(result.trace, set()).update(int(i) for i in sent_indices(traces.traces[result.trace], result))
+            chosen.setdefault(result.trace, set()).update(int(i) for i in sent_indices(streams[result.trace], result))
     parts = [traces.traces[k].plans_of(np.asarray(sorted(ix), dtype=np.int64)) for k, ix in chosen.items() if ix]
     sent = PlanBatch.concat(parts) if parts else None
     offline = PlanArchive(spec)
@@ -167,7 +167,7 @@ def merge_check(traces: TraceFile, results: list[ReplayResult], front: PlanBatch
             "boxes_missing": len(offline_boxes - boxes), "boxes_extra": len(boxes - offline_boxes)}
 
 
-def measure(islands: int, args: argparse.Namespace, mission_path: Path, trace_path: Path, traces: TraceFile,
+def measure(islands: int, report_interval: int, args: argparse.Namespace, mission_path: Path, trace_path: Path, traces: TraceFile,
             dims: Dims, spec: ArchiveSpec) -> dict[str, object]:
     settings = traces.settings
     run = new_run_id()
@@ -192,10 +192,11 @@ def measure(islands: int, args: argparse.Namespace, mission_path: Path, trace_pa
     events: multiprocessing.Queue = context.Queue()
     ids = [f"replay-{i:03d}" for i in range(islands)]
     groups = [ids[p::args.processes] for p in range(min(args.processes, islands))]
+    template = ReplayOptions(endpoint, run, "", args.duration_s + WARMUP_S, speed=args.speed,
+                             report_interval=report_interval, mesh=args.mesh, seed=args.seed)
     replayers = []
     for p, group in enumerate(groups):
-        options = [ReplayOptions(endpoint, run, island, args.duration_s + WARMUP_S, speed=args.speed, mesh=args.mesh,
-                                 seed=args.seed) for island in group]
+        options = [replace(template, island=island) for island in group]
         process = context.Process(target=group_main, args=(options, str(trace_path), dims, events), name=f"replay-{p}")
         process.start()
         replayers.append(process)
@@ -271,6 +272,7 @@ def measure(islands: int, args: argparse.Namespace, mission_path: Path, trace_pa
     cores = os.cpu_count() or 1
     row: dict[str, object] = {
         "islands": islands,
+        "report_interval": report_interval,
         "window_s": wall,
         "messages_per_s": sum(r.steps for r in results) / max(float(summary["wall_time_s"]), 1e-9),
         "coordinator_cpu_share": (c1 - c0) / wall,
@@ -298,7 +300,7 @@ def measure(islands: int, args: argparse.Namespace, mission_path: Path, trace_pa
         "cores": cores,
         "failures": failures,
         "out": str(out),
-        **merge_check(traces, results, front, spec),
+        **merge_check(traces, results, front, spec, template),
     }
     if profile_path is not None and profile_path.exists():
         row["profile"] = str(profile_path)
@@ -306,13 +308,13 @@ def measure(islands: int, args: argparse.Namespace, mission_path: Path, trace_pa
 
 
 def print_table(rows: list[dict[str, object]]) -> None:
-    header = (f"{'isl':>3} {'msg/s':>6} {'cpu%':>6} {'peak5s':>6} {'main%':>6} {'zenoh%':>6} {'backlog':>7} {'drops':>5} "
+    header = (f"{'isl':>3} {'rep':>3} {'msg/s':>6} {'cpu%':>6} {'peak5s':>6} {'main%':>6} {'zenoh%':>6} {'backlog':>7} {'drops':>5} "
               f"{'sent=rcvd':>9} {'boxes=':>6} {'sent⊇':>5} {'front':>5} {'load1':>5} {'busy%':>5} {'replay%':>7} {'lag ms':>6}")
     print(header)
     for r in rows:
         drops = sum(r["dropped_messages"].values()) + int(r["island_control_dropped"])  # type: ignore[union-attr]
         peak = r["coordinator_cpu_share_peak_5s"]
-        print(f"{r['islands']:>3} {r['messages_per_s']:>6.0f} {100 * r['coordinator_cpu_share']:>6.1f} "
+        print(f"{r['islands']:>3} {r['report_interval']:>3} {r['messages_per_s']:>6.0f} {100 * r['coordinator_cpu_share']:>6.1f} "
               f"{100 * peak if peak is not None else float('nan'):>6.1f} {100 * r['coordinator_main_thread_share']:>6.1f} "
               f"{100 * r['coordinator_other_threads_share']:>6.1f} {r['max_event_backlog']:>7} {drops:>5} "
               f"{str(r['sent_equals_received']):>9} {str(r['boxes_equal']):>6} {str(r['archived_plans_were_sent']):>5} "
@@ -337,6 +339,8 @@ def main() -> None:
     parser.add_argument("--trace-generations", type=int, default=600)
     parser.add_argument("--trace", type=Path, default=None, help="trace file (default: cached in the temp directory)")
     parser.add_argument("--processes", type=int, default=4, help="replay processes (islands run as threads in them)")
+    parser.add_argument("--report-interval", type=int, nargs="+", default=[1],
+                        help="generations between an island's reports (RunSettings.report_interval; islands default to 1)")
     parser.add_argument("--speed", type=float, default=1.0, help="report pace relative to the recorded one")
     parser.add_argument("--mesh", action="store_true", help="islands also listen, forming a full mesh as real ones do")
     parser.add_argument("--seed", type=int, default=1)
@@ -356,11 +360,13 @@ def main() -> None:
     about = describe_traces(traces)
     print(f"{mission_path.name}: {about['traces']} traces x {about['generations']} generations, "
           f"{about['generation_cpu_ms_mean']:.1f} ms CPU per generation (the replay pace x{args.speed:g}), "
-          f"{about['plans_sent_per_trace']:.0f} plans sent per trace", file=sys.stderr)
+          f"{about['recorded_s']:.1f} s recorded per island, final fronts {about['final_front_sizes']}", file=sys.stderr)
     rows = []
-    for islands in args.islands:
-        print(f"measuring {islands} islands for {args.duration_s:g} s", file=sys.stderr)
-        rows.append(measure(islands, args, mission_path, trace_path, traces, dims, spec))
+    for report_interval in args.report_interval:
+        for islands in args.islands:
+            print(f"measuring {islands} islands, a report every {report_interval} generations, for {args.duration_s:g} s",
+                  file=sys.stderr)
+            rows.append(measure(islands, report_interval, args, mission_path, trace_path, traces, dims, spec))
     print_table(rows)
     for row in rows:
         if "profile" in row:

@@ -3,11 +3,12 @@ send, then join a real coordinator and send it again at the recorded pace.
 
 `record_traces` runs K engines of one mission in lockstep in one process, with ring migration
 as the run settings say (every `migration_interval` generations, `migrants` plans to the next
-engine), and keeps per engine and generation what `island.worker.IslandWorker` reports: the
-progress, which plans go out (none; the plans new to the front since plans were last sent, at
-most every `front_every` reports; the whole front every `resend_every` reports) and the CPU time
-of the step (the pace of an island that has a core of its own). Plans are kept once per trace,
-in a pool, and referred to by index.
+engine), and keeps per engine and generation the CPU time of the step (the pace of an island
+that has a core of its own), the progress, and the front (as indices into a pool that holds each
+plan once). `report_stream` derives from that what `island.worker.IslandWorker` sends, for any
+report interval: the progress every `report_interval` generations, the plans new to the front
+since plans were last sent (at most every `front_every` reports), the whole front every
+`resend_every` reports.
 
 `ReplayIsland` joins as a real island does (subscribers first, the mission query with its id
 until an ok reply, then its liveliness token, then waits for a `started` topology), encodes its
@@ -56,33 +57,33 @@ from common.search.strategies import StrategyMix, all_mixes
 from coordinator.mixes import island_seed
 from island.engine import Engine, EngineSettings
 
-__all__ = ["TRACE_FORMAT", "Trace", "TraceFile", "record_traces", "ReplayOptions", "ReplayResult", "ReplayIsland"]
+__all__ = ["TRACE_FORMAT", "Trace", "TraceFile", "record_traces", "Report", "report_stream", "ReplayOptions", "ReplayResult",
+           "ReplayIsland", "sent_indices", "run_group", "group_main"]
 
 log = logging.getLogger(__name__)
 
-TRACE_FORMAT = "wrnsga-replay-traces/1"
+TRACE_FORMAT = "wrnsga-replay-traces/2"
 NONE, NEW, ALL = 0, 1, 2  # which plans a report carries (island.worker: plans="none" | "new" | "all")
 _BLOCK = zenoh.CongestionControl.BLOCK
 
 
 @dataclass(frozen=True)
 class Trace:
-    """One island's recorded report stream. pool: every plan it ever sent or held in its front;
-    per generation g: step_cpu_s[g] (s), progress[g], kinds[g] (NONE, NEW, ALL), sent[g] and
-    fronts[g] (int32 indices into `pool`: the plans the report carries, the front after it)."""
+    """One recorded island, generation by generation. pool: every plan that was ever in its
+    front; per generation g: step_cpu_s[g] (s of CPU of `Engine.step`), progress[g],
+    front_changed[g], fronts[g] (int32 indices into `pool`: the front after the generation)."""
 
     mix: StrategyMix
     seed: int
     pool: PlanBatch
     step_cpu_s: np.ndarray
     progress: list[IslandProgress]
-    kinds: np.ndarray
-    sent: list[np.ndarray]
+    front_changed: np.ndarray
     fronts: list[np.ndarray]
 
     @property
     def generations(self) -> int:
-        return len(self.kinds)
+        return len(self.fronts)
 
     def plans_of(self, indices: np.ndarray) -> PlanBatch:
         return self.pool.take(np.asarray(indices, dtype=np.int64))
@@ -107,8 +108,8 @@ class TraceFile:
             "traces": [
                 {"mix": str(t.mix), "seed": t.seed, "pool": pack_plans(t.pool),
                  "step_cpu_s": np.ascontiguousarray(t.step_cpu_s, dtype="<f8").tobytes(),
-                 "progress": [p.to_wire() for p in t.progress], "kinds": ints(t.kinds),
-                 "sent": [ints(s) for s in t.sent], "fronts": [ints(f) for f in t.fronts]}
+                 "progress": [p.to_wire() for p in t.progress], "front_changed": ints(t.front_changed),
+                 "fronts": [ints(f) for f in t.fronts]}
                 for t in self.traces
             ],
         }
@@ -128,31 +129,25 @@ class TraceFile:
 
         traces = [
             Trace(StrategyMix.parse(t["mix"]), int(t["seed"]), unpack_plans(t["pool"], dims, "trace.pool"),
-                  np.frombuffer(t["step_cpu_s"], dtype="<f8").copy(),
-                  [unpack_progress(p) for p in t["progress"]], ints(t["kinds"]),
-                  [ints(s) for s in t["sent"]], [ints(f) for f in t["fronts"]])
+                  np.frombuffer(t["step_cpu_s"], dtype="<f8").copy(), [unpack_progress(p) for p in t["progress"]],
+                  ints(t["front_changed"]).astype(bool), [ints(f) for f in t["fronts"]])
             for t in document["traces"]
         ]
         return cls(str(document["mission"]), RunSettings.from_plain(document["settings"]), traces)
 
 
 class _Recorder:
-    """What one island's worker would report, generation by generation (island/worker.py `_loop`
-    and `_report` with report_interval 1)."""
+    """One engine's generations: CPU time, progress, and its front as indices into a pool."""
 
-    def __init__(self, engine: Engine, resend_every: int, front_every: int) -> None:
+    def __init__(self, engine: Engine) -> None:
         self.engine = engine
-        self.resend_every, self.front_every = resend_every, front_every
         self.pool_index: dict[bytes, int] = {}
         self.pool_parts: list[PlanBatch] = []
-        self.sent_keys: frozenset[bytes] = frozenset()
-        self.dirty, self.since_full, self.since_front = False, 0, 0
         self.busy_cpu_s = 0.0
         self.migrants_sent = self.migrants_received = 0
         self.step_cpu_s: list[float] = []
         self.progress: list[IslandProgress] = []
-        self.kinds: list[int] = []
-        self.sent: list[np.ndarray] = []
+        self.front_changed: list[bool] = []
         self.fronts: list[np.ndarray] = []
 
     def step(self) -> None:
@@ -161,17 +156,6 @@ class _Recorder:
         cpu = time.thread_time() - began
         self.busy_cpu_s += cpu
         self.step_cpu_s.append(cpu)
-        self.dirty = self.dirty or report.front_changed
-        self.since_full += 1
-        self.since_front += 1
-        if self.since_full >= self.resend_every:
-            kind = ALL
-            self.dirty, self.since_full, self.since_front = False, 0, 0
-        elif self.dirty and self.since_front >= self.front_every:
-            kind = NEW
-            self.dirty, self.since_front = False, 0
-        else:
-            kind = NONE
         front = self.engine.front()
         keys = [bytes(k) for k in plan_keys(front.genomes)]
         fresh = [i for i, k in enumerate(keys) if k not in self.pool_index]
@@ -179,44 +163,32 @@ class _Recorder:
             self.pool_index[keys[i]] = len(self.pool_index)
         if fresh:
             self.pool_parts.append(front.take(np.asarray(fresh, dtype=np.int64)))
-        in_pool = np.asarray([self.pool_index[k] for k in keys], dtype=np.int32)
-        if kind == ALL:
-            sent = in_pool
-        elif kind == NEW:
-            sent = np.asarray([self.pool_index[k] for k in keys if k not in self.sent_keys], dtype=np.int32)
-        else:
-            sent = np.zeros(0, dtype=np.int32)
-        if kind != NONE:
-            self.sent_keys = frozenset(keys)
-        n = len(self.progress)
+        self.fronts.append(np.asarray([self.pool_index[k] for k in keys], dtype=np.int32))
+        self.front_changed.append(report.front_changed)
         self.progress.append(IslandProgress(
             generation=report.generation, evaluations=report.evaluations, front_size=report.front_size,
             valid_plans=report.valid_plans, first_valid_generation=report.first_valid_generation,
             stalled_generations=report.stalled_generations, converged=report.converged,
-            migrants_sent=self.migrants_sent, migrants_received=self.migrants_received, messages_sent=n + 1,
+            migrants_sent=self.migrants_sent, migrants_received=self.migrants_received,
             busy_s=self.busy_cpu_s, busy_cpu_s=self.busy_cpu_s))
-        self.kinds.append(kind)
-        self.sent.append(sent)
-        self.fronts.append(in_pool)
 
     def trace(self) -> Trace:
         pool = PlanBatch.concat(self.pool_parts) if self.pool_parts else self.engine.front().take(slice(0, 0))
         return Trace(self.engine.mix, self.engine.seed, pool, np.asarray(self.step_cpu_s), self.progress,
-                     np.asarray(self.kinds, dtype=np.int32), self.sent, self.fronts)
+                     np.asarray(self.front_changed, dtype=bool), self.fronts)
 
 
 def record_traces(fitness: Fitness, mission_name: str, settings: RunSettings, traces: int, generations: int,
-                  seed: int = 1, resend_every: int = 20, front_every: int = 4,
-                  progress: Callable[[int], None] | None = None) -> TraceFile:
+                  seed: int = 1, progress: Callable[[int], None] | None = None) -> TraceFile:
     """Run `traces` engines (mixes in `all_mixes()` order, seeds as the coordinator derives them
     from `seed` and the slot) for `generations` generations each, in lockstep with ring migration,
-    and record their report streams. `settings.epsilon` None: the mission's defaults."""
+    and record them. `settings.epsilon` None: the mission's defaults."""
     spec = archive_spec_for(fitness, settings.archive, settings.epsilon)
     settings = replace(settings, epsilon=spec.epsilon)
     engine_settings = EngineSettings(**{name: getattr(settings, name) for name in EngineSettings.__dataclass_fields__})
     mixes = all_mixes()
-    recorders = [_Recorder(Engine(fitness, mixes[k % len(mixes)], engine_settings, island_seed(seed, k)),
-                           resend_every, front_every) for k in range(traces)]
+    recorders = [_Recorder(Engine(fitness, mixes[k % len(mixes)], engine_settings, island_seed(seed, k)))
+                 for k in range(traces)]
     for generation in range(generations):
         for recorder in recorders:
             recorder.step()
@@ -232,6 +204,65 @@ def record_traces(fitness: Fitness, mission_name: str, settings: RunSettings, tr
     return TraceFile(mission_name, settings, [r.trace() for r in recorders])
 
 
+@dataclass(frozen=True, slots=True)
+class Report:
+    """One report of a stream: due `at_s` after the start; `kind` NONE, NEW or ALL; `plans` and
+    `front` are pool indices (the plans it carries; the front at its generation)."""
+
+    at_s: float
+    progress: IslandProgress
+    kind: int
+    plans: np.ndarray
+    front: np.ndarray
+
+
+def report_stream(trace: Trace, duration_s: float, speed: float = 1.0, report_interval: int = 1,
+                  resend_every: int = 20, front_every: int = 4) -> list[Report]:
+    """The reports an island of this trace sends in its first `duration_s` (island/worker.py
+    `_loop` and `_report`: a report every `report_interval` generations; the plans new to the
+    front since plans were last sent when it changed, at most every `front_every` reports; the
+    whole front every `resend_every` reports). Past the recording the island is converged: its
+    front stays, its generations take the mean time of the last 50 recorded ones."""
+    empty = np.zeros(0, dtype=np.int32)
+    tail_pace_s = float(np.mean(trace.step_cpu_s[-50:]))
+    last = trace.progress[-1]
+    offspring = (last.evaluations - trace.progress[0].evaluations) / max(1, trace.generations - 1)
+    reports: list[Report] = []
+    elapsed = 0.0
+    dirty, since_full, since_front = False, 0, 0
+    sent: set[int] = set()
+    generation = 0
+    while True:
+        if generation < trace.generations:
+            elapsed += float(trace.step_cpu_s[generation]) / speed
+            progress, front = trace.progress[generation], trace.fronts[generation]
+            dirty = dirty or bool(trace.front_changed[generation])
+        else:
+            elapsed += tail_pace_s / speed
+            extra = generation - trace.generations + 1
+            progress = replace(last, generation=last.generation + extra,
+                               evaluations=last.evaluations + int(offspring * extra),
+                               stalled_generations=last.stalled_generations + extra)
+            front = trace.fronts[-1]
+        if elapsed > duration_s:
+            return reports
+        if generation % report_interval == 0:
+            since_full += 1
+            since_front += 1
+            kind, plans = NONE, empty
+            if since_full >= resend_every:
+                kind, plans = ALL, front
+                dirty, since_full, since_front = False, 0, 0
+            elif dirty and since_front >= front_every:
+                kind = NEW
+                plans = np.asarray([i for i in front if int(i) not in sent], dtype=np.int32)
+                dirty, since_front = False, 0
+            if kind != NONE:
+                sent = {int(i) for i in front}
+            reports.append(Report(elapsed, replace(progress, messages_sent=len(reports) + 1), kind, plans, front))
+        generation += 1
+
+
 # ---------------------------------------------------------------------------------------------
 # Replaying
 
@@ -240,15 +271,17 @@ def record_traces(fitness: Fitness, mission_name: str, settings: RunSettings, tr
 class ReplayOptions:
     """endpoint: the coordinator's; duration_s: how much of the stream to prepare (the reports due
     in that many seconds after the start, plus `margin_s`); speed: 2 sends twice as fast as
-    recorded; start_jitter_s: the first report comes after a random delay up to this (real
-    islands drift apart: generation times differ); mesh: listen on 127.0.0.1 too, so that the
-    islands form a full mesh through gossip as real ones do."""
+    recorded; report_interval: generations between reports (RunSettings.report_interval);
+    start_jitter_s: the first report comes after a random delay up to this (real islands drift
+    apart); mesh: listen on 127.0.0.1 too, so that islands form a full mesh through gossip as
+    real ones do (else they reach only the coordinator)."""
 
     endpoint: str
     run: str
     island: str
     duration_s: float
     speed: float = 1.0
+    report_interval: int = 1
     margin_s: float = 15.0
     start_jitter_s: float = 0.05
     mesh: bool = False
@@ -258,11 +291,14 @@ class ReplayOptions:
     coordinator_timeout_s: float = 10.0
     seed: int = 0
 
+    def stream(self, trace: Trace) -> list[Report]:
+        return report_stream(trace, self.duration_s + self.margin_s, self.speed, self.report_interval)
+
 
 @dataclass(slots=True)
 class ReplayResult:
-    """What one replay island did: `trace` index, reports put (`steps` of the recorded or tail
-    stream, plus the last report), bytes, how late the puts were against the schedule (s)."""
+    """What one replay island did: its slot and `trace` index, `steps` reports of its stream put
+    (plus the last report when `final_sent`), bytes, how late the puts were (s)."""
 
     island: str
     slot: int = -1
@@ -283,46 +319,19 @@ class ReplayResult:
         return {name: getattr(self, name) for name in self.__slots__}  # type: ignore[attr-defined]
 
 
-def schedule(trace: Trace, duration_s: float, speed: float) -> tuple[np.ndarray, int]:
-    """(send times in s after the start, count of recorded steps among them): the recorded
-    steps due within `duration_s`, then (past the recording) a converged tail at the pace of the
-    last 50 recorded steps."""
-    times = np.cumsum(trace.step_cpu_s) / speed
-    recorded = int(np.searchsorted(times, duration_s, side="right"))
-    recorded = min(max(recorded, 1), trace.generations)
-    times = times[:recorded]
-    if times[-1] < duration_s:
-        pace = float(np.mean(trace.step_cpu_s[-50:])) / speed
-        extra = int(np.ceil((duration_s - times[-1]) / max(pace, 1e-4)))
-        times = np.concatenate([times, times[-1] + pace * np.arange(1, extra + 1)])
-    return times, recorded
-
-
-def tail_step(trace: Trace, index: int, offspring: int, resend_every: int) -> tuple[IslandProgress, int]:
-    """Progress and kind of step `index` past the recording: a converged island, whose front no
-    longer changes, keeps reporting (the whole front every `resend_every` reports)."""
-    last = trace.progress[-1]
-    extra = index - trace.generations + 1
-    progress = replace(last, generation=last.generation + extra, evaluations=last.evaluations + offspring * extra,
-                       stalled_generations=last.stalled_generations + extra, messages_sent=index + 1)
-    return progress, ALL if (index + 1) % resend_every == 0 else NONE
-
-
 class ReplayIsland:
     """`ReplayIsland(options, traces).run(on_event)`: join, replay, send the last report, leave.
     `on_event(name, data)` hears "joined" and "started" (from the island's thread)."""
 
-    def __init__(self, options: ReplayOptions, traces: TraceFile, resend_every: int = 20) -> None:
+    def __init__(self, options: ReplayOptions, traces: TraceFile) -> None:
         self.options = options
         self.traces = traces
-        self.resend_every = resend_every
         self.drops = DropCounter()
         self.result = ReplayResult(options.island)
         self._control: queue.Queue[tuple[str, str, bytes]] = queue.Queue(maxsize=256)
         self._started = False
         self._stop_reason: str | None = None
         self._coordinator_lost_at: float | None = None
-        self._offspring = 0
 
     def _enqueue(self, tag: str, key: str, payload: bytes) -> None:  # callbacks only enqueue
         try:
@@ -365,6 +374,8 @@ class ReplayIsland:
                     break
 
     def _join(self, session: zenoh.Session, keys: RunKeys) -> MissionMessage:
+        """island/worker.py `_join`: ask for the mission and this island's assignment until an
+        ok reply."""
         selector = f"{keys.mission}?island={self.options.island}"
         deadline = time.monotonic() + self.options.join_timeout_s
         wait_s = 0.1
@@ -384,19 +395,14 @@ class ReplayIsland:
         raise TimeoutError(f"island {self.options.island}: no mission from run {keys.run} within "
                            f"{self.options.join_timeout_s:g} s")
 
-    def _encode(self, keys: RunKeys, trace: Trace, mix: StrategyMix, times: np.ndarray, offspring: int) -> list[bytes]:
+    def _encode(self, keys: RunKeys, trace: Trace, mix: StrategyMix, stream: Sequence[Report]) -> list[bytes]:
         me = self.options.island
-        payloads = []
-        for i in range(len(times)):
-            if i < trace.generations:
-                progress, kind = trace.progress[i], int(trace.kinds[i])
-                plans = trace.plans_of(trace.sent[i]) if kind != NONE and len(trace.sent[i]) else None
-            else:
-                progress, kind = tail_step(trace, i, offspring, self.resend_every)
-                plans = trace.plans_of(trace.fronts[-1]) if kind == ALL else None
-            message = FrontMessage(keys.run, me, i + 1, IslandStatus.RUNNING, mix, progress, plans, kind == ALL)
-            payloads.append(message.encode())
-        return payloads
+        return [
+            FrontMessage(keys.run, me, i + 1, IslandStatus.RUNNING, mix, report.progress,
+                         trace.plans_of(report.plans) if report.kind != NONE and len(report.plans) else None,
+                         report.kind == ALL).encode()
+            for i, report in enumerate(stream)
+        ]
 
     def run(self, on_event: Callable[[str, dict[str, object]], None] | None = None) -> ReplayResult:
         options, result = self.options, self.result
@@ -406,7 +412,7 @@ class ReplayIsland:
         with zenoh.open(zenoh.Config.from_json5(peer(listen=listen, connect=(options.endpoint,)))) as session:
             # Subscribers first, the token last (ZENOH.md), as island/worker.py does.
             session.declare_subscriber(keys.ctl_all, lambda s: self._enqueue("ctl", str(s.key_expr), s.payload.to_bytes()))
-            session.declare_subscriber(keys.mission, lambda s: None)
+            session.declare_subscriber(keys.mission, lambda s: None)  # published once at the start
             session.liveliness().declare_subscriber(
                 keys.alive_coordinator,
                 lambda s: self._enqueue("coordinator", str(s.key_expr), b"1" if s.kind == zenoh.SampleKind.PUT else b"0"),
@@ -419,9 +425,8 @@ class ReplayIsland:
             result.slot, result.trace = slot, trace_index
             result.join_s = time.monotonic() - began
             encode_began = time.monotonic()
-            times, _ = schedule(trace, options.duration_s + options.margin_s, options.speed)
-            self._offspring = welcome.settings.offspring_size
-            payloads = self._encode(keys, trace, welcome.assignment.mix, times, self._offspring)
+            stream = options.stream(trace)
+            payloads = self._encode(keys, trace, welcome.assignment.mix, stream)
             result.encode_s = time.monotonic() - encode_began
             publisher = session.declare_publisher(keys.front(options.island), congestion_control=_BLOCK,
                                                   encoding=zenoh.Encoding(ENCODING))
@@ -432,18 +437,18 @@ class ReplayIsland:
                 while not self._started and self._stop_reason is None:
                     self._wait(keys, time.monotonic() + 0.5)
                 if self._stop_reason is None:
-                    self._replay(keys, publisher, payloads, times, on_event)
+                    self._replay(keys, publisher, payloads, stream, on_event)
                     if self._stop_reason is None:
                         result.stream_exhausted = True
                         self._wait(keys, time.monotonic() + options.stop_timeout_s)
-                    self._final(keys, publisher, trace, welcome.assignment.mix)
+                    self._final(keys, publisher, trace, welcome.assignment.mix, stream)
             finally:
                 token.undeclare()
         result.stop_reason = self._stop_reason
         result.control_dropped = self.drops.as_dict()
         return result
 
-    def _replay(self, keys: RunKeys, publisher: zenoh.Publisher, payloads: Sequence[bytes], times: np.ndarray,
+    def _replay(self, keys: RunKeys, publisher: zenoh.Publisher, payloads: Sequence[bytes], stream: Sequence[Report],
                 on_event: Callable[[str, dict[str, object]], None] | None) -> None:
         result = self.result
         rng = np.random.default_rng([self.options.seed, result.slot])
@@ -451,8 +456,8 @@ class ReplayIsland:
         if on_event is not None:
             on_event("started", {"island": self.options.island})
         lag_total = 0.0
-        for i, payload in enumerate(payloads):
-            due = start + float(times[i])
+        for payload, report in zip(payloads, stream):
+            due = start + report.at_s
             self._wait(keys, due)
             if self._stop_reason is not None:
                 break
@@ -465,16 +470,15 @@ class ReplayIsland:
             result.bytes_sent += len(payload)
         result.mean_lag_s = lag_total / max(1, result.steps)
 
-    def _final(self, keys: RunKeys, publisher: zenoh.Publisher, trace: Trace, mix: StrategyMix) -> None:
+    def _final(self, keys: RunKeys, publisher: zenoh.Publisher, trace: Trace, mix: StrategyMix,
+               stream: Sequence[Report]) -> None:
         """The last report, as a real island sends it: status stopped and the whole front."""
         result = self.result
         if result.steps == 0:
             return
-        last = min(result.steps, trace.generations) - 1
-        progress = trace.progress[last] if result.steps <= trace.generations else tail_step(
-            trace, result.steps - 1, self._offspring, self.resend_every)[0]
-        message = FrontMessage(keys.run, self.options.island, result.steps + 1, IslandStatus.STOPPED, mix, progress,
-                               trace.plans_of(trace.fronts[last]), True)
+        last = stream[result.steps - 1]
+        message = FrontMessage(keys.run, self.options.island, result.steps + 1, IslandStatus.STOPPED, mix,
+                               last.progress, trace.plans_of(last.front), True)
         payload = message.encode()
         publisher.put(payload)
         result.messages_sent += 1
@@ -482,13 +486,12 @@ class ReplayIsland:
         result.final_sent = True
 
 
-def sent_indices(trace: Trace, result: ReplayResult, resend_every: int = 20) -> np.ndarray:
-    """Pool indices of every plan a replay island sent (recorded steps, tail, last report)."""
-    steps, recorded = result.steps, trace.generations
-    parts = [trace.sent[i] for i in range(min(steps, recorded))]
-    tail_resent = any((i + 1) % resend_every == 0 for i in range(recorded, steps))
-    if steps and (tail_resent or result.final_sent):
-        parts.append(trace.fronts[min(steps, recorded) - 1])
+def sent_indices(stream: Sequence[Report], result: ReplayResult) -> np.ndarray:
+    """Pool indices of every plan a replay island sent: its first `result.steps` reports and
+    its last report."""
+    parts = [r.plans for r in stream[:result.steps]]
+    if result.final_sent and result.steps:
+        parts.append(stream[result.steps - 1].front)
     return np.unique(np.concatenate(parts)) if parts else np.zeros(0, dtype=np.int32)
 
 
