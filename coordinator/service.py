@@ -40,6 +40,7 @@ from common.bus.wire import (
 from common.bus.zenoh_config import ZenohSettings, config_json5
 
 from coordinator.checkpoint import Checkpoint, CheckpointError, mission_fingerprint, write_checkpoint
+from coordinator.settled import SettledPlans
 from coordinator.state import IslandState, RunState, StopRule
 
 __all__ = ["COORDINATOR_ID", "CoordinatorOptions", "RunResult", "Coordinator"]
@@ -65,6 +66,9 @@ class CoordinatorOptions:
     stop_every_s: float = 0.5
     tick_s: float = 0.05
     verify: bool = True
+    #: Memory for the plans the global archive has already judged (`coordinator.settled`), so
+    #: that resent plans are not checked again; 0: check every plan every time.
+    settled_plans_bytes: int = 64 * 1024 * 1024
     #: Write `checkpoint_dir/checkpoint.msgpack` when the global front changed or every
     #: `checkpoint_every_rounds` rounds, at most every `checkpoint_min_interval_s`, and at the end.
     checkpoint_dir: Path | None = None
@@ -115,6 +119,7 @@ class Coordinator:
         self._messages_received = 0
         self._max_backlog = 0  # most events ever waiting: shows whether the coordinator keeps up
         self._bytes_received = 0
+        self._settled = SettledPlans(options.settled_plans_bytes)
         self._checkpointed: tuple[int, int] = (-1, -1)  # (rounds, front_version) last written
         self._checkpointed_at = float("-inf")
         self.checkpoints_written = 0
@@ -276,7 +281,11 @@ class Coordinator:
             message = FrontMessage.decode(payload, run=self.keys.run, dims=self.dims)
             if island is None or island != message.sender:
                 raise ProtocolError(DropReason.KEY.value, f"a front from {message.sender} on {key}")
-            front = self._verify(self.state.entering(message.front)) if message.front is not None else None
+            batch, settled_keys = message.front, None
+            if batch is not None and len(batch) and self.options.settled_plans_bytes > 0 and self.state.front_is_valid:
+                settled_keys = self._settled.keys_of(batch)
+                batch = self._settled.unsettled(batch, settled_keys)
+            front = self._verify(self.state.entering(batch)) if batch is not None else None
         except ProtocolError as error:
             self.drops.record(error, key=key)
             return
@@ -284,6 +293,9 @@ class Coordinator:
             front_size = len(self.state.front) if self.state.front is not None else 0
             log.info("event=global_front_changed island=%s generation=%d size=%d round=%d",
                      message.sender, message.progress.generation, front_size, self.state.rounds)
+        record = self.state.islands.get(message.sender)
+        if settled_keys is not None and record is not None and record.last_seq == message.seq:
+            self._settled.settle(settled_keys)  # judged: merged (a stale or dropped report is not)
 
     def _handle(self, event: tuple[str, object], now: float) -> bool:
         """One event; returns whether membership changed."""
