@@ -20,7 +20,7 @@ and the machine's load (1-minute load average, CPU busy over the window, the rep
 share) since on 2 cores the replaying islands compete with the coordinator.
 
     python bench/coordinator_scale.py [--islands 16 32 64] [--duration-s 30] [--dataset 8]
-        [--traces 8] [--trace-generations 600] [--report-interval 1 [5 ...]] [--processes 4] [--speed 1] [--mesh]
+        [--traces 16] [--trace-generations 800] [--report-interval 1 [5 ...]] [--processes 4] [--speed 1] [--mesh]
         [--profile DIR] [--quick] [--json PATH]
 
 `--quick`: 16 islands, 10 s, a small trace (4 x 150 generations). `--profile DIR`: the
@@ -335,8 +335,8 @@ def main() -> None:
     parser.add_argument("--islands", type=int, nargs="+", default=[16, 32, 64])
     parser.add_argument("--duration-s", type=float, default=30.0, help="measured seconds of search per island count")
     parser.add_argument("--dataset", type=int, default=8)
-    parser.add_argument("--traces", type=int, default=8, help="distinct recorded islands (slot s replays trace s mod this)")
-    parser.add_argument("--trace-generations", type=int, default=600)
+    parser.add_argument("--traces", type=int, default=16, help="distinct recorded islands (slot s replays trace s mod this)")
+    parser.add_argument("--trace-generations", type=int, default=800)
     parser.add_argument("--trace", type=Path, default=None, help="trace file (default: cached in the temp directory)")
     parser.add_argument("--processes", type=int, default=4, help="replay processes (islands run as threads in them)")
     parser.add_argument("--report-interval", type=int, nargs="+", default=[1],
