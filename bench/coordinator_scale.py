@@ -21,11 +21,12 @@ share) since on 2 cores the replaying islands compete with the coordinator.
 
     python bench/coordinator_scale.py [--islands 16 32 64] [--duration-s 30] [--dataset 8]
         [--traces 16] [--trace-generations 800] [--report-interval 1 [5 ...]] [--processes 4] [--speed 1] [--mesh]
-        [--profile DIR] [--quick] [--json PATH]
+        [--profile DIR] [--py-spy DIR] [--quick] [--json PATH]
 
 `--quick`: 16 islands, 10 s, a small trace (4 x 150 generations). `--profile DIR`: the
 coordinator runs under cProfile (its CPU figures are then inflated) and the top functions are
-printed. Goal: 64 islands at under 10 % of one core, none dropped. Loopback only.
+printed; `--py-spy DIR`: py-spy samples it over the window instead (no slowdown), and the main
+thread's time per step is printed. Goal: 64 islands at under 10 % of one core, none dropped. Loopback only.
 """
 from __future__ import annotations
 
@@ -230,6 +231,14 @@ def measure(islands: int, report_interval: int, args: argparse.Namespace, missio
         began = time.monotonic()
         while time.monotonic() - began < WARMUP_S:
             take(0.1)
+        spy = None
+        if args.py_spy is not None:
+            args.py_spy.mkdir(parents=True, exist_ok=True)
+            spy_path = args.py_spy / f"coordinator-{islands}-r{report_interval}.txt"
+            spy = subprocess.Popen([py_spy_command(), "record", "--pid", str(coordinator.pid), "--duration",
+                                    str(max(1, int(args.duration_s))), "--rate", "100", "--nonblocking", "--threads",
+                                    "--format", "raw", "--output", str(spy_path)],
+                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         samples = []  # (t, coordinator cpu, system busy, system total, replay cpu)
         first_threads = thread_cpu_s(coordinator.pid)
         window_end = time.monotonic() + args.duration_s
@@ -245,6 +254,8 @@ def measure(islands: int, report_interval: int, args: argparse.Namespace, missio
                 take(max(0.0, next_at - time.monotonic()))
         last_threads = thread_cpu_s(coordinator.pid)
         load1 = load_average()
+        if spy is not None:
+            spy.wait(timeout=60)
         deadline = time.monotonic() + 120.0
         while (len(results) < islands and not failures) and time.monotonic() < deadline:
             take(0.5)
@@ -304,7 +315,42 @@ def measure(islands: int, report_interval: int, args: argparse.Namespace, missio
     }
     if profile_path is not None and profile_path.exists():
         row["profile"] = str(profile_path)
+    if args.py_spy is not None and spy_path.exists():
+        row["py_spy"] = str(spy_path)
+        row["py_spy_main_thread"] = main_thread_profile(spy_path)
     return row
+
+
+def py_spy_command() -> str:
+    """py-spy next to this interpreter (pip install py-spy), else on PATH."""
+    beside = Path(sys.executable).with_name("py-spy")
+    return str(beside) if beside.exists() else "py-spy"
+
+
+def main_thread_profile(path: Path, top: int = 12) -> dict[str, object]:
+    """From py-spy's raw output (`thread (id): name;frame;frame ... count`, outermost first; idle
+    samples left out): the share of the main thread's samples spent in each coordinator step
+    and, by own time, in each function."""
+    inclusive: dict[str, int] = {}
+    own: dict[str, int] = {}
+    total = 0
+    for line in path.read_text().splitlines():
+        stack, _, count_text = line.rpartition(" ")
+        frames = stack.split(";")
+        if not frames or "MainThread" not in frames[0] or not count_text.isdigit():
+            continue
+        count = int(count_text)
+        total += count
+        names = [f.split(" (")[0] for f in frames[1:]]
+        for name in {n.rsplit(".", 1)[-1] for n in names}:
+            inclusive[name] = inclusive.get(name, 0) + count
+        if names:
+            own[names[-1]] = own.get(names[-1], 0) + count
+    steps = ("_on_front", "decode", "keys_of", "entering", "_verify", "accept_report", "_check_round", "round_ended",
+             "checkpoint", "_publish_topology", "_answer", "stop_reason", "wait")
+    return {"samples": total,
+            "inclusive": {name: inclusive.get(name, 0) / total for name in steps} if total else {},
+            "own": {name: count / total for name, count in sorted(own.items(), key=lambda kv: -kv[1])[:top]} if total else {}}
 
 
 def print_table(rows: list[dict[str, object]]) -> None:
@@ -345,6 +391,8 @@ def main() -> None:
     parser.add_argument("--mesh", action="store_true", help="islands also listen, forming a full mesh as real ones do")
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--profile", type=Path, default=None, help="run the coordinator under cProfile, files here")
+    parser.add_argument("--py-spy", type=Path, default=None,
+                        help="sample the coordinator with py-spy (pip install py-spy) over the window, files here")
     parser.add_argument("--quick", action="store_true", help="16 islands, 10 s, a 4 x 150 generation trace")
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args()
@@ -371,6 +419,11 @@ def main() -> None:
     for row in rows:
         if "profile" in row:
             print_profile(Path(str(row["profile"])))
+        if "py_spy_main_thread" in row:
+            spied = row["py_spy_main_thread"]
+            print(f"-- py-spy, {row['islands']} islands, main thread ({spied['samples']} samples), share of samples in:")
+            print("   " + ", ".join(f"{k} {100 * v:.0f}%" for k, v in spied["inclusive"].items()))
+            print("   own time: " + ", ".join(f"{k} {100 * v:.0f}%" for k, v in spied["own"].items()))
     if args.json is not None:
         document = {"mission": mission_path.name, "duration_s": args.duration_s, "speed": args.speed, "mesh": args.mesh,
                     "goal_cpu_share": GOAL_CPU_SHARE, "trace": {**about, "path": str(trace_path)}, "rows": rows}
