@@ -7,8 +7,10 @@ engines in lockstep with ring migration (cached in the temp directory); island i
 trace s mod `--traces` with its own id, assigned mix and sequence numbers, pre-encoded before
 the start, and each put waits for its recorded time (the engine's CPU time per generation: the
 pace of an island that has a core to itself). Past the recording an island reports as a
-converged one (heartbeats, its unchanged front every 20 reports). Migrants are not replayed:
-the coordinator does not receive them (islands send them to each other).
+converged one (heartbeats, its unchanged front every 20 reports). `--report-interval N`
+replays what islands send with RunSettings.report_interval N (islands honour it; no command
+sets it yet: it is 1, a report per generation). Migrants are not replayed: the coordinator does
+not receive them (islands send them to each other).
 
 Figures per island count, over `--duration-s` of search after a 2 s warm-up: the coordinator
 process's CPU time over wall time (all its threads, from /proc; split into its main Python
@@ -26,7 +28,8 @@ share) since on 2 cores the replaying islands compete with the coordinator.
 `--quick`: 16 islands, 10 s, a small trace (4 x 150 generations). `--profile DIR`: the
 coordinator runs under cProfile (its CPU figures are then inflated) and the top functions are
 printed; `--py-spy DIR`: py-spy samples it over the window instead (no slowdown), and the main
-thread's time per step is printed. Goal: 64 islands at under 10 % of one core, none dropped. Loopback only.
+thread's time per step is printed. Goal: 64 islands at under 10 % of one core, none dropped.
+Loopback only.
 """
 from __future__ import annotations
 
@@ -261,13 +264,14 @@ def measure(islands: int, report_interval: int, args: argparse.Namespace, missio
             take(0.5)
         coordinator.wait(timeout=120)
     finally:
-        for process in replayers:
-            process.join(30)
-            if process.is_alive():
-                process.kill()
-        if coordinator.poll() is None:
+        if coordinator.poll() is None:  # only on a failure: replay islands then leave on its absence
             coordinator.kill()
             coordinator.wait(10)
+        for process in replayers:
+            process.join(60)
+            if process.is_alive():
+                process.kill()
+                process.join(10)
         stderr.close()
     if coordinator.returncode != 0:
         raise RuntimeError(f"coordinator exited {coordinator.returncode}: see {out / 'coordinator.log'}")
@@ -285,7 +289,7 @@ def measure(islands: int, report_interval: int, args: argparse.Namespace, missio
         "islands": islands,
         "report_interval": report_interval,
         "window_s": wall,
-        "messages_per_s": sum(r.steps for r in results) / max(float(summary["wall_time_s"]), 1e-9),
+        "messages_per_s": sum(r.steps for r in results) / time_limit,  # the reports put during the search
         "coordinator_cpu_share": (c1 - c0) / wall,
         "coordinator_cpu_share_peak_5s": max(shares) if shares else None,
         "coordinator_main_thread_share": threads.get("main", 0.0),
