@@ -184,7 +184,7 @@ def measure(islands: int, report_interval: int, args: argparse.Namespace, missio
         args.profile.mkdir(parents=True, exist_ok=True)
         profile_path = args.profile / f"coordinator-{islands}.prof"
         command += ["-m", "cProfile", "-o", str(profile_path)]
-    command += ["-m", "wrnsga", "coordinator", str(mission_path), "--listen", endpoint, "--islands", str(islands),
+    command += ["-m", "wrnsga", *(["--verbose"] if args.verbose else []), "coordinator", str(mission_path), "--listen", endpoint, "--islands", str(islands),
                 "--out", str(out), "--run-id", run, "--time-limit", str(time_limit), "--stall-rounds", "100000000",
                 "--max-generations", "100000000", "--grace", "600", "--seed", str(args.seed),
                 "--population-size", str(settings.population_size), "--offspring-size", str(settings.offspring_size),
@@ -314,6 +314,9 @@ def measure(islands: int, report_interval: int, args: argparse.Namespace, missio
         "replay_cpu_share": (r1 - r0) / wall,
         "cores": cores,
         "failures": failures,
+        "per_island": {r.island: {"slot": r.slot, "put": r.messages_sent, "max_lag_s": r.max_lag_s,
+                                  "received": next((int(i["reports"]) for i in summary["islands"] if i["id"] == r.island), 0)}
+                       for r in results},
         "out": str(out),
         **merge_check(traces, results, front, spec, template),
     }
@@ -397,6 +400,7 @@ def main() -> None:
     parser.add_argument("--profile", type=Path, default=None, help="run the coordinator under cProfile, files here")
     parser.add_argument("--py-spy", type=Path, default=None,
                         help="sample the coordinator with py-spy (pip install py-spy) over the window, files here")
+    parser.add_argument("--verbose", action="store_true", help="the coordinator logs every notable event (OUT/coordinator.log)")
     parser.add_argument("--quick", action="store_true", help="16 islands, 10 s, a 4 x 150 generation trace")
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args()

@@ -351,9 +351,18 @@ class ReplayIsland:
         except ProtocolError as error:
             self.drops.record(error, key=key)
 
+    def _drain(self, keys: RunKeys) -> None:
+        for _ in range(self._control.maxsize):
+            try:
+                self._handle(keys, *self._control.get_nowait())
+            except queue.Empty:
+                break
+
     def _wait(self, keys: RunKeys, until: float) -> None:
         """Handle control messages until `until` (monotonic s), a stop, or the coordinator's
-        absence past its timeout."""
+        absence past its timeout; those already queued at least once, even when `until` has
+        passed (a late island still hears `stop`, as a real one does every generation)."""
+        self._drain(keys)
         while self._stop_reason is None:
             now = time.monotonic()
             lost = self._coordinator_lost_at
@@ -367,11 +376,7 @@ class ReplayIsland:
             except queue.Empty:
                 continue
             self._handle(keys, *item)
-            for _ in range(self._control.maxsize):
-                try:
-                    self._handle(keys, *self._control.get_nowait())
-                except queue.Empty:
-                    break
+            self._drain(keys)
 
     def _join(self, session: zenoh.Session, keys: RunKeys) -> MissionMessage:
         """island/worker.py `_join`: ask for the mission and this island's assignment until an
