@@ -15,8 +15,9 @@ not receive them (islands send them to each other).
 Figures per island count, over `--duration-s` of search after a 2 s warm-up: the coordinator
 process's CPU time over wall time (all its threads, from /proc; split into its main Python
 thread and the rest: Zenoh's threads, which also run the subscription callbacks), the most
-events that waited in its queue (`max_event_backlog`), dropped messages (summary.json, and
-reports put by the islands against reports the coordinator counted), whether the global archive
+events that waited in its queue (`max_event_backlog`), dropped messages (summary.json's, and
+whether the coordinator counted every report the islands put: reports lost with a link reset
+never reach its decoder, so summary.json does not count them), whether the global archive
 holds the boxes of the offline epsilon merge of every plan sent and only plans that were sent,
 and the machine's load (1-minute load average, CPU busy over the window, the replay processes'
 share) since on 2 cores the replaying islands compete with the coordinator.

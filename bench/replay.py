@@ -321,7 +321,8 @@ class ReplayResult:
 
 class ReplayIsland:
     """`ReplayIsland(options, traces).run(on_event)`: join, replay, send the last report, leave.
-    `on_event(name, data)` hears "joined" and "started" (from the island's thread)."""
+    `on_event(name, data)` hears "joined" and "started" (from the island's thread). Unlike a
+    real island it does not resend its whole front when the coordinator's token comes back."""
 
     def __init__(self, options: ReplayOptions, traces: TraceFile) -> None:
         self.options = options
