@@ -3,112 +3,28 @@
 built from and exported to GIS files (GeoJSON features, a fleet file, a GeoTIFF DEM).
 """
 
-from .mission_file import (
-    DEFAULT_ANTENNA_FT,
-    json_path,
-    read_json,
-    schema_problems,
-    non_finite_problems,
-    load_mission,
-    mission_from_dict,
-    mission_to_dict,
-    mission_warnings,
-)
-from .plan_file import (
-    PLAN_FORMAT,
-    plan_from_dict,
-    load_plan,
-    plan_to_dict,
-    write_plan,
-)
-from .mission_summary import (
-    ALLELES,
-    allele_space_sizes,
-    search_space_size,
-    log10_int,
-    MissionSummary,
-    summarize,
-)
-from .fleet_file import (
-    FLEET_FORMAT,
-    UavSpec,
-    Fleet,
-    FleetUav,
-    fleet_from_dict,
-    load_fleet,
-    fleet_to_dict,
-)
-from .gis_features import (
-    Role,
-    GisFeature,
-    ROLE_PROPERTIES,
-    features_from_dict,
-    mission_features,
-)
-from .dem import (
-    MAX_TERRAIN_NODES,
-    TERRAIN_MARGIN_NM,
-    VerticalUnit,
-    Extent,
-    DemReading,
-    read_dem,
-    dem_bytes,
-    write_dem,
-)
-from .gis_mission import (
-    FEATURES_FILE,
-    FLEET_FILE,
-    TERRAIN_FILE,
-    BuiltMission,
-    build_mission,
-    export_mission,
-)
+# Each module's __all__ is its public part; the package re-exports them all.
+from . import mission_file as _mission_file
+from . import plan_file as _plan_file
+from . import mission_summary as _mission_summary
+from . import fleet_file as _fleet_file
+from . import gis_features as _gis_features
+from . import dem as _dem
+from . import gis_mission as _gis_mission
+from .mission_file import *  # noqa: F403
+from .plan_file import *  # noqa: F403
+from .mission_summary import *  # noqa: F403
+from .fleet_file import *  # noqa: F403
+from .gis_features import *  # noqa: F403
+from .dem import *  # noqa: F403
+from .gis_mission import *  # noqa: F403
 
 __all__ = [
-    "DEFAULT_ANTENNA_FT",
-    "json_path",
-    "read_json",
-    "schema_problems",
-    "non_finite_problems",
-    "load_mission",
-    "mission_from_dict",
-    "mission_to_dict",
-    "mission_warnings",
-    "PLAN_FORMAT",
-    "plan_from_dict",
-    "load_plan",
-    "plan_to_dict",
-    "write_plan",
-    "ALLELES",
-    "allele_space_sizes",
-    "search_space_size",
-    "log10_int",
-    "MissionSummary",
-    "summarize",
-    "FLEET_FORMAT",
-    "UavSpec",
-    "Fleet",
-    "FleetUav",
-    "fleet_from_dict",
-    "load_fleet",
-    "fleet_to_dict",
-    "Role",
-    "GisFeature",
-    "ROLE_PROPERTIES",
-    "features_from_dict",
-    "mission_features",
-    "MAX_TERRAIN_NODES",
-    "TERRAIN_MARGIN_NM",
-    "VerticalUnit",
-    "Extent",
-    "DemReading",
-    "read_dem",
-    "dem_bytes",
-    "write_dem",
-    "FEATURES_FILE",
-    "FLEET_FILE",
-    "TERRAIN_FILE",
-    "BuiltMission",
-    "build_mission",
-    "export_mission",
+    *_mission_file.__all__,
+    *_plan_file.__all__,
+    *_mission_summary.__all__,
+    *_fleet_file.__all__,
+    *_gis_features.__all__,
+    *_dem.__all__,
+    *_gis_mission.__all__,
 ]

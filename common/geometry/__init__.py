@@ -2,68 +2,31 @@
 (visibility graph, Theta* for comparison), terrain and the GCS viewsheds (docs/MODEL.md, "How a plan flies").
 """
 
-from .projection import (
-    EARTH_RADIUS_NM,
-    LocalProjection,
-    geodesic_nm,
-)
-from .plane import (
-    NFZ_QUAD_SEGMENTS,
-    MissionGeometry,
-    grow_no_fly_zone,
-)
-from .obstacles import (
-    ObstacleIndex,
-)
-from .thetastar import (
-    theta_star_route,
-)
-from .routes import (
-    RouteMethod,
-    Routes,
-    polyline_length_nm,
-    shortest_routes,
-)
-from .terrain import (
-    MAX_GRID_NODES,
-    MAX_GRID_SPACING_NM,
-    TerrainModel,
-    grid_elevation_ft,
-    grid_line_of_sight,
-)
-from .horizon import (
-    HORIZON_AZIMUTHS,
-    HORIZON_DR_NM,
-    gcs_horizons,
-    horizon_envelope,
-    horizon_visible,
-)
-from .clearance import (
-    path_clear,
-)
+# Each module's __all__ is its public part; the package re-exports them all.
+from . import projection as _projection
+from . import plane as _plane
+from . import obstacles as _obstacles
+from . import thetastar as _thetastar
+from . import routes as _routes
+from . import terrain as _terrain
+from . import horizon as _horizon
+from . import clearance as _clearance
+from .projection import *  # noqa: F403
+from .plane import *  # noqa: F403
+from .obstacles import *  # noqa: F403
+from .thetastar import *  # noqa: F403
+from .routes import *  # noqa: F403
+from .terrain import *  # noqa: F403
+from .horizon import *  # noqa: F403
+from .clearance import *  # noqa: F403
 
 __all__ = [
-    "EARTH_RADIUS_NM",
-    "LocalProjection",
-    "geodesic_nm",
-    "NFZ_QUAD_SEGMENTS",
-    "MissionGeometry",
-    "grow_no_fly_zone",
-    "ObstacleIndex",
-    "theta_star_route",
-    "RouteMethod",
-    "Routes",
-    "polyline_length_nm",
-    "shortest_routes",
-    "MAX_GRID_NODES",
-    "MAX_GRID_SPACING_NM",
-    "TerrainModel",
-    "grid_elevation_ft",
-    "grid_line_of_sight",
-    "HORIZON_AZIMUTHS",
-    "HORIZON_DR_NM",
-    "gcs_horizons",
-    "horizon_envelope",
-    "horizon_visible",
-    "path_clear",
+    *_projection.__all__,
+    *_plane.__all__,
+    *_obstacles.__all__,
+    *_thetastar.__all__,
+    *_routes.__all__,
+    *_terrain.__all__,
+    *_horizon.__all__,
+    *_clearance.__all__,
 ]

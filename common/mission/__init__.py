@@ -2,56 +2,13 @@
 six-allele plan encoding of a whole population (docs/MODEL.md, "The mission file", "The plan").
 """
 
-from .model import (
-    MISSION_FORMAT,
-    LonLat,
-    ClimbProfile,
-    CruiseProfile,
-    Profiles,
-    Sensor,
-    Uav,
-    GroundStation,
-    Zone,
-    Task,
-    NoFlyZone,
-    Relation,
-    TimeDependency,
-    VehicleRelation,
-    VehicleDependency,
-    Terrain,
-    Settings,
-    Mission,
-)
-from .encoding import (
-    PROFILE_MIN,
-    PROFILE_MAX,
-    PROFILE_NAMES,
-    Genomes,
-    PlanBatch,
-)
+# Each module's __all__ is its public part; the package re-exports them all.
+from . import model as _model
+from . import encoding as _encoding
+from .model import *  # noqa: F403
+from .encoding import *  # noqa: F403
 
 __all__ = [
-    "MISSION_FORMAT",
-    "LonLat",
-    "ClimbProfile",
-    "CruiseProfile",
-    "Profiles",
-    "Sensor",
-    "Uav",
-    "GroundStation",
-    "Zone",
-    "Task",
-    "NoFlyZone",
-    "Relation",
-    "TimeDependency",
-    "VehicleRelation",
-    "VehicleDependency",
-    "Terrain",
-    "Settings",
-    "Mission",
-    "PROFILE_MIN",
-    "PROFILE_MAX",
-    "PROFILE_NAMES",
-    "Genomes",
-    "PlanBatch",
+    *_model.__all__,
+    *_encoding.__all__,
 ]

@@ -1,192 +1,39 @@
 """What a run hands to people: its output files, GeoJSON routes, autopilot missions
 (QGroundControl plans, WPL waypoint files, KML), statistics of strategy studies and the choice
-of a few plans for an operator.
+of a few plans for an operator, and time to target from an archive log.
 """
 
-from .outputs import (
-    FRONT_FORMAT,
-    SUMMARY_FORMAT,
-    OutputPaths,
-    write_text_atomic,
-    write_json_atomic,
-    objectives_dict,
-    front_document,
-    front_csv,
-    EXACT_HV_MAX_POINTS,
-    hypervolume_summary,
-    summary_document,
-    write_run_files,
-    write_run,
-    HISTORY_FORMAT,
-    HISTORY_FILE,
-    HISTORY_HV_SAMPLES,
-    HISTORY_HV_REFERENCE,
-    RunningHypervolume,
-    history_document,
-    write_history,
-)
-from .geojson import (
-    GEOJSON_FORMAT,
-    trajectory_feature,
-    plan_feature_collection,
-)
-from .survey import (
-    MIN_LANE_SPACING_NM,
-    MAX_LANES,
-    SurveyPattern,
-    survey_lanes,
-    plan_survey,
-)
-from .autopilot import (
-    METRES_PER_FOOT,
-    METRES_PER_NM,
-    TAKEOFF_HEIGHT_FT,
-    TAKEOFF_PITCH_DEG,
-    MavCmd,
-    MavFrame,
-    SpeedType,
-    ItemRole,
-    MissionItem,
-    UavMission,
-    plan_missions,
-    file_names,
-)
-from .qgc_plan import (
-    PLAN_FILE_VERSION,
-    MISSION_VERSION,
-    GEOFENCE_VERSION,
-    FENCE_POLYGON_VERSION,
-    RALLY_POINTS_VERSION,
-    MAV_TYPE_FIXED_WING,
-    Firmware,
-    AltitudeMode,
-    simple_item,
-    geofence,
-    plan_document,
-    write_plan_files,
-)
-from .waypoint_file import (
-    WPL_HEADER,
-    WAYPOINTS_SUFFIX,
-    waypoint_line,
-    waypoint_text,
-    write_waypoint_files,
-)
-from .kml import (
-    KML_NS,
-    GX_NS,
-    DEFAULT_START,
-    kml_time,
-    kml_document,
-    kml_bytes,
-    write_kml,
-)
-from .statistics import (
-    ALPHA,
-    Summary,
-    summarise,
-    kruskal_p,
-    mann_whitney_p,
-    holm,
-    pairwise_holm,
-)
-from .choice import (
-    ChoiceProfile,
-    ChoiceMethod,
-    PROFILE_WEIGHTS,
-    FrontFile,
-    Pick,
-    read_front,
-    parse_weights,
-    profile_weights,
-    normalise_front,
-    scores,
-    pick_plans,
-    explain,
-)
+# Each module's __all__ is its public part; the package re-exports them all.
+from . import outputs as _outputs
+from . import geojson as _geojson
+from . import survey as _survey
+from . import autopilot as _autopilot
+from . import qgc_plan as _qgc_plan
+from . import waypoint_file as _waypoint_file
+from . import kml as _kml
+from . import statistics as _statistics
+from . import choice as _choice
+from . import time_to_target as _time_to_target
+from .outputs import *  # noqa: F403
+from .geojson import *  # noqa: F403
+from .survey import *  # noqa: F403
+from .autopilot import *  # noqa: F403
+from .qgc_plan import *  # noqa: F403
+from .waypoint_file import *  # noqa: F403
+from .kml import *  # noqa: F403
+from .statistics import *  # noqa: F403
+from .choice import *  # noqa: F403
+from .time_to_target import *  # noqa: F403
 
 __all__ = [
-    "FRONT_FORMAT",
-    "SUMMARY_FORMAT",
-    "OutputPaths",
-    "write_text_atomic",
-    "write_json_atomic",
-    "objectives_dict",
-    "front_document",
-    "front_csv",
-    "EXACT_HV_MAX_POINTS",
-    "hypervolume_summary",
-    "summary_document",
-    "write_run_files",
-    "write_run",
-    "HISTORY_FORMAT",
-    "HISTORY_FILE",
-    "HISTORY_HV_SAMPLES",
-    "HISTORY_HV_REFERENCE",
-    "RunningHypervolume",
-    "history_document",
-    "write_history",
-    "GEOJSON_FORMAT",
-    "trajectory_feature",
-    "plan_feature_collection",
-    "MIN_LANE_SPACING_NM",
-    "MAX_LANES",
-    "SurveyPattern",
-    "survey_lanes",
-    "plan_survey",
-    "METRES_PER_FOOT",
-    "METRES_PER_NM",
-    "TAKEOFF_HEIGHT_FT",
-    "TAKEOFF_PITCH_DEG",
-    "MavCmd",
-    "MavFrame",
-    "SpeedType",
-    "ItemRole",
-    "MissionItem",
-    "UavMission",
-    "plan_missions",
-    "file_names",
-    "PLAN_FILE_VERSION",
-    "MISSION_VERSION",
-    "GEOFENCE_VERSION",
-    "FENCE_POLYGON_VERSION",
-    "RALLY_POINTS_VERSION",
-    "MAV_TYPE_FIXED_WING",
-    "Firmware",
-    "AltitudeMode",
-    "simple_item",
-    "geofence",
-    "plan_document",
-    "write_plan_files",
-    "WPL_HEADER",
-    "WAYPOINTS_SUFFIX",
-    "waypoint_line",
-    "waypoint_text",
-    "write_waypoint_files",
-    "KML_NS",
-    "GX_NS",
-    "DEFAULT_START",
-    "kml_time",
-    "kml_document",
-    "kml_bytes",
-    "write_kml",
-    "ALPHA",
-    "Summary",
-    "summarise",
-    "kruskal_p",
-    "mann_whitney_p",
-    "holm",
-    "pairwise_holm",
-    "ChoiceProfile",
-    "ChoiceMethod",
-    "PROFILE_WEIGHTS",
-    "FrontFile",
-    "Pick",
-    "read_front",
-    "parse_weights",
-    "profile_weights",
-    "normalise_front",
-    "scores",
-    "pick_plans",
-    "explain",
+    *_outputs.__all__,
+    *_geojson.__all__,
+    *_survey.__all__,
+    *_autopilot.__all__,
+    *_qgc_plan.__all__,
+    *_waypoint_file.__all__,
+    *_kml.__all__,
+    *_statistics.__all__,
+    *_choice.__all__,
+    *_time_to_target.__all__,
 ]

@@ -1,127 +1,42 @@
 """WRNSGA-II's search: the search space, weighted strategies and generator, variation operators,
-NSGA-II survival, Pareto filtering and hypervolume (paper section 3).
+NSGA-II survival, Pareto filtering, the archives (full and epsilon) and hypervolume (paper
+section 3; docs/MODEL.md).
 """
 
-from .strategies import (
-    StrategyKind,
-    StrategyMix,
-    strategy_weight,
-    strategy_weights,
-    weighted_random_value,
-    all_mixes,
-)
-from .space import (
-    DISTANCE_UNIT_NM,
-    SearchSpace,
-)
-from .weighted import (
-    WeightTables,
-    build_weight_tables,
-    weight_tables,
-    draw_weighted,
-    draw_uav_count,
-    draw_task_uavs,
-    draw_sensor,
-    draw_assignments,
-    draw_gcs,
-)
-from .uniform import (
-    uniform_genomes,
-)
-from .operators import (
-    draw_cuts,
-    two_point,
-    pmx,
-    pmx_one,
-    insert_mutation,
-    crossover,
-    mutate,
-    mutate_in_place,
-    owned_copy,
-)
-from .variation import (
-    random_population,
-    vary,
-    repair,
-    Operator,
-    OPERATORS,
-    precedence_passes,
-)
-from .nsga2 import (
-    rank_and_crowding,
-    survival_order,
-    survive,
-    crowding_distance,
-    tournament,
-    sbx_crossover,
-    polynomial_mutation,
-)
-from .pareto import (
-    non_dominated,
-    plan_keys,
-    unique_rows,
-    dominance_update,
-    front_of,
-    merge_fronts,
-)
-from .hypervolume import (
-    Normalisation,
-    shared_bounds,
-    normalise,
-    hypervolume,
-    hv_approx,
-)
+# Each module's __all__ is its public part; the package re-exports them all.
+from . import strategies as _strategies
+from . import space as _space
+from . import weighted as _weighted
+from . import uniform as _uniform
+from . import operators as _operators
+from . import variation as _variation
+from . import nsga2 as _nsga2
+from . import pareto as _pareto
+from . import hypervolume as _hypervolume
+from . import epsilon_archive as _epsilon_archive
+from . import plan_archive as _plan_archive
+from .strategies import *  # noqa: F403
+from .space import *  # noqa: F403
+from .weighted import *  # noqa: F403
+from .uniform import *  # noqa: F403
+from .operators import *  # noqa: F403
+from .variation import *  # noqa: F403
+from .nsga2 import *  # noqa: F403
+from .pareto import *  # noqa: F403
+from .hypervolume import *  # noqa: F403
+from .epsilon_archive import *  # noqa: F403
+from .plan_archive import *  # noqa: F403
 
 __all__ = [
-    "StrategyKind",
-    "StrategyMix",
-    "strategy_weight",
-    "strategy_weights",
-    "weighted_random_value",
-    "all_mixes",
-    "DISTANCE_UNIT_NM",
-    "SearchSpace",
-    "WeightTables",
-    "build_weight_tables",
-    "weight_tables",
-    "draw_weighted",
-    "draw_uav_count",
-    "draw_task_uavs",
-    "draw_sensor",
-    "draw_assignments",
-    "draw_gcs",
-    "uniform_genomes",
-    "draw_cuts",
-    "two_point",
-    "pmx",
-    "pmx_one",
-    "insert_mutation",
-    "crossover",
-    "mutate",
-    "mutate_in_place",
-    "owned_copy",
-    "random_population",
-    "vary",
-    "repair",
-    "Operator",
-    "OPERATORS",
-    "precedence_passes",
-    "rank_and_crowding",
-    "survival_order",
-    "survive",
-    "crowding_distance",
-    "tournament",
-    "sbx_crossover",
-    "polynomial_mutation",
-    "non_dominated",
-    "plan_keys",
-    "unique_rows",
-    "dominance_update",
-    "front_of",
-    "merge_fronts",
-    "Normalisation",
-    "shared_bounds",
-    "normalise",
-    "hypervolume",
-    "hv_approx",
+    *_strategies.__all__,
+    *_space.__all__,
+    *_weighted.__all__,
+    *_uniform.__all__,
+    *_operators.__all__,
+    *_variation.__all__,
+    *_nsga2.__all__,
+    *_pareto.__all__,
+    *_hypervolume.__all__,
+    *_epsilon_archive.__all__,
+    *_plan_archive.__all__,
 ]
