@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from common.errors import Problem
-from common.files.mission_file import json_path, non_finite_problems, read_json, schema_problems
+from common.files.mission_file import json_path, non_finite_problems, read_json, schema_problems, settings_to_dict
 from common.mission.model import ClimbProfile, CruiseProfile, LonLat, Mission, Profiles, Sensor, Uav
 
 __all__ = [
@@ -270,18 +270,10 @@ def fleet_to_dict(mission: Mission, catalog: Mapping[str, UavSpec], base_ids: Ma
             last["count"] = len(ids)
         else:
             groups.append({**entry, "count": 1, "ids": [uav.id]})
-    s = mission.settings
     return {
         "format": FLEET_FORMAT,
         "name": mission.name,
         "uavs": groups,
-        "settings": {
-            "nfz_margin_nm": s.nfz_margin_nm,
-            "sample_s": s.sample_s,
-            "min_separation_nm": s.min_separation_nm,
-            "risk_separation_nm": s.risk_separation_nm,
-            "risk_ground_clearance_ft": s.risk_ground_clearance_ft,
-            "low_fuel_fraction": s.low_fuel_fraction,
-        },
+        "settings": settings_to_dict(mission.settings),
     }
 

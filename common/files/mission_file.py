@@ -59,6 +59,7 @@ __all__ = [
     "mission_from_dict",
     "mission_to_dict",
     "mission_warnings",
+    "settings_to_dict",
 ]
 
 DEFAULT_ANTENNA_FT = 30.0
@@ -702,8 +703,13 @@ def mission_to_dict(mission: Mission) -> dict[str, object]:
             "north": t.north,
             "elevation_ft": [[float(v) for v in row] for row in t.elevation_ft],
         }
-    s = mission.settings
-    out["settings"] = {
+    out["settings"] = settings_to_dict(mission.settings)
+    return out
+
+
+def settings_to_dict(s: Settings) -> dict[str, float]:
+    """A mission's `settings` as its file writes them (every key, defaults included)."""
+    return {
         "nfz_margin_nm": s.nfz_margin_nm,
         "sample_s": s.sample_s,
         "min_separation_nm": s.min_separation_nm,
@@ -711,7 +717,6 @@ def mission_to_dict(mission: Mission) -> dict[str, object]:
         "risk_ground_clearance_ft": s.risk_ground_clearance_ft,
         "low_fuel_fraction": s.low_fuel_fraction,
     }
-    return out
 
 
 # ----------------------------------------------------------------------------- warnings
