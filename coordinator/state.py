@@ -221,6 +221,7 @@ class RunState:
             "search_s": None if self.started_at is None else now - self.started_at,
             "book": self.book.snapshot(),
             "history": self.history.rows,
+            "archive_log": self.history.archive_log.to_plain(),
         }
 
     def restore(self, data: dict[str, object], dims: Dims, now: float) -> None:
@@ -255,6 +256,8 @@ class RunState:
         self.started_at = None if search_s is None else now - float(search_s)  # type: ignore[arg-type]
         self.book.restore(data["book"])  # type: ignore[arg-type]
         self.history.rows = [dict(row) for row in data.get("history") or ()]  # type: ignore[union-attr]
+        if data.get("archive_log") is not None:  # absent from checkpoints of earlier versions
+            self.history.archive_log = ArchiveLog.from_plain(data["archive_log"])  # type: ignore[arg-type]
         self._pending = set()
         self._round_reports = 0
         self._round_changed = False

@@ -311,8 +311,8 @@ class Engine:
         return self._population
 
     def front(self) -> PlanBatch:
-        """The archive (non-dominated valid plans of everything evaluated, in the order they
-        entered); with no valid plan yet, the current population's plans with the fewest
+        """The archive's plans (full: in the order they entered; epsilon: in the order of their
+        boxes); with no valid plan yet, the current population's plans with the fewest
         violations (objectives of those mean nothing)."""
         population = self._require_started("front")
         archive = self._epsilon_archive.front() if self._epsilon_archive is not None else self._archive

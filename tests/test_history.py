@@ -73,6 +73,10 @@ def test_run_state_records_island_reports_rounds_and_survives_a_checkpoint() -> 
     final = document["generations"][-1]
     assert final["island"] == "global" and final["final"] and final["front_size"] == size
     assert final["hypervolume"] is not None and 0.0 <= final["hypervolume"] <= 1.0
+    # The global archive's log came through the checkpoint: the front entered in round 1.
+    log = document["archive_log"]
+    assert log["unit"].startswith("rounds") and log["entered"] == [1] * size and log["left"] == [-1] * size
+    np.testing.assert_allclose(np.sort(np.asarray(log["objectives"]), axis=0), np.sort(state.front.objectives, axis=0))  # type: ignore[union-attr]
 
 
 @pytest.mark.timeout(60)
