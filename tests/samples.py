@@ -1,10 +1,15 @@
 """Sample plans for wire and transport tests (importable from any test: tests/ is on sys.path)."""
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
-from common.mission.encoding import Genomes, PlanBatch
 from common.bus.wire import Dims
+from common.mission.encoding import Genomes, PlanBatch
+
+if TYPE_CHECKING:
+    from common.search.plan_archive import ArchiveSpec
 
 DIMS = Dims(n_tasks=5, n_uavs=3, n_gcs=2, n_sensor_types=2)
 
@@ -36,12 +41,29 @@ def assert_same_plans(a: PlanBatch, b: PlanBatch) -> None:
     assert np.array_equal(a.violations, b.violations)
 
 
-def covered(front: PlanBatch | None, plans: PlanBatch) -> bool:
-    """Every valid plan of `plans` is in `front` or weakly dominated by one of its plans."""
+def covered(front: PlanBatch | None, plans: PlanBatch, archive: "ArchiveSpec | None" = None) -> bool:
+    """Every valid plan of `plans` is kept in spirit by `front`: in it or weakly dominated by
+    one of its plans (the full archive), or, for an epsilon archive (`archive`), in a box weakly
+    dominated by the box of one of its plans (an epsilon archive refuses a plan whose box is
+    dominated even when no archived plan dominates the plan itself)."""
     valid = plans.take(np.flatnonzero(plans.violations == 0))
     if len(valid) == 0:
         return True
     if front is None or len(front) == 0:
         return False
     mine = front.take(np.flatnonzero(front.violations == 0)).objectives
-    return bool(np.all(mine[None, :, :] <= valid.objectives[:, None, :] + 1e-9, axis=2).any(axis=1).all())
+    theirs = valid.objectives
+    if archive is not None and archive.kind.value == "epsilon":
+        epsilon, anchors = np.asarray(archive.epsilon), np.asarray(archive.anchors)
+        mine, theirs = np.floor((mine - anchors) / epsilon), np.floor((theirs - anchors) / epsilon)
+    return bool(np.all(mine[None, :, :] <= theirs[:, None, :] + 1e-9, axis=2).any(axis=1).all())
+
+def archive_of(checkpoint: object) -> "ArchiveSpec":
+    """The archive a checkpointed run used (its settings carry the kind and resolutions)."""
+    from common.bus.wire import RunSettings
+    from common.search.plan_archive import ArchiveKind, ArchiveSpec
+
+    settings = RunSettings.from_plain(checkpoint.settings)  # type: ignore[attr-defined]
+    if settings.archive == ArchiveKind.FULL.value or settings.epsilon is None:
+        return ArchiveSpec.full()
+    return ArchiveSpec(ArchiveKind.EPSILON, settings.epsilon, (0.0,) * 7)

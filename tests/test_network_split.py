@@ -22,7 +22,7 @@ from pathlib import Path
 import pytest
 
 from relay import Relay
-from samples import covered
+from samples import archive_of, covered
 from waiting import wait_for
 
 pytestmark = pytest.mark.slow
@@ -241,7 +241,7 @@ def test_every_island_cut_off_at_once_ends_the_run_with_the_front_it_had(
 
     dims = Dims.of_mission(load_mission(TINY))
     before, after = unpack_plans(checkpointed, dims), unpack_plans(read_checkpoint(out).state["front"], dims)
-    assert covered(after, before), "plans of the checkpointed front were lost"
+    assert covered(after, before, archive_of(read_checkpoint(out))), "plans of the checkpointed front were lost"
     print(f"the coordinator stopped {stopped_s:.1f} s after the cut")
 
 

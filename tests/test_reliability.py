@@ -28,7 +28,7 @@ from coordinator.checkpoint import read_checkpoint
 from coordinator.service import Coordinator, CoordinatorOptions, RunResult
 from coordinator.state import IslandState, StopRule
 from island.local import LocalIslands
-from samples import covered
+from samples import archive_of, covered
 from waiting import wait_for
 
 zenoh = pytest.importorskip("zenoh")
@@ -95,7 +95,7 @@ def test_a_killed_island_is_noticed_its_front_kept_and_a_replacement_takes_its_s
             assert "island-0" not in coordinator.state.topology()
             with lock:
                 plans = PlanBatch.concat(sent)
-            assert len(plans) > 0 and covered(coordinator.state.front, plans)
+            assert len(plans) > 0 and covered(coordinator.state.front, plans, coordinator.archive_spec)
             assert wait_for(lambda: "island-0-r1" in islands and islands["island-0-r1"].reports >= 2, 90.0), \
                 "no replacement island searched"
             replacement = islands["island-0-r1"]
@@ -179,7 +179,7 @@ def test_a_killed_coordinator_resumes_from_its_checkpoint_and_loses_nothing(tmp_
     after = read_checkpoint(out)
     assert after.run == run_id
     final_front = unpack_plans(after.state["front"], dims)
-    assert covered(final_front, saved_front), "a plan of the checkpointed front was lost"
+    assert covered(final_front, saved_front, archive_of(after)), "a plan of the checkpointed front was lost"
     import json
 
     summary = json.loads((out / "summary.json").read_text())
