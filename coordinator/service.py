@@ -3,6 +3,10 @@ track islands by liveliness, merge their fronts, apply the stopping rule, broadc
 
 All Zenoh callbacks only enqueue (ZENOH.md pitfall 5); one loop drains the queue, answers
 queries, checks every message, and owns `RunState`. Every wait is bounded.
+
+In a sync run (`RunSettings.sync`) fronts are held by epoch (`coordinator.sync.EpochSync`) and
+checked and merged once their epoch is complete, in slot order; after each merged epoch the
+coordinator says so on `ctl/epoch` (and whether the run stops there), again every second.
 """
 from __future__ import annotations
 
@@ -29,8 +33,10 @@ from common.search.strategies import StrategyMix
 from common.bus.wire import (
     ENCODING,
     Dims,
+    IslandStatus,
     DropCounter,
     DropReason,
+    EpochMessage,
     FrontMessage,
     MissionMessage,
     RunSettings,
@@ -41,6 +47,7 @@ from common.bus.zenoh_config import ZenohSettings, config_json5
 
 from coordinator.checkpoint import Checkpoint, CheckpointError, mission_fingerprint, write_checkpoint
 from coordinator.state import IslandState, RunState, StopRule
+from coordinator.sync import ASYNC_REPRODUCIBILITY, EpochReport, EpochSync
 
 __all__ = ["COORDINATOR_ID", "CoordinatorOptions", "RunResult", "Coordinator"]
 
@@ -106,7 +113,11 @@ class Coordinator:
         self.archive_spec = spec
         self.dims = Dims.of_mission(mission)
         self.drops = DropCounter()
-        self.state = RunState(options.rule, options.seed, options.mix, time.monotonic(), spec)
+        settings = options.settings
+        sync = EpochSync(options.rule.stall_rounds, settings.sync_timeout_s, options.rule.last_report_grace_s,
+                         "epsilon-progress" if spec.kind is ArchiveKind.EPSILON else "change") if settings.sync else None
+        self.state = RunState(options.rule, options.seed, options.mix, time.monotonic(), spec, sync)
+        self._sync_degraded_seen = False
         self.ready = threading.Event()
         self._mission_dict = mission_to_dict(mission)
         self._events: queue.Queue[tuple[str, object]] = queue.Queue()
@@ -134,6 +145,9 @@ class Coordinator:
         self._messages_received = checkpoint.messages_received
         self._bytes_received = checkpoint.bytes_received
         self._checkpointed = (self.state.rounds, self.state.front_version)
+        if self.state.sync is not None:
+            # What the dead coordinator held and the islands' waits meanwhile are gone.
+            self.state.sync.fault(self.state.sync.closed + 1, "the coordinator resumed from a checkpoint")
         log.info("event=run_resumed run=%s rounds=%d front=%d", self.keys.run, self.state.rounds,
                  len(self.state.front) if self.state.front is not None else 0)
 
@@ -242,6 +256,14 @@ class Coordinator:
                                   self.options.settings.topology, self.state.topology(), self.state.started_at is not None)
         self._put(self.keys.ctl_topology, message.encode())
 
+    def _publish_epoch(self) -> None:
+        sync = self.state.sync
+        if sync is None:
+            return
+        closed, stop_epoch, reason, reproducible = sync.word()
+        self._put(self.keys.ctl_epoch, EpochMessage(self.keys.run, COORDINATOR_ID, closed, stop_epoch, reason,
+                                                    reproducible).encode())
+
     def _answer(self, query: zenoh.Query) -> None:
         with query:
             island = query.parameters.get("island")
@@ -276,6 +298,13 @@ class Coordinator:
             message = FrontMessage.decode(payload, run=self.keys.run, dims=self.dims)
             if island is None or island != message.sender:
                 raise ProtocolError(DropReason.KEY.value, f"a front from {message.sender} on {key}")
+        except ProtocolError as error:
+            self.drops.record(error, key=key)
+            return
+        if self.state.sync is not None and not self.state.sync.degraded:
+            self._hold(message, now)
+            return
+        try:
             front = self._verify(self.state.entering(message.front)) if message.front is not None else None
         except ProtocolError as error:
             self.drops.record(error, key=key)
@@ -284,6 +313,74 @@ class Coordinator:
             front_size = len(self.state.front) if self.state.front is not None else 0
             log.info("event=global_front_changed island=%s generation=%d size=%d round=%d",
                      message.sender, message.progress.generation, front_size, self.state.rounds)
+
+    # -- sync runs -----------------------------------------------------------------------------
+    def _hold(self, message: FrontMessage, now: float) -> None:
+        """A sync report: bookkeeping now, its front held for its epoch (checked at the merge,
+        against the archive as it is then)."""
+        state, sync = self.state, self.state.sync
+        assert sync is not None
+        if not state.is_new_report(message):
+            return
+        state.accept_report(message, None, now)
+        record = state.islands[message.sender]
+        if message.broken is not None:
+            sync.fault(message.broken.epoch, f"island {message.sender}: {message.broken.reason}")
+        epoch = message.epoch
+        if epoch is None:  # an island that does not know sync mode
+            sync.fault(sync.closed + 1, f"island {message.sender} reports without epochs")
+            epoch = sync.closed + 1
+        if sync.started:
+            final = message.status is not IslandStatus.RUNNING
+            sync.add(EpochReport(record.slot, message.sender, epoch, final, message.status is IslandStatus.FINISHED,
+                                 message.front), now)
+        elif message.front is not None:  # a report before the start cannot belong to an epoch
+            sync.fault(0, f"island {message.sender} reported before the start")
+            self._merge_held(EpochReport(record.slot, message.sender, epoch, False, False, message.front))
+
+    def _merge_held(self, report: EpochReport) -> None:
+        """Check a held front against the archive as it is now and merge it."""
+        if report.front is None:
+            return
+        try:
+            front = self._verify(self.state.entering(report.front))
+        except ProtocolError as error:
+            self.drops.record(error, key=self.keys.front(report.island))
+            return
+        record = self.state.islands.get(report.island)
+        if record is not None:
+            record.fronts += 1
+            record.plans_received += len(front)
+        if self.state.merge(front):
+            front_size = len(self.state.front) if self.state.front is not None else 0
+            log.info("event=global_front_changed island=%s epoch=%d size=%d", report.island, report.epoch, front_size)
+
+    def _sync_tick(self, now: float) -> None:
+        """Merge every epoch that is complete, in order, each in slot order; once the run is
+        degraded, merge whatever is held and say so to the islands."""
+        state, sync = self.state, self.state.sync
+        if sync is None:
+            return
+        while (ready := sync.next_epoch(now)) is not None:
+            epoch, reports = ready
+            progress = state.progress_version
+            for report in reports:
+                self._merge_held(report)
+            sync.epoch_merged(epoch, state.progress_version != progress, state.front_is_valid, now)
+            log.info("event=epoch_merged epoch=%d reports=%d stalled_epochs=%d front=%d%s", epoch, len(reports),
+                     sync.stalled, len(state.front) if state.front is not None else 0,
+                     f" stop={sync.stop_reason!r}" if sync.stop_epoch == epoch or sync.done else "")
+            self._publish_epoch()
+        if sync.degraded:
+            for report in sync.take_held():
+                self._merge_held(report)
+            if not self._sync_degraded_seen:
+                self._sync_degraded_seen = True
+                state.stalled_rounds = 0  # the asynchronous rule takes over from here
+                assert sync.broken is not None
+                log.warning("event=sync_broken run=%s epoch=%d reason=%r", self.keys.run, sync.broken.epoch,
+                            sync.broken.reason)
+                self._publish_epoch()
 
     def _handle(self, event: tuple[str, object], now: float) -> bool:
         """One event; returns whether membership changed."""
@@ -342,6 +439,7 @@ class Coordinator:
                 break
             if give_up is not None and give_up.is_set():
                 self._pump(now + options.tick_s)  # their last reports may still be queued
+                self._sync_tick(time.monotonic())
                 reason = state.stop_reason(time.monotonic()) or "every local island exited"
                 break
             reason = state.stop_reason(now)
@@ -350,12 +448,21 @@ class Coordinator:
             started = state.started_at is not None
             if state.topology_epoch != last_epoch or started != was_started or now - last_topology >= options.topology_every_s:
                 self._publish_topology()
+                if started:
+                    self._publish_epoch()  # again every second: a lost word costs an island a second at most
                 last_topology, last_epoch, was_started = now, state.topology_epoch, started
             self._pump(now + options.tick_s)
+            self._sync_tick(time.monotonic())
             self._maybe_checkpoint(time.monotonic())
         log.info("event=run_stopping run=%s reason=%r rounds=%d stalled_rounds=%d", self.keys.run, reason,
                  state.rounds, state.stalled_rounds)
+        if state.sync is not None and not state.sync.done:
+            # Stopped before the epochs said so (time limit, interrupt, islands gone): where
+            # the islands are now depends on timing.
+            state.sync.fault(state.sync.closed + 1, f"the run ended before its last epoch: {reason}")
+            self._sync_tick(time.monotonic())
         self._stop_islands(reason)
+        self._sync_tick(time.monotonic())
         self.checkpoint()
         front_size = len(state.front) if state.front is not None else 0
         log.info("event=run_stopped run=%s reason=%r front=%d dropped=%s", self.keys.run, reason, front_size,
@@ -372,6 +479,7 @@ class Coordinator:
             bytes_received=self._bytes_received,
             max_backlog=self._max_backlog,
             extra={"archive": self.archive_spec.as_summary(OBJECTIVES),
+                   "reproducibility": state.sync.summary() if state.sync is not None else dict(ASYNC_REPRODUCIBILITY),
                    **({"resumed": options.resume is not None, "checkpoints_written": self.checkpoints_written}
                       if options.checkpoint_dir is not None else {})},
         )

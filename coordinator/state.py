@@ -8,6 +8,11 @@ non-dominated set); a round without progress (epsilon: no plan entered a new box
 entered) is a stalled round, and the run stops when it has stalled for `stall_rounds`
 consecutive rounds (counted only once a valid plan exists, as the engine's own rule), when every
 island has finished or stopped, or at the time limit.
+
+In a sync run (`sync`, `coordinator.sync.EpochSync`) the service merges fronts per epoch in slot
+order instead of on arrival, and the run stops when the epochs say so (the stall counted in
+epochs, or every island at its last epoch); the rules above take over once a fault has made
+the run asynchronous.
 """
 from __future__ import annotations
 
@@ -26,6 +31,7 @@ from common.search.strategies import StrategyMix as _Mix
 from common.bus.wire import Assignment, Dims, FrontMessage, IslandProgress, IslandStatus, pack_plans, unpack_plans, unpack_progress
 
 from coordinator.mixes import MixBook
+from coordinator.sync import EpochSync
 
 __all__ = ["StopRule", "IslandState", "IslandRecord", "RunHistory", "RunState"]
 
@@ -177,7 +183,7 @@ class RunState:
     """Everything the coordinator knows about a run; every method takes `now` (monotonic s)."""
 
     def __init__(self, rule: StopRule, run_seed: int, mix: StrategyMix | None, began_at: float,
-                 archive: ArchiveSpec | None = None) -> None:
+                 archive: ArchiveSpec | None = None, sync: EpochSync | None = None) -> None:
         self.rule = rule
         self.archive_spec = archive or ArchiveSpec.full()
         #: The global archive of an epsilon run (None: the full archive, kept in `front`).
@@ -198,7 +204,11 @@ class RunState:
         self.resumed_at: float | None = None
         #: Counts the changes of the global front (a checkpoint is due when it moved).
         self.front_version = 0
+        #: Counts the merges that were progress (epsilon: a new box; full: a plan entered).
+        self.progress_version = 0
         self.history = RunHistory()
+        #: The epochs of a sync run (None: asynchronous).
+        self.sync = sync
 
     # -- checkpoints ---------------------------------------------------------------------------
     def snapshot(self, now: float) -> dict[str, object]:
@@ -221,6 +231,7 @@ class RunState:
             "search_s": None if self.started_at is None else now - self.started_at,
             "book": self.book.snapshot(),
             "history": self.history.rows,
+            **({"sync": self.sync.snapshot()} if self.sync is not None else {}),
         }
 
     def restore(self, data: dict[str, object], dims: Dims, now: float) -> None:
@@ -255,6 +266,8 @@ class RunState:
         self.started_at = None if search_s is None else now - float(search_s)  # type: ignore[arg-type]
         self.book.restore(data["book"])  # type: ignore[arg-type]
         self.history.rows = [dict(row) for row in data.get("history") or ()]  # type: ignore[union-attr]
+        if self.sync is not None and isinstance(data.get("sync"), dict):
+            self.sync.restore(data["sync"])  # type: ignore[arg-type]
         self._pending = set()
         self._round_reports = 0
         self._round_changed = False
@@ -282,6 +295,12 @@ class RunState:
         if record is None or record.alive:
             return False
         record.alive = True
+        if self.sync is not None and self.sync.started:
+            member = (record.slot, record.id)
+            if self.sync.is_member(member):
+                self.sync.member_back(member)
+            else:
+                self.sync.joined_late(member)
         if record.state is IslandState.LOST:
             self._reclaim(record)
         if record.state in (IslandState.JOINING, IslandState.LOST):
@@ -298,6 +317,8 @@ class RunState:
             return False
         record.alive = False
         record.lost_at = now
+        if self.sync is not None and self.sync.started:
+            self.sync.member_lost((record.slot, record.id), now)
         if not record.state.terminal:
             record.state = IslandState.LOST
             self.book.release(island)  # a late island takes over its slot and mix
@@ -332,6 +353,11 @@ class RunState:
         }
 
     # -- reports -------------------------------------------------------------------------------
+    def is_new_report(self, message: FrontMessage) -> bool:
+        """Whether `accept_report` would take this report (its `seq` is above the last one seen)."""
+        record = self.islands.get(message.sender)
+        return record is None or message.seq > record.last_seq
+
     def accept_report(self, message: FrontMessage, front: PlanBatch | None, now: float) -> bool:
         """Record an island's report; `front` (already checked) is merged into the global front.
         Returns whether the global front changed. A report of an unknown island registers it
@@ -403,6 +429,7 @@ class RunState:
         if changed:
             self._round_changed = True
             self.front_version += 1
+            self.progress_version += 1
         return changed
 
     def _merge_epsilon(self, valid: PlanBatch) -> bool:
@@ -418,6 +445,7 @@ class RunState:
         self.front_version += 1
         if change.progress:
             self._round_changed = True
+            self.progress_version += 1
         return True
 
     def _merge_valid(self, batch: PlanBatch) -> bool:
@@ -435,6 +463,7 @@ class RunState:
         self._front_keys = (self._front_keys - left) | _key_set(entering)
         self._round_changed = True
         self.front_version += 1
+        self.progress_version += 1
         return True
 
     @property
@@ -448,6 +477,10 @@ class RunState:
         joined = sum(1 for r in self.islands.values() if r.state is not IslandState.JOINING)
         if joined >= self.rule.expected_islands or (joined >= 1 and now - self.began_at >= self.rule.grace_s):
             self.started_at = now
+            if self.sync is not None:
+                # The islands of the first `started` topology: the ones the epochs wait for.
+                members = [(r.slot, r.id) for r in self.islands.values() if r.alive and not r.state.terminal]
+                self.sync.start(members, self.rule.expected_islands, now)
             self._pending = self._active(now)
             self._round_reports = 0
             self._round_changed = False
@@ -483,6 +516,12 @@ class RunState:
             if not self.islands and now - self.began_at >= rule.join_timeout_s:
                 return "no island joined"
             return None
+        sync = self.sync
+        if sync is not None:
+            if sync.done or (sync.degraded and sync.stop_epoch is not None):
+                return sync.stop_reason
+            if not sync.degraded:
+                return None  # the epochs decide (`EpochSync.epoch_merged`)
         if self.stalled_rounds >= rule.stall_rounds:
             what = "epsilon-progress" if self._archive is not None else "change"
             return f"global archive without {what} for {self.stalled_rounds} rounds"

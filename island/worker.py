@@ -5,6 +5,13 @@ The engine never waits on the network: Zenoh callbacks only put bytes into bound
 (ZENOH.md pitfalls 3 and 5), and the loop drains them between generations. The loop is bounded
 by the generation limit and by a stop Event (set by a signal, the coordinator's word, or the
 coordinator's absence past a timeout).
+
+In a sync run (`RunSettings.sync`, docs/PROTOCOL.md "Sync mode") the loop waits instead at
+each epoch's end, each wait bounded by `sync_timeout_s`: for the coordinator's word on the
+previous epoch, then (after sending its migrants and its report) for the migrants of every
+in-neighbour for this epoch, which it applies in slot order (`island.sync`). A wait that times
+out, or the coordinator saying the run is no longer reproducible, makes the island go on as an
+asynchronous one.
 """
 from __future__ import annotations
 
@@ -31,6 +38,7 @@ from common.bus.wire import (
     Dims,
     DropCounter,
     DropReason,
+    EpochMessage,
     FrontMessage,
     IslandProgress,
     IslandStatus,
@@ -43,7 +51,8 @@ from common.bus.wire import (
 )
 from common.bus.zenoh_config import ZenohSettings, config_json5
 from island.engine import Engine, EngineSettings
-from island.neighbours import neighbours
+from island.neighbours import in_neighbours, neighbours, sync_targets
+from island.sync import IslandSync, is_epoch_end
 
 __all__ = ["IslandError", "IslandOverrides", "IslandOptions", "IslandResult", "IslandWorker", "run_island", "open_session"]
 
@@ -120,15 +129,18 @@ class _Inbox:
     """A bounded queue fed by Zenoh callbacks: (key, payload bytes); a full inbox drops the
     newest message and counts it (`overflow`)."""
 
-    def __init__(self, size: int, drops: DropCounter) -> None:
+    def __init__(self, size: int, drops: DropCounter, wake: threading.Event | None = None) -> None:
         self._queue: queue.Queue[tuple[str, str, bytes]] = queue.Queue(maxsize=size)
         self._drops = drops
+        self._wake = wake
 
     def put(self, tag: str, key: str, payload: bytes) -> None:
         try:
             self._queue.put_nowait((tag, key, payload))
         except queue.Full:
             self._drops.record(DropReason.OVERFLOW, key=key)
+        if self._wake is not None:  # a sync island waiting at an epoch wakes at once
+            self._wake.set()
 
     def sample_callback(self, tag: str) -> Callable[[zenoh.Sample], None]:
         def on_sample(sample: zenoh.Sample) -> None:
@@ -178,6 +190,11 @@ class _View:
     stop_reason: str | None = None
     #: The coordinator came back (restarted, or a link healed): send the whole front next.
     resend_front: bool = False
+    #: Sync runs: the coordinator's latest word on epochs (`EpochMessage`).
+    closed_epoch: int = 0
+    stop_epoch: int | None = None
+    stop_epoch_reason: str = ""
+    reproducible: bool = True
     extra: dict[str, int] = field(default_factory=dict)
 
 
@@ -199,11 +216,13 @@ class IslandWorker:
         self._stop_reason = "signal"
         self._counters = _Counters()
         self._view = _View()
-        self._migrants = _Inbox(options.migrant_inbox, self.drops)
-        self._control = _Inbox(options.control_inbox, self.drops)
+        self._wake = threading.Event()
+        self._migrants = _Inbox(options.migrant_inbox, self.drops, self._wake)
+        self._control = _Inbox(options.control_inbox, self.drops, self._wake)
         self._publishers: dict[str, zenoh.Publisher] = {}
         self._sent_keys: frozenset[bytes] = frozenset()
         self._last_progress = IslandProgress()
+        self._sync: IslandSync | None = None
 
     # -- control from outside ------------------------------------------------------------------
     def stop(self, reason: str = "signal") -> None:
@@ -234,6 +253,8 @@ class IslandWorker:
             from common.fitness.evaluator import Fitness
 
             fitness = Fitness.of(mission)
+            if welcome.settings.sync:
+                _refuse_migration_overrides(options.overrides)
             settings = options.overrides.apply(welcome.settings)
             engine = Engine(fitness, welcome.assignment.mix, _engine_settings(settings), seed=welcome.assignment.seed)
             self.mix = welcome.assignment.mix
@@ -249,7 +270,8 @@ class IslandWorker:
                 if waited is not None:
                     status, reason = waited
                     return IslandResult(run, me, status, reason, self.mix, self._last_progress)
-                status, reason = self._loop(session, keys, engine, settings, welcome.dims, rng)
+                loop = self._loop_sync if settings.sync else self._loop
+                status, reason = loop(session, keys, engine, settings, welcome.dims, rng)
                 self._report(session, keys, engine, status, plans="all")
             finally:
                 token.undeclare()
@@ -376,6 +398,215 @@ class IslandWorker:
                     return IslandStatus.STOPPED, "coordinator gone"
         return IslandStatus.STOPPED, self._stop_reason
 
+    # -- the loop of a sync run ---------------------------------------------------------------
+    def _loop_sync(
+        self,
+        session: zenoh.Session,
+        keys: RunKeys,
+        engine: Engine,
+        settings: RunSettings,
+        dims: Dims,
+        rng: np.random.Generator,
+    ) -> tuple[IslandStatus, str]:
+        """The loop of a sync run (module docstring). Reports go out only at epoch ends, each with
+        the whole front: the coordinator merges them per epoch in slot order, and a whole front
+        does not depend on which earlier report it saw."""
+        view = self._view
+        me = self.island_id
+        # The starting topology, frozen: a membership change after the start is a fault the
+        # coordinator records, and following it here would make migration depend on timing.
+        members = view.islands
+        senders = in_neighbours(view.topology, members, me) if settings.migrants > 0 else ()
+        sync = IslandSync(members, view.topology, senders, settings.migration_interval, settings.max_generations)
+        self._sync = sync
+        if me not in members:
+            self._degrade(0, "this island is not in the run's starting topology")
+        counters = self._counters
+        while not self._stop.is_set():
+            began, began_cpu = time.perf_counter(), time.thread_time()
+            report = engine.step()
+            stepped, stepped_cpu = time.perf_counter(), time.thread_time()
+            waited_s = 0.0
+            self._handle_control(keys)
+            self._collect_migrants(keys, dims, sync)
+            generation = report.generation
+            epoch = sync.epoch_of(generation)
+            if not view.reproducible:
+                self._degrade(epoch, "the coordinator says the run is no longer reproducible")
+            finished = generation >= settings.max_generations
+            outcome: tuple[IslandStatus, str] | None = None
+            if is_epoch_end(generation, settings.migration_interval, settings.max_generations) and not finished:
+                outcome, waited_s = self._end_epoch(session, keys, engine, settings, dims, rng, generation)
+            elif sync.degraded:
+                self._immigrate(engine, sync.migrants.take_all())
+            ended, ended_cpu = time.perf_counter(), time.thread_time()
+            # Time spent waiting at an epoch is neither search nor messaging: it is `sync_wait_s`.
+            counters.busy_s += ended - began - waited_s
+            counters.messaging_s += ended - stepped - waited_s
+            counters.busy_cpu_s += ended_cpu - began_cpu
+            counters.messaging_cpu_s += ended_cpu - stepped_cpu
+            if outcome is not None:
+                return outcome
+            if finished:
+                return IslandStatus.FINISHED, "generation limit"
+            if view.stop_reason is not None:
+                return IslandStatus.STOPPED, view.stop_reason
+            if self._coordinator_gone(settings):
+                return IslandStatus.STOPPED, "coordinator gone"
+        return IslandStatus.STOPPED, self._stop_reason
+
+    def _end_epoch(
+        self,
+        session: zenoh.Session,
+        keys: RunKeys,
+        engine: Engine,
+        settings: RunSettings,
+        dims: Dims,
+        rng: np.random.Generator,
+        generation: int,
+    ) -> tuple[tuple[IslandStatus, str] | None, float]:
+        """The end of an epoch that is not the run's last: hear the coordinator's word on the
+        previous epoch (stop here?), send this epoch's migrants and report, then wait for this
+        epoch's migrants and apply them in slot order. Returns why the island stops (or None)
+        and the seconds it waited."""
+        sync = self._sync
+        assert sync is not None
+        view = self._view
+        epoch = sync.epoch_of(generation)
+        timeout_s = settings.sync_timeout_s
+        waited_s = 0.0
+        if not sync.degraded and epoch > 1:
+            # One epoch of lookahead: the coordinator had a whole epoch to merge the previous
+            # one, so this wait is usually none, and every island stops at the same epoch.
+            outcome, spent = self._wait_sync(keys, dims, settings, lambda: view.closed_epoch >= epoch - 1)
+            waited_s += spent
+            if outcome == "stop":
+                return self._why_stopped(settings), waited_s
+            if outcome == "timeout":
+                self._degrade(epoch, f"no word from the coordinator on epoch {epoch - 1} within {timeout_s:g} s")
+            if outcome == "abandoned":
+                self._degrade(epoch, "the coordinator says the run is no longer reproducible")
+        if view.stop_epoch is not None and (view.stop_epoch < epoch or sync.degraded):
+            return (IslandStatus.STOPPED, f"coordinator: {view.stop_epoch_reason}"), waited_s
+        if settings.migrants > 0:
+            if sync.degraded:
+                self._emigrate(session, keys, engine, settings, rng, generation)
+            else:
+                self._emigrate_sync(session, keys, engine, settings, rng, generation)
+        self._report(session, keys, engine, IslandStatus.RUNNING, plans="all")
+        if not sync.degraded and sync.in_neighbours:
+            outcome, spent = self._wait_sync(
+                keys, dims, settings, lambda: sync.migrants.complete(epoch, sync.in_neighbours))
+            waited_s += spent
+            if outcome == "stop":
+                return self._why_stopped(settings), waited_s
+            if outcome == "timeout":
+                missing = ", ".join(sync.migrants.missing(epoch, sync.in_neighbours))
+                self._degrade(epoch, f"no migrants from {missing} for epoch {epoch} within {timeout_s:g} s")
+            if outcome == "abandoned":
+                self._degrade(epoch, "the coordinator says the run is no longer reproducible")
+        self._immigrate(engine, sync.migrants.take_all() if sync.degraded else sync.migrants.take(epoch))
+        return None, waited_s
+
+    def _wait_sync(
+        self, keys: RunKeys, dims: Dims, settings: RunSettings, condition: Callable[[], bool]
+    ) -> tuple[Literal["ready", "timeout", "abandoned", "stop"], float]:
+        """Wait, at most `sync_timeout_s`, until `condition()` holds ("ready"), handling control
+        messages and holding migrants meanwhile; "abandoned" when the coordinator says the run
+        is no longer reproducible, "stop" when the island must stop. Also the seconds waited."""
+        sync = self._sync
+        assert sync is not None
+        view = self._view
+        began = time.perf_counter()
+        deadline = time.monotonic() + settings.sync_timeout_s
+        outcome: Literal["ready", "timeout", "abandoned", "stop"]
+        while True:
+            if condition():
+                outcome = "ready"
+                break
+            if self._stop.is_set() or view.stop_reason is not None or self._coordinator_gone(settings):
+                outcome = "stop"
+                break
+            if not view.reproducible:
+                outcome = "abandoned"
+                break
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                outcome = "timeout"
+                break
+            self._wake.wait(min(remaining, 0.25))
+            self._wake.clear()  # before draining, so a message arriving meanwhile wakes us again
+            self._handle_control(keys)
+            self._collect_migrants(keys, dims, sync)
+        spent = time.perf_counter() - began
+        sync.wait_s += spent
+        return outcome, spent
+
+    def _degrade(self, epoch: int, reason: str) -> None:
+        """The island's first fault: it records it (its reports carry it) and from now on waits no
+        more, migrating as an asynchronous island."""
+        assert self._sync is not None
+        if self._sync.degrade(epoch, reason):
+            log.warning("event=sync_broken run=%s island=%s epoch=%d reason=%r", self.run_id, self.island_id, epoch, reason)
+
+    def _why_stopped(self, settings: RunSettings) -> tuple[IslandStatus, str]:
+        if self._view.stop_reason is not None:
+            return IslandStatus.STOPPED, self._view.stop_reason
+        if self._coordinator_gone(settings):
+            return IslandStatus.STOPPED, "coordinator gone"
+        return IslandStatus.STOPPED, self._stop_reason
+
+    def _coordinator_gone(self, settings: RunSettings) -> bool:
+        view = self._view
+        return (not view.coordinator_alive and view.coordinator_lost_at is not None
+                and time.monotonic() - view.coordinator_lost_at > settings.coordinator_timeout_s)
+
+    def _collect_migrants(self, keys: RunKeys, dims: Dims, sync: IslandSync) -> None:
+        """Decode the migrants that arrived and hold them by epoch (sync runs)."""
+        for _, key, payload in self._migrants.drain(self.options.migrant_inbox):
+            try:
+                message = self._decode_migrants(keys, key, payload, dims)
+            except ProtocolError as error:
+                self.drops.record(error, key=key)
+                continue
+            sync.migrants.add(sync.epoch_of(message.generation), message.sender, message.plans.genomes)
+            self._counters.migrants_received += len(message.plans)
+
+    def _decode_migrants(self, keys: RunKeys, key: str, payload: bytes, dims: Dims) -> MigrantsMessage:
+        ends = keys.ends_of_migrants(key)
+        message = MigrantsMessage.decode(payload, run=keys.run, dims=dims)
+        if ends is None or ends != (self.island_id, message.sender) or message.to != self.island_id:
+            raise ProtocolError(DropReason.KEY.value, f"{message.sender} -> {message.to} on {key}")
+        return message
+
+    @staticmethod
+    def _immigrate(engine: Engine, batches: list[Genomes]) -> None:
+        if batches:
+            engine.immigrate(Genomes.concat(batches) if len(batches) > 1 else batches[0])
+
+    def _emigrate_sync(
+        self,
+        session: zenoh.Session,
+        keys: RunKeys,
+        engine: Engine,
+        settings: RunSettings,
+        rng: np.random.Generator,
+        generation: int,
+    ) -> None:
+        """This epoch's migrants to the in-neighbours' mirror (`sync_targets`) of the starting
+        topology; an empty batch where the random topology drew someone else."""
+        sync = self._sync
+        assert sync is not None
+        plans = engine.emigrants(settings.migrants)
+        empty = plans.take(slice(0, 0))
+        for target, carries in sync_targets(sync.topology, sync.members, self.island_id, rng):
+            batch = plans if carries else empty
+            payload = MigrantsMessage(keys.run, self.island_id, target, generation, batch).encode()
+            self._publisher(session, keys.migrants(target, self.island_id)).put(payload)
+            self._counters.migrants_sent += len(batch)
+            self._counters.messages_sent += 1
+            self._counters.bytes_sent += len(payload)
+
     def _handle_control(self, keys: RunKeys) -> None:
         view = self._view
         for tag, key, payload in self._control.drain(self.options.control_inbox):
@@ -398,6 +629,13 @@ class IslandWorker:
                     if topology.epoch >= view.epoch:
                         view.epoch, view.topology, view.islands = topology.epoch, topology.topology, topology.islands
                     view.started = view.started or topology.started
+                elif key == keys.ctl_epoch:
+                    word = EpochMessage.decode(payload, run=keys.run)
+                    # Words only move forward: a late copy of an older one changes nothing.
+                    view.closed_epoch = max(view.closed_epoch, word.closed)
+                    if word.stop_epoch is not None and view.stop_epoch is None:
+                        view.stop_epoch, view.stop_epoch_reason = word.stop_epoch, word.reason
+                    view.reproducible = view.reproducible and word.reproducible
                 else:
                     raise ProtocolError(DropReason.KIND.value, f"nothing is expected on {key}")
             except ProtocolError as error:
@@ -407,10 +645,7 @@ class IslandWorker:
         arrived: list[Genomes] = []
         for _, key, payload in self._migrants.drain(self.options.migrant_inbox):
             try:
-                ends = keys.ends_of_migrants(key)
-                message = MigrantsMessage.decode(payload, run=keys.run, dims=dims)
-                if ends is None or ends != (self.island_id, message.sender) or message.to != self.island_id:
-                    raise ProtocolError(DropReason.KEY.value, f"{message.sender} -> {message.to} on {key}")
+                message = self._decode_migrants(keys, key, payload, dims)
             except ProtocolError as error:
                 self.drops.record(error, key=key)
                 continue
@@ -455,6 +690,7 @@ class IslandWorker:
         report = engine.report()
         counters = self._counters
         counters.reports += 1
+        sync = self._sync
         progress = IslandProgress(
             generation=report.generation,
             evaluations=report.evaluations,
@@ -472,6 +708,7 @@ class IslandWorker:
             busy_cpu_s=counters.busy_cpu_s,
             messaging_cpu_s=counters.messaging_cpu_s,
             dropped=self.drops.as_dict(),
+            sync_wait_s=sync.wait_s if sync is not None else 0.0,
         )
         assert self.mix is not None
         batch: PlanBatch | None = None
@@ -484,12 +721,21 @@ class IslandWorker:
                 new = [i for i, k in enumerate(front_keys) if k not in self._sent_keys]
                 batch = front.take(np.asarray(new, dtype=np.int64)) if new else None
             self._sent_keys = frozenset(front_keys)
-        message = FrontMessage(keys.run, self.island_id, counters.reports, status, self.mix, progress, batch, plans == "all")
+        message = FrontMessage(keys.run, self.island_id, counters.reports, status, self.mix, progress, batch, plans == "all",
+                               epoch=sync.epoch_of(report.generation) if sync is not None else None,
+                               broken=sync.broken if sync is not None else None)
         payload = message.encode()
         self._publisher(session, keys.front(self.island_id)).put(payload)
         counters.messages_sent += 1
         counters.bytes_sent += len(payload)
         self._last_progress = progress
+
+
+def _refuse_migration_overrides(overrides: IslandOverrides) -> None:
+    """A sync run's islands must migrate alike: epochs, migrants and topology are the run's."""
+    given = [name for name in ("migration_interval", "migrants", "topology") if getattr(overrides, name) is not None]
+    if given:
+        raise IslandError(f"this run is in sync mode: its {', '.join(given)} cannot be overridden by an island")
 
 
 def _engine_settings(settings: RunSettings) -> EngineSettings:

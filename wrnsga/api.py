@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from common.bus.keys import new_run_id
-from common.bus.wire import RunSettings, TopologyKind
+from common.bus.wire import DEFAULT_SYNC_TIMEOUT_S, RunSettings, TopologyKind
 from common.bus.zenoh_config import ZenohSettings
 from common.errors import PlanError, Problem
 from common.fitness.evaluator import OBJECTIVES, Fitness
@@ -217,6 +217,8 @@ def solve(
     migration_interval: int = 5,
     migrants: int = 3,
     topology: TopologyKind | str = TopologyKind.RING,
+    sync: bool = False,
+    sync_timeout_s: float = DEFAULT_SYNC_TIMEOUT_S,
     stall_rounds: int | None = None,
     time_limit_s: float | None = None,
     restart: bool = True,
@@ -242,6 +244,13 @@ def solve(
     strategies: a StrategyMix or "nus,dus,dgs" (e.g. "geometric,harmonic,harmonic"); None is
     the paper's best mix on one island, and a distinct mix per island (the paper's best first)
     in the island model. Same mission, settings and seed: the same front on one island.
+
+    sync (island model): the reproducible mode (docs/PROTOCOL.md, "Sync mode"): islands migrate
+    and report at fixed epochs and use migrants, and the coordinator fronts, in slot order, so
+    the same mission, settings, seed and island count give the same front, threads or
+    processes alike; `stall_rounds` then counts epochs. A wait longer than `sync_timeout_s`
+    (a lost or stuck island) lets the run go on, and summary["reproducibility"] says where it
+    stopped being reproducible. One island is reproducible anyway.
     Raises `MissionError` for a bad mission file, ValueError for bad settings.
     """
     began = time.perf_counter()
@@ -275,6 +284,8 @@ def solve(
         migration_interval=migration_interval,
         migrants=migrants,
         topology=TopologyKind(topology),
+        sync=sync,
+        sync_timeout_s=sync_timeout_s,
     )
     options = CoordinatorOptions(
         run_id=run_id or new_run_id(),

@@ -73,6 +73,7 @@ class RunKeys:
     migrants/<to>/<from>         elite plans from island <from> to island <to>
     front/<island>               an island's non-dominated set and progress (heartbeat)
     ctl/stop, ctl/topology       the coordinator's word to every island
+    ctl/epoch                    the coordinator's word on a sync run's epochs
     alive/coordinator            the coordinator's liveliness token
     alive/island/<island>        an island's liveliness token
     """
@@ -119,6 +120,10 @@ class RunKeys:
     @property
     def ctl_topology(self) -> str:
         return f"{self.root}/ctl/topology"
+
+    @property
+    def ctl_epoch(self) -> str:
+        return f"{self.root}/ctl/epoch"
 
     @property
     def ctl_all(self) -> str:

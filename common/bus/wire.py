@@ -51,6 +51,9 @@ __all__ = [
     "MigrantsMessage",
     "FrontMessage",
     "StopMessage",
+    "SyncBreak",
+    "EpochMessage",
+    "DEFAULT_SYNC_TIMEOUT_S",
     "Message",
     "peek_kind",
     "pack_plans",
@@ -72,6 +75,10 @@ MAX_PLANS = 10_000
 N_OBJECTIVES = 7
 _MAX_DIM = 1 << 20
 
+#: How long a sync run waits at one epoch (for migrants, reports or the coordinator's word)
+#: before it goes on without them and stops being reproducible.
+DEFAULT_SYNC_TIMEOUT_S = 30.0
+
 JsonValue: TypeAlias = "None | bool | int | float | str | list[JsonValue] | dict[str, JsonValue]"
 
 
@@ -81,6 +88,7 @@ class Kind(str, Enum):
     MIGRANTS = "migrants"
     FRONT = "front"
     STOP = "stop"
+    EPOCH = "epoch"
 
 
 class DropReason(str, Enum):
@@ -441,6 +449,10 @@ class RunSettings:
     topology: TopologyKind = TopologyKind.RING
     report_interval: int = 1
     coordinator_timeout_s: float = 10.0
+    #: Reproducible island mode (docs/PROTOCOL.md, "Sync mode"): migration and reports at fixed
+    #: epochs, migrants and fronts used in slot order, each wait bounded by `sync_timeout_s`.
+    sync: bool = False
+    sync_timeout_s: float = DEFAULT_SYNC_TIMEOUT_S
 
     def to_wire(self) -> dict[str, object]:
         return {
@@ -457,6 +469,8 @@ class RunSettings:
             "topology": self.topology.value,
             "report_interval": self.report_interval,
             "coordinator_timeout_s": self.coordinator_timeout_s,
+            "sync": self.sync,
+            "sync_timeout_s": self.sync_timeout_s,
         }
 
     @classmethod
@@ -482,6 +496,10 @@ class RunSettings:
             topology=fields.enum("topology", TopologyKind),  # type: ignore[arg-type]
             report_interval=fields.integer("report_interval", 1, 1_000_000),
             coordinator_timeout_s=fields.number("coordinator_timeout_s", 0.1, 86_400.0),
+            # Absent from messages and checkpoints of versions before sync mode: asynchronous.
+            sync=fields.flag("sync") if fields.has("sync") else False,
+            sync_timeout_s=(fields.number("sync_timeout_s", 0.1, 86_400.0) if fields.has("sync_timeout_s")
+                            else DEFAULT_SYNC_TIMEOUT_S),
         )
 
 
@@ -608,6 +626,8 @@ class IslandProgress:
     busy_cpu_s: float = 0.0
     messaging_cpu_s: float = 0.0
     dropped: dict[str, int] = field(default_factory=dict)
+    #: Sync mode: wall time spent waiting at epochs for migrants and the coordinator's word.
+    sync_wait_s: float = 0.0
 
     def to_wire(self) -> dict[str, object]:
         return {
@@ -627,6 +647,7 @@ class IslandProgress:
             "busy_cpu_s": self.busy_cpu_s,
             "messaging_cpu_s": self.messaging_cpu_s,
             "dropped": dict(self.dropped),
+            "sync_wait_s": self.sync_wait_s,
         }
 
     @classmethod
@@ -648,7 +669,23 @@ class IslandProgress:
             busy_cpu_s=fields.number("busy_cpu_s"),
             messaging_cpu_s=fields.number("messaging_cpu_s"),
             dropped=fields.counts("dropped"),
+            sync_wait_s=fields.number("sync_wait_s") if fields.has("sync_wait_s") else 0.0,
         )
+
+
+@dataclass(frozen=True, slots=True)
+class SyncBreak:
+    """Where a sync run stopped being reproducible: the epoch of the first fault and what it was."""
+
+    epoch: int
+    reason: str
+
+    def to_wire(self) -> dict[str, object]:
+        return {"epoch": self.epoch, "reason": self.reason}
+
+    @classmethod
+    def from_wire(cls, fields: _Fields) -> "SyncBreak":
+        return cls(fields.integer("epoch"), fields.text("reason", 256))
 
 
 @dataclass(frozen=True, slots=True)
@@ -656,7 +693,11 @@ class FrontMessage:
     """An island's report: its status and progress, and plans of its non-dominated set: the
     whole set when `complete` (every `resend_every` reports and in the last report), else the
     plans that entered it since the previous report; `front` None when nothing entered (a
-    heartbeat). `seq` counts reports."""
+    heartbeat). `seq` counts reports.
+
+    Sync mode only (absent otherwise): `epoch`, the epoch this report closes (epoch k ends at
+    generation k x migration_interval, the last one at max_generations), and `broken`, the
+    island's first fault (a wait that timed out), if any."""
 
     kind: ClassVar[Kind] = Kind.FRONT
     run: str
@@ -667,9 +708,11 @@ class FrontMessage:
     progress: IslandProgress
     front: PlanBatch | None = None
     complete: bool = False
+    epoch: int | None = None
+    broken: SyncBreak | None = None
 
     def encode(self) -> bytes:
-        body = {
+        body: dict[str, object] = {
             "seq": self.seq,
             "status": self.status.value,
             "mix": str(self.mix),
@@ -677,6 +720,11 @@ class FrontMessage:
             "front": _pack_plans(self.front) if self.front is not None else None,
             "complete": self.complete,
         }
+        # Only sync reports carry these, so an asynchronous run's reports are as before.
+        if self.epoch is not None:
+            body["epoch"] = self.epoch
+        if self.broken is not None:
+            body["broken"] = self.broken.to_wire()
         return _seal(self.run, self.sender, self.kind, body)
 
     @classmethod
@@ -697,6 +745,8 @@ class FrontMessage:
             IslandProgress.from_wire(body.sub("progress")),
             front,
             body.flag("complete"),
+            body.integer("epoch") if body.has("epoch") else None,
+            SyncBreak.from_wire(body.sub("broken")) if body.has("broken") else None,
         )
 
 
@@ -718,7 +768,35 @@ class StopMessage:
         return cls(run, sender, body.text("reason", 256))
 
 
-Message: TypeAlias = "MissionMessage | TopologyMessage | MigrantsMessage | FrontMessage | StopMessage"
+@dataclass(frozen=True, slots=True)
+class EpochMessage:
+    """The coordinator's word on the epochs of a sync run: `closed`, the latest epoch whose
+    reports it merged (0: none yet); `stop_epoch`, the closed epoch after which the run stops
+    (islands end at the next epoch), or None; `reason`, why it stops ("" while it goes on);
+    `reproducible`, false once a fault broke the run's reproducibility (islands then stop
+    waiting at epochs)."""
+
+    kind: ClassVar[Kind] = Kind.EPOCH
+    run: str
+    sender: str
+    closed: int
+    stop_epoch: int | None = None
+    reason: str = ""
+    reproducible: bool = True
+
+    def encode(self) -> bytes:
+        body = {"closed": self.closed, "stop_epoch": self.stop_epoch, "reason": self.reason,
+                "reproducible": self.reproducible}
+        return _seal(self.run, self.sender, self.kind, body)
+
+    @classmethod
+    def decode(cls, payload: bytes, *, run: str, max_bytes: int = MAX_MESSAGE_BYTES) -> Self:
+        sender, body = _open(payload, run, cls.kind, max_bytes)
+        return cls(run, sender, body.integer("closed"), body.optional_integer("stop_epoch"), body.text("reason", 256),
+                   body.flag("reproducible"))
+
+
+Message: TypeAlias = "MissionMessage | TopologyMessage | MigrantsMessage | FrontMessage | StopMessage | EpochMessage"
 
 
 # ---------------------------------------------------------------------------------------------

@@ -18,7 +18,7 @@ from common.reports.outputs import EXACT_HV_MAX_POINTS
 from common.fitness.evaluator import OBJECTIVES
 from common.search.plan_archive import ArchiveKind, parse_epsilon
 from common.search.strategies import StrategyKind, StrategyMix
-from common.bus.wire import TopologyKind
+from common.bus.wire import DEFAULT_SYNC_TIMEOUT_S, TopologyKind
 from island.engine import Engine, EngineReport
 from wrnsga.cli import app
 
@@ -92,6 +92,8 @@ def solve(
     migration_interval: Annotated[int, typer.Option(min=1, help="With --islands > 1: generations between migrations.")] = 5,
     migrants: Annotated[int, typer.Option(min=0, help="With --islands > 1: plans sent to each neighbour.")] = 3,
     topology: Annotated[TopologyKind, typer.Option(help="With --islands > 1: who sends migrants to whom.")] = TopologyKind.RING,
+    sync: Annotated[bool, typer.Option("--sync", help="With --islands > 1: reproducible mode: migrants and fronts at fixed epochs, used in slot order (same seed, same front; --stall-generations counts epochs).")] = False,
+    sync_timeout: Annotated[float, typer.Option(min=0.1, help="With --sync: seconds an epoch waits for a lost or slow island before the run goes on, no longer reproducible.")] = DEFAULT_SYNC_TIMEOUT_S,
     time_limit: Annotated[float | None, typer.Option(min=0.0, help="With --islands > 1: stop after this many seconds.")] = None,
     no_restart: Annotated[bool, typer.Option("--no-restart", help="With --islands > 1: do not replace island processes that die.")] = False,
 ) -> None:
@@ -112,6 +114,7 @@ def solve(
             epsilon=parse_epsilon(epsilon, OBJECTIVES) if epsilon else None,
             population_size=population_size, offspring_size=offspring_size, mutation_rate=mutation_rate,
             migration_interval=migration_interval, migrants=migrants, topology=topology, time_limit_s=time_limit,
+            sync=sync, sync_timeout_s=sync_timeout,
             restart=not no_restart, exact_hypervolume=exact_hypervolume, on_generation=callback,
         )
     except MissionError as error:
@@ -133,6 +136,16 @@ def _reference_point(hv: dict[str, object]) -> str:
     return f"{values[0]:g}" if values else "none"
 
 
+def _reproducibility(summary: dict[str, object]) -> str:
+    """"; reproducible" or where a sync run stopped being so; nothing for an asynchronous run."""
+    record = summary.get("reproducibility")
+    if not isinstance(record, dict) or record.get("mode") != "sync":
+        return ""
+    if record.get("reproducible"):
+        return "; reproducible (sync)"
+    return f"; NOT reproducible from epoch {record.get('broken_at_epoch')} ({record.get('reason')})"
+
+
 def _outcome(result: "SolveResult", out: Path) -> str:
     """One line on what the run found and where it went."""
     summary = result.summary
@@ -143,7 +156,7 @@ def _outcome(result: "SolveResult", out: Path) -> str:
         dropped = summary.get("dropped_messages") or "none"
         return (f"{summary['valid_plans']} non-dominated valid plans from {summary['n_islands']} islands after up to "
                 f"{summary['generations']} generations ({summary['wall_time_s']:.1f} s, {stopped}); "
-                f"dropped messages {dropped}; written to {out}")
+                f"dropped messages {dropped}{_reproducibility(summary)}; written to {out}")
     if result.found_valid:
         return (f"{summary['valid_plans']} non-dominated valid plans after {summary['generations']} generations "
                 f"({summary['evaluations']} evaluations, {summary['wall_time_s']:.1f} s, {stopped}); "
