@@ -19,6 +19,7 @@ from common.search.pareto import plan_keys
 from common.search.strategies import StrategyMix
 from common.bus.wire import (
     Dims,
+    EpochMessage,
     FrontMessage,
     IslandProgress,
     IslandStatus,
@@ -61,6 +62,7 @@ def messages_of_every_kind() -> list[bytes]:
         MigrantsMessage(RUN, "a", "b", 2, plans).encode(),
         FrontMessage(RUN, "a", 1, IslandStatus.RUNNING, StrategyMix.paper_best(), progress, plans, True).encode(),
         StopMessage(RUN, "coordinator", "done").encode(),
+        EpochMessage(RUN, "coordinator", 3, None, "", True).encode(),
     ]
 
 
@@ -70,6 +72,7 @@ DECODERS = (
     lambda p, **kw: MigrantsMessage.decode(p, run=RUN, dims=DIMS, **kw),
     lambda p, **kw: FrontMessage.decode(p, run=RUN, dims=DIMS, **kw),
     lambda p, **kw: StopMessage.decode(p, run=RUN, **kw),
+    lambda p, **kw: EpochMessage.decode(p, run=RUN, **kw),
 )
 
 

@@ -17,6 +17,7 @@ from common.bus.wire import (
     Dims,
     DropCounter,
     DropReason,
+    EpochMessage,
     FrontMessage,
     IslandProgress,
     IslandStatus,
@@ -25,6 +26,7 @@ from common.bus.wire import (
     MissionMessage,
     RunSettings,
     StopMessage,
+    SyncBreak,
     TopologyKind,
     TopologyMessage,
     peek_kind,
@@ -44,6 +46,9 @@ def valid_messages() -> list[bytes]:
         FrontMessage(RUN, "i1", 5, IslandStatus.RUNNING, StrategyMix.constant(), progress, plans).encode(),
         FrontMessage(RUN, "i1", 6, IslandStatus.RUNNING, StrategyMix.constant(), progress, None).encode(),
         StopMessage(RUN, "coordinator", "stalled").encode(),
+        FrontMessage(RUN, "i1", 7, IslandStatus.RUNNING, StrategyMix.constant(), progress, plans, True, 3,
+                     SyncBreak(2, "no migrants from i2")).encode(),
+        EpochMessage(RUN, "coordinator", 4, 3, "stalled", False).encode(),
     ]
 
 
@@ -56,6 +61,7 @@ def decode_any(payload: bytes, dims: Dims | None = DIMS) -> object:
         lambda p: MigrantsMessage.decode(p, run=RUN, dims=dims),
         lambda p: FrontMessage.decode(p, run=RUN, dims=dims),
         lambda p: StopMessage.decode(p, run=RUN),
+        lambda p: EpochMessage.decode(p, run=RUN),
         peek_kind,
     ):
         try:
@@ -94,6 +100,48 @@ def test_settings_carry_the_archive_and_older_ones_read_as_the_full_archive() ->
         RunSettings.from_plain({**RunSettings().to_wire(), "archive": "boxes"})
     with pytest.raises(ProtocolError, match="epsilon"):
         RunSettings.from_plain({**RunSettings().to_wire(), "epsilon": [1.0, -2.0]})
+
+
+def test_settings_carry_sync_and_older_ones_read_as_asynchronous() -> None:
+    """`sync` and its timeout travel in the settings; settings without them (a peer or a
+    checkpoint from before sync mode) read as an asynchronous run with the default timeout."""
+    chosen = RunSettings(sync=True, sync_timeout_s=2.5)
+    assert RunSettings.from_plain(chosen.to_wire()) == chosen
+    plain = chosen.to_wire()
+    del plain["sync"], plain["sync_timeout_s"]
+    assert RunSettings.from_plain(plain) == RunSettings()
+    with pytest.raises(ProtocolError, match="sync"):
+        RunSettings.from_plain({**chosen.to_wire(), "sync": "yes"})
+    with pytest.raises(ProtocolError, match="sync_timeout_s"):
+        RunSettings.from_plain({**chosen.to_wire(), "sync_timeout_s": 0.0})
+
+
+def test_sync_reports_carry_their_epoch_and_fault_and_asynchronous_ones_do_not() -> None:
+    """A sync report's epoch and fault come back; an asynchronous report has neither key on the
+    wire (it is what it was before sync mode), and progress without `sync_wait_s` reads as 0."""
+    progress = IslandProgress(generation=10, sync_wait_s=0.25)
+    sync = FrontMessage(RUN, "i1", 3, IslandStatus.STOPPED, StrategyMix.paper_best(), progress, None, True, 2,
+                        SyncBreak(1, "no word from the coordinator on epoch 1 within 30 s"))
+    assert FrontMessage.decode(sync.encode(), run=RUN, dims=DIMS) == sync
+    plain = FrontMessage(RUN, "i1", 3, IslandStatus.RUNNING, StrategyMix.paper_best(), progress)
+    body = msgpack.unpackb(plain.encode(), raw=False)["body"]
+    assert "epoch" not in body and "broken" not in body
+    del body["progress"]["sync_wait_s"]
+    older = msgpack.packb({"v": FORMAT_VERSION, "run": RUN, "from": "i1", "kind": "front", "body": body})
+    assert FrontMessage.decode(older, run=RUN, dims=DIMS).progress.sync_wait_s == 0.0
+    assert reason_of(lambda: FrontMessage.decode(with_body(sync.encode(), ["epoch"], -1), run=RUN, dims=DIMS)) == "field"
+    assert reason_of(lambda: FrontMessage.decode(with_body(sync.encode(), ["broken", "epoch"], "x"), run=RUN, dims=DIMS)) == "field"
+
+
+def test_epoch_word_round_trips_and_checks_its_fields() -> None:
+    going = EpochMessage(RUN, "coordinator", 5)
+    assert EpochMessage.decode(going.encode(), run=RUN) == going and going.reproducible and going.stop_epoch is None
+    stopping = EpochMessage(RUN, "coordinator", 7, 7, "global archive without epsilon-progress for 10 epochs", False)
+    assert EpochMessage.decode(stopping.encode(), run=RUN) == stopping
+    assert peek_kind(stopping.encode()) is Kind.EPOCH
+    assert reason_of(lambda: EpochMessage.decode(with_body(going.encode(), ["closed"], -2), run=RUN)) == "field"
+    assert reason_of(lambda: EpochMessage.decode(with_body(going.encode(), ["reproducible"], 1), run=RUN)) == "field"
+    assert reason_of(lambda: StopMessage.decode(going.encode(), run=RUN)) == "kind"
 
 
 def test_topology_and_stop_round_trip() -> None:
