@@ -119,6 +119,7 @@ class IslandRecord:
             "messaging_cpu_s": p.messaging_cpu_s,
             "messaging_cpu_share": p.messaging_cpu_s / p.busy_cpu_s if p.busy_cpu_s > 0 else 0.0,
             "dropped_messages": dict(p.dropped),
+            "sync_wait_s": p.sync_wait_s,
         }
 
 

@@ -47,3 +47,27 @@ def test_a_full_inbox_drops_and_counts_overflow() -> None:
         inbox.put("migrants", f"k{k}", b"x")
     assert [key for _, key, _ in inbox.drain(10)] == ["k0", "k1"]
     assert drops.as_dict() == {"overflow": 3}
+
+
+def test_an_inbox_wakes_a_waiting_island_at_once() -> None:
+    """A sync island waits at an epoch on the inboxes' shared event: every put sets it (even one
+    that overflows), so the wait ends when something arrives, not at its next poll."""
+    import threading
+
+    wake = threading.Event()
+    inbox = _Inbox(1, DropCounter(), wake)
+    inbox.put("migrants", "k0", b"x")
+    assert wake.is_set()
+    wake.clear()
+    inbox.put("migrants", "k1", b"y")  # full: dropped, still a wake-up
+    assert wake.is_set()
+
+
+def test_a_sync_run_refuses_an_island_that_would_migrate_otherwise() -> None:
+    """Epochs, migrants and topology must be the same on every island of a sync run; the
+    coordinator timeout is the island's own business."""
+    from island.worker import IslandError, _refuse_migration_overrides
+
+    _refuse_migration_overrides(IslandOverrides(coordinator_timeout_s=3.0))
+    with pytest.raises(IslandError, match="migration_interval, topology"):
+        _refuse_migration_overrides(IslandOverrides(migration_interval=2, topology=TopologyKind.FULL))
