@@ -33,11 +33,11 @@ from common.search.strategies import StrategyMix
 from common.bus.wire import (
     ENCODING,
     Dims,
-    IslandStatus,
     DropCounter,
     DropReason,
     EpochMessage,
     FrontMessage,
+    IslandStatus,
     MissionMessage,
     RunSettings,
     StopMessage,
