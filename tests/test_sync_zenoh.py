@@ -18,6 +18,7 @@ from pathlib import Path
 import pytest
 
 import wrnsga
+from common.bus.keys import new_run_id
 from common.bus.wire import RunSettings
 from common.bus.zenoh_config import ZenohSettings
 from common.fitness.evaluator import Fitness
@@ -46,14 +47,8 @@ def solve_sync(in_process: bool, out: Path, run_id: str) -> dict[str, object]:
 def thread_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[bytes, dict[str, object]]:
     """The reference: front.csv and summary of a sync run with in-process (thread) islands."""
     out = tmp_path_factory.mktemp("threads")
-    summary = solve_sync(True, out, wrnsga_run_id())
+    summary = solve_sync(True, out, new_run_id())
     return (out / "front.csv").read_bytes(), summary
-
-
-def wrnsga_run_id() -> str:
-    from common.bus.keys import new_run_id
-
-    return new_run_id()
 
 
 def per_slot(summary: dict[str, object]) -> list[tuple[object, ...]]:
@@ -66,16 +61,26 @@ def per_slot(summary: dict[str, object]) -> list[tuple[object, ...]]:
 def test_sync_runs_with_process_and_thread_islands_write_the_same_front_byte_for_byte(
     tmp_path: Path, thread_run: tuple[bytes, dict[str, object]]
 ) -> None:
-    """Twice with island processes and once with island threads, same mission, settings, seed and
-    island count: front.csv is byte-identical, each run says it is reproducible, and every slot
-    ran the same generations and evaluations and moved the same migrants."""
+    """Twice with island processes (once through `wrnsga.solve`, once through `wrnsga solve
+    --islands 2 --sync` as a process) and once with island threads, same mission, settings, seed
+    and island count: front.csv is byte-identical, each run says it is reproducible, and every
+    slot ran the same generations and evaluations and moved the same migrants."""
     reference, thread_summary = thread_run
     assert thread_summary["reproducibility"] == {"mode": "sync", "reproducible": True, "broken_at_epoch": None,
                                                  "reason": None, "epochs_merged": 8}
     assert int(thread_summary["valid_plans"]) > 20  # type: ignore[call-overload]
-    for k in range(2):
-        summary = solve_sync(False, tmp_path / f"processes-{k}", wrnsga_run_id())
-        assert (tmp_path / f"processes-{k}" / "front.csv").read_bytes() == reference, f"process run {k} differs"
+    solve_sync(False, tmp_path / "api", new_run_id())
+    options = [f"--{name.replace('_', '-')}={value}" for name, value in SMALL.items()]
+    command = subprocess.run(
+        [sys.executable, "-m", "wrnsga", "solve", str(DATASET_1), "--islands", "2", "--sync", "--seed", str(SEED),
+         "--out", str(tmp_path / "command"), *options],
+        capture_output=True, timeout=120,
+    )
+    assert command.returncode == 0, command.stderr.decode()[-2000:]
+    assert "reproducible (sync)" in command.stdout.decode()
+    for name in ("api", "command"):
+        assert (tmp_path / name / "front.csv").read_bytes() == reference, f"the {name} run differs"
+        summary = json.loads((tmp_path / name / "summary.json").read_text())
         assert summary["reproducibility"] == thread_summary["reproducibility"]
         assert per_slot(summary) == per_slot(thread_summary)
         assert summary["stopped_by"] == "every island reached the generation limit"
