@@ -7,8 +7,9 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from common.fitness.evaluator import Fitness
+from common.bus.wire import RunSettings
 from common.files.mission_file import load_mission
+from common.fitness.evaluator import Fitness
 from common.reports.outputs import OutputPaths, write_history
 from coordinator.outputs import write_outputs
 from coordinator.service import Coordinator, CoordinatorOptions, RunResult
@@ -18,15 +19,18 @@ __all__ = ["CoordinatedRun", "run_coordinator", "coordinate"]
 
 @dataclass(frozen=True, slots=True)
 class CoordinatedRun:
-    """A finished coordinated run: its result, history.json's document and where it listened."""
+    """A finished coordinated run: its result, history.json's document, the settings it ran
+    with (the archive's resolutions settled) and where it listened."""
 
     result: RunResult
     history: dict[str, object]
+    settings: RunSettings
+    seed: int
     locators: list[str] = field(default_factory=list)
 
-    def write(self, out_dir: Path, fitness: Fitness, mission_file: str | None, options: CoordinatorOptions) -> OutputPaths:
+    def write(self, out_dir: Path, fitness: Fitness, mission_file: str | None) -> OutputPaths:
         """Write the run's files to `out_dir`; returns their paths."""
-        paths = write_outputs(out_dir, fitness, mission_file, options.settings, options.seed, self.result)
+        paths = write_outputs(out_dir, fitness, mission_file, self.settings, self.seed, self.result)
         write_history(out_dir, self.history)
         return paths
 
@@ -46,7 +50,8 @@ def run_coordinator(
             on_ready(locators)
         result = coordinator.run(stop_event, give_up)
         history = coordinator.state.finish_history()
-    return CoordinatedRun(result, history, locators)
+        settled = coordinator.options  # with the resolutions the coordinator settled
+    return CoordinatedRun(result, history, settled.settings, settled.seed, locators)
 
 
 def coordinate(
@@ -60,5 +65,5 @@ def coordinate(
     until it stops, and write its files to `out_dir` (`wrnsga coordinator`)."""
     fitness = Fitness.of(load_mission(mission_path))
     run = run_coordinator(fitness, options, stop_event, on_ready)
-    run.write(out_dir, fitness, str(mission_path), options)
+    run.write(out_dir, fitness, str(mission_path))
     return run

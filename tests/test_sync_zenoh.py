@@ -115,11 +115,10 @@ def test_coordinator_and_island_commands_in_sync_mode_write_the_same_front(
         assert process.returncode == 0, err.decode()[-2000:]
     assert (out / "front.csv").read_bytes() == reference
     summary = json.loads((out / "summary.json").read_text())
-    # `wrnsga coordinator` writes the settings it was given (epsilon null: the mission's defaults,
-    # listed under `archive`), `solve` the resolved ones; everything else is the same.
-    given = {k: v for k, v in summary["settings"].items() if k != "epsilon"}
-    assert given == {k: v for k, v in thread_summary["settings"].items() if k != "epsilon"} and given["sync"] is True
+    # Both write the settings they ran with, the archive's resolutions settled from the mission.
+    assert summary["settings"] == thread_summary["settings"] and summary["settings"]["sync"] is True
     assert summary["archive"] == thread_summary["archive"]
+    assert summary["settings"]["epsilon"] == list(summary["archive"]["epsilon"].values())
     assert summary["reproducibility"]["reproducible"] is True
     assert per_slot(summary) == per_slot(thread_summary)
 

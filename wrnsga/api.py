@@ -312,5 +312,5 @@ def solve(
     if local.errors:
         raise local.errors[0]
     result = coordinated.result
-    summary = summary_of_run(fitness, loaded.source, run_settings, seed, result)
+    summary = summary_of_run(fitness, loaded.source, coordinated.settings, seed, result)
     return SolveResult(fitness, front_of_run(fitness, result), summary, coordinated.history)
