@@ -1,13 +1,45 @@
-"""Slots, strategy mixes and seeds handed to islands (issue 4: distinct mixes, the paper's best
-first, then the other 63 in `all_mixes()` order; or one mix for every island)."""
+"""Slots, strategy mixes and seeds handed to islands (issue 4: distinct mixes, strongest first
+by our strategy study, `fixed_order()`; or one mix for every island)."""
 from __future__ import annotations
 
 import numpy as np
 
-from common.search.strategies import StrategyMix, all_mixes
+from common.search.strategies import StrategyKind, StrategyMix, all_mixes
 from common.bus.wire import Assignment
 
-__all__ = ["MixBook", "island_seed"]
+__all__ = ["MixBook", "fixed_order", "island_seed"]
+
+# The order slots take mixes in, from results/study/tables.md (15 datasets x 10 runs, each
+# function varied with the other two constant; EXPERIMENTS.md, "Reading"). Rank of each
+# strategy per function, 0 = strongest:
+#   * DUS: harmonic (the best DUS on datasets 1, 2, 4, 8-11, 13; the paper's choice), geometric
+#     (best on 3, 5-7, 12, 14, 15), constant, arithmetic (significantly worse than constant on
+#     every one of datasets 1-7: its weight is 0 for the farthest UAV, part of the front is lost).
+#   * DGS: harmonic (the paper's choice; best on 12, 13), geometric (best on 6, 10, 11),
+#     constant, arithmetic (no valid plan in any run of dataset 10; worse on 6, 12, 13).
+#   * NUS: geometric (the paper's choice; best on 4, 5, 8, 11, 13, 14), harmonic (7, 10, 12, 15),
+#     arithmetic (3, 6, 9), constant. NUS differences are small (significant only on 3-5, 11, 14).
+# Mixes are sorted by: how many of DUS and DGS are arithmetic (those failed outright, so they go
+# last whatever else they hold), then the sum of the three ranks, then the NUS rank and the DGS
+# rank (so that among equals DUS, the function with by far the largest effect, varies first).
+# The paper's best, geometric,harmonic,harmonic (ranks 0, 0, 0), stays first: the study found it
+# at least as good as constant on every dataset and significantly better on 11 and 14. Then
+# geometric,geometric,harmonic (geometric DUS: the strongest single function on the largest
+# datasets, 14 and 15), geometric,harmonic,geometric, harmonic,harmonic,harmonic, ...
+_NUS_RANK = {StrategyKind.GEOMETRIC: 0, StrategyKind.HARMONIC: 1, StrategyKind.ARITHMETIC: 2, StrategyKind.CONSTANT: 3}
+_DUS_RANK = {StrategyKind.HARMONIC: 0, StrategyKind.GEOMETRIC: 1, StrategyKind.CONSTANT: 2, StrategyKind.ARITHMETIC: 3}
+_DGS_RANK = _DUS_RANK
+
+
+def _strength(mix: StrategyMix) -> tuple[int, int, int, int]:
+    arithmetic = (mix.dus is StrategyKind.ARITHMETIC) + (mix.dgs is StrategyKind.ARITHMETIC)
+    nus, dus, dgs = _NUS_RANK[mix.nus], _DUS_RANK[mix.dus], _DGS_RANK[mix.dgs]
+    return (arithmetic, nus + dus + dgs, nus, dgs)
+
+
+def fixed_order() -> list[StrategyMix]:
+    """The 64 mixes, strongest first by the study (see above); slot k takes `fixed_order()[k]`."""
+    return sorted(all_mixes(), key=_strength)
 
 
 def island_seed(run_seed: int, slot: int) -> int:
@@ -24,7 +56,7 @@ class MixBook:
     def __init__(self, run_seed: int, mix: StrategyMix | None = None) -> None:
         self._run_seed = int(run_seed)
         self._mix = mix
-        self._mixes = all_mixes()
+        self._mixes = fixed_order()
         self._by_island: dict[str, Assignment] = {}
         self._former: dict[str, Assignment] = {}
         self._free: set[int] = set()

@@ -11,7 +11,7 @@ from collections.abc import Callable
 import pytest
 
 from common.bus.keys import RunKeys, new_run_id
-from common.search.strategies import all_mixes
+from coordinator.mixes import fixed_order
 from common.bus.wire import ENCODING, MigrantsMessage
 from samples import DIMS, assert_same_plans, random_plans
 
@@ -196,7 +196,7 @@ def test_two_islands_solve_dataset_1_migrate_and_the_global_front_is_the_merge(
     assert result.reason == "every island reached the generation limit"
     by_id = {i["id"]: i for i in result.islands}
     assert set(by_id) == {"isl-a", "isl-b"}
-    assert {i["mix"] for i in result.islands} == {str(m) for m in all_mixes()[:2]}
+    assert {i["mix"] for i in result.islands} == {str(m) for m in fixed_order()[:2]}
     a, b = by_id["isl-a"], by_id["isl-b"]
     for me, other in ((a, b), (b, a)):
         assert me["migrants_sent"] > 0 and me["migrants_received"] > 0
@@ -244,7 +244,7 @@ def test_a_late_island_gets_the_mission(tiny: tuple[Mission, Fitness], free_port
                 result = running.join(60.0)
     by_id = {i["id"]: i for i in result.islands}
     assert by_id["early"]["slot"] == 0 and by_id["late"]["slot"] == 1
-    assert by_id["late"]["mix"] == str(all_mixes()[1])
+    assert by_id["late"]["mix"] == str(fixed_order()[1])
     assert by_id["late"]["generations"] > 0 and by_id["late"]["status"] == "stopped"
 
 

@@ -21,7 +21,7 @@ from common.mission.encoding import PlanBatch
 from common.fitness.evaluator import Fitness
 from common.bus.keys import RunKeys
 from common.files.mission_file import load_mission
-from common.search.strategies import all_mixes
+from coordinator.mixes import fixed_order
 from common.bus.wire import Dims, FrontMessage, RunSettings
 from common.bus.zenoh_config import ZenohSettings
 from coordinator.checkpoint import read_checkpoint
@@ -100,7 +100,7 @@ def test_a_killed_island_is_noticed_its_front_kept_and_a_replacement_takes_its_s
                 "no replacement island searched"
             replacement = islands["island-0-r1"]
             assert (replacement.slot, replacement.mix) == (dead_slot, dead_mix)
-            assert dead_mix in all_mixes()[:2]
+            assert dead_mix in fixed_order()[:2]
             assert "island-0-r1" in coordinator.state.topology()
             stop.set()
         result = out["result"]

@@ -7,7 +7,8 @@ from samples import DIMS, random_plans
 
 from common.mission.encoding import PlanBatch
 from common.search.pareto import front_of
-from common.search.strategies import StrategyMix, all_mixes
+from common.search.strategies import StrategyMix
+from coordinator.mixes import fixed_order
 from common.bus.wire import FrontMessage, IslandProgress, IslandStatus
 from coordinator.mixes import MixBook, island_seed
 from common.search.plan_archive import ArchiveKind, ArchiveSpec
@@ -25,11 +26,11 @@ def valid_plans(n: int, seed: int) -> PlanBatch:
     return PlanBatch(plans.genomes, plans.objectives, np.zeros(n, np.int32))
 
 
-def test_mixes_are_distinct_in_all_mixes_order_and_rejoin_keeps_the_slot() -> None:
+def test_mixes_are_distinct_in_the_fixed_order_and_rejoin_keeps_the_slot() -> None:
     book = MixBook(run_seed=7)
     got = [book.assign(f"i{k}") for k in range(5)]
     assert [a.slot for a in got] == [0, 1, 2, 3, 4]
-    assert [a.mix for a in got] == all_mixes()[:5] and got[0].mix == StrategyMix.paper_best()
+    assert [a.mix for a in got] == fixed_order()[:5] and got[0].mix == StrategyMix.paper_best()
     assert len({a.seed for a in got}) == 5 and got[2].seed == island_seed(7, 2)
     assert book.assign("i3") == got[3]
     book.release("i1")
@@ -191,3 +192,14 @@ def test_a_better_plan_in_an_occupied_box_is_no_epsilon_progress() -> None:
     assert len(states[ArchiveKind.EPSILON].front) == 1
     np.testing.assert_array_equal(states[ArchiveKind.EPSILON].front.objectives, better)
     assert states[ArchiveKind.EPSILON].stop_reason(2.0) == "global archive without epsilon-progress for 1 rounds"
+
+
+def test_the_fixed_order_puts_the_study_s_strong_mixes_first_and_arithmetic_distances_last() -> None:
+    """All 64 mixes once; the paper's best first, geometric DUS second (coordinator/mixes.py);
+    every mix with an arithmetic DUS or DGS (the study's outright failures) after every other."""
+    order = [str(m) for m in fixed_order()]
+    assert len(set(order)) == 64
+    assert order[:4] == ["geometric,harmonic,harmonic", "geometric,geometric,harmonic", "geometric,harmonic,geometric",
+                         "harmonic,harmonic,harmonic"]
+    arithmetic = [i for i, m in enumerate(fixed_order()) if "arithmetic" in (m.dus.value, m.dgs.value)]
+    assert arithmetic == list(range(64 - len(arithmetic), 64)) and len(arithmetic) == 28
