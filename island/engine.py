@@ -191,6 +191,14 @@ class Engine:
     def mix(self) -> StrategyMix:
         return self._mix
 
+    def set_mix(self, mix: StrategyMix) -> None:
+        """Breed the next generations with `mix` (an adaptive run's switch, docs/MODEL.md
+        "Adaptive mixes"). Only the weighted tables that `random_population`, `vary` and the
+        repair draw from change: population, archive, stall counter and generator stay, so the
+        search goes on where it is instead of restarting. Call it between steps; a snapshot taken
+        afterwards carries the new mix."""
+        self._mix = mix
+
     @property
     def archive_spec(self) -> ArchiveSpec:
         """The archive's kind and resolutions, resolved from the mission once."""

@@ -193,3 +193,23 @@ def test_settings_are_validated() -> None:
         EngineSettings(archive="every")  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="epsilon"):
         EngineSettings(epsilon=(1.0, 2.0))
+
+
+def test_set_mix_keeps_population_and_archive_and_changes_only_the_breeding(fitness) -> None:  # type: ignore[no-untyped-def]
+    """A switch between steps keeps the population, archive, generation and evaluations; the next
+    generation is bred with the new mix (it differs from the same engine without the switch), and
+    a snapshot taken after the switch restores an engine that continues bit-identically with it."""
+    other = StrategyMix.parse("constant,arithmetic,arithmetic")
+    kept, switched = (Engine(fitness, StrategyMix.paper_best(), SMALL, seed=5) for _ in range(2))
+    for _ in range(4):
+        kept.step(), switched.step()
+    before = _keys(switched.population()), _keys(switched.front()), switched.report()
+    switched.set_mix(other)
+    assert switched.mix == other
+    assert (_keys(switched.population()), _keys(switched.front()), switched.report()) == before
+    restored = Engine.restore(fitness, msgpack.unpackb(msgpack.packb(switched.snapshot())))
+    assert restored.mix == other
+    a, b, c = kept.step(), switched.step(), restored.step()
+    assert a.generation == b.generation == 4 and b.evaluations == a.evaluations
+    assert _keys(switched.population()) != _keys(kept.population())
+    assert _keys(restored.population()) == _keys(switched.population()) and c == b
