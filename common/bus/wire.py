@@ -40,6 +40,9 @@ __all__ = [
     "Kind",
     "DropReason",
     "TopologyKind",
+    "MixMode",
+    "MixOrder",
+    "DEFAULT_ADAPT_EVERY",
     "IslandStatus",
     "Dims",
     "DropCounter",
@@ -78,6 +81,8 @@ _MAX_DIM = 1 << 20
 #: How long a sync run waits at one epoch (for migrants, reports or the coordinator's word)
 #: before it goes on without them and stops being reproducible.
 DEFAULT_SYNC_TIMEOUT_S = 30.0
+#: Adaptive runs: rounds (sync: epochs) between two mix switches.
+DEFAULT_ADAPT_EVERY = 5
 
 JsonValue: TypeAlias = "None | bool | int | float | str | list[JsonValue] | dict[str, JsonValue]"
 
@@ -115,6 +120,15 @@ class TopologyKind(str, Enum):
     RING = "ring"
     FULL = "full"
     RANDOM = "random"
+
+
+class MixMode(str, Enum):
+    """How islands get their strategy mixes: `fixed` (a slot's mix for the whole run) or
+    `adaptive` (the coordinator switches the least-credited island's mix every few rounds;
+    docs/MODEL.md, "Adaptive mixes")."""
+
+    FIXED = "fixed"
+    ADAPTIVE = "adaptive"
 
 
 class IslandStatus(str, Enum):
@@ -214,6 +228,23 @@ class _Fields:
         if not isinstance(value, list) or len(value) > max_items or not all(is_valid_id(v) for v in value):
             raise self._bad(key, f"a list of at most {max_items} ids", value)
         return tuple(value)
+
+    def orders(self, key: str, max_items: int = 4096) -> tuple["MixOrder", ...]:
+        """A list of [island, seq, epoch, "nus,dus,dgs"] (`MixOrder.to_wire`)."""
+        value = self._get(key)
+        if not isinstance(value, list) or len(value) > max_items:
+            raise self._bad(key, f"a list of at most {max_items} mix orders", value)
+        out: list[MixOrder] = []
+        for item in value:
+            if (not isinstance(item, list) or len(item) != 4 or not is_valid_id(item[0])
+                    or any(type(n) is not int or not 0 <= n <= 1 << 62 for n in item[1:3]) or not isinstance(item[3], str)):
+                raise self._bad(key, "[island, seq, epoch, mix] items", item)
+            try:
+                mix = StrategyMix.parse(item[3])
+            except ValueError:
+                raise self._bad(key, "nus,dus,dgs strategy names", item[3]) from None
+            out.append(MixOrder(str(item[0]), item[1], item[2], mix))
+        return tuple(out)
 
     def counts(self, key: str) -> dict[str, int]:
         value = self._get(key)
@@ -453,8 +484,14 @@ class RunSettings:
     #: epochs, migrants and fronts used in slot order, each wait bounded by `sync_timeout_s`.
     sync: bool = False
     sync_timeout_s: float = DEFAULT_SYNC_TIMEOUT_S
+    #: Adaptive strategy allocation (docs/MODEL.md, "Adaptive mixes"): every `adapt_every`
+    #: rounds (sync: epochs) the least-credited island switches mix.
+    mixes: MixMode = MixMode.FIXED
+    adapt_every: int = DEFAULT_ADAPT_EVERY
 
     def to_wire(self) -> dict[str, object]:
+        # A fixed run's settings are written as before the adaptive mode (messages, summary.json).
+        adaptive = {"mixes": self.mixes.value, "adapt_every": self.adapt_every} if self.mixes is MixMode.ADAPTIVE else {}
         return {
             "population_size": self.population_size,
             "offspring_size": self.offspring_size,
@@ -471,6 +508,7 @@ class RunSettings:
             "coordinator_timeout_s": self.coordinator_timeout_s,
             "sync": self.sync,
             "sync_timeout_s": self.sync_timeout_s,
+            **adaptive,
         }
 
     @classmethod
@@ -500,7 +538,27 @@ class RunSettings:
             sync=fields.flag("sync") if fields.has("sync") else False,
             sync_timeout_s=(fields.number("sync_timeout_s", 0.1, 86_400.0) if fields.has("sync_timeout_s")
                             else DEFAULT_SYNC_TIMEOUT_S),
+            # Absent from messages and checkpoints of versions before adaptive mixes: fixed.
+            mixes=fields.enum("mixes", MixMode) if fields.has("mixes") else MixMode.FIXED,  # type: ignore[arg-type]
+            adapt_every=fields.integer("adapt_every", 1, 1_000_000) if fields.has("adapt_every") else DEFAULT_ADAPT_EVERY,
         )
+
+
+@dataclass(frozen=True, slots=True)
+class MixOrder:
+    """The coordinator's word that `island` runs `mix` from its next generation boundary
+    (adaptive runs). seq: counts the run's orders (an island applies an order once, the newest
+    first; a repeat or an older copy changes nothing); epoch: in a sync run, the merged epoch
+    it was decided at (the island applies it at the end of the epoch after, the same
+    generation every time), 0 for an asynchronous decision (applied on arrival)."""
+
+    island: str
+    seq: int
+    epoch: int
+    mix: StrategyMix
+
+    def to_wire(self) -> list[object]:
+        return [self.island, self.seq, self.epoch, str(self.mix)]
 
 
 @dataclass(frozen=True, slots=True)
@@ -571,16 +629,21 @@ class TopologyMessage:
     topology: TopologyKind
     islands: tuple[str, ...]
     started: bool = True
+    #: Adaptive runs: the latest mix order of every island that has one (absent: none).
+    orders: tuple[MixOrder, ...] = ()
 
     def encode(self) -> bytes:
-        body = {"epoch": self.epoch, "topology": self.topology.value, "islands": list(self.islands), "started": self.started}
+        body: dict[str, object] = {"epoch": self.epoch, "topology": self.topology.value, "islands": list(self.islands),
+                                   "started": self.started}
+        if self.orders:
+            body["orders"] = [o.to_wire() for o in self.orders]
         return _seal(self.run, self.sender, self.kind, body)
 
     @classmethod
     def decode(cls, payload: bytes, *, run: str, max_bytes: int = MAX_MESSAGE_BYTES) -> Self:
         sender, body = _open(payload, run, cls.kind, max_bytes)
         return cls(run, sender, body.integer("epoch"), body.enum("topology", TopologyKind), body.ids("islands"),  # type: ignore[arg-type]
-                   body.flag("started"))
+                   body.flag("started"), body.orders("orders") if body.has("orders") else ())
 
 
 @dataclass(frozen=True, slots=True)
@@ -710,6 +773,8 @@ class FrontMessage:
     complete: bool = False
     epoch: int | None = None
     broken: SyncBreak | None = None
+    #: Adaptive runs: the first generation bred with `mix` (absent: 0, the mix it started with).
+    mix_since: int = 0
 
     def encode(self) -> bytes:
         body: dict[str, object] = {
@@ -725,6 +790,8 @@ class FrontMessage:
             body["epoch"] = self.epoch
         if self.broken is not None:
             body["broken"] = self.broken.to_wire()
+        if self.mix_since:
+            body["mix_since"] = self.mix_since
         return _seal(self.run, self.sender, self.kind, body)
 
     @classmethod
@@ -747,6 +814,7 @@ class FrontMessage:
             body.flag("complete"),
             body.integer("epoch") if body.has("epoch") else None,
             SyncBreak.from_wire(body.sub("broken")) if body.has("broken") else None,
+            body.integer("mix_since") if body.has("mix_since") else 0,
         )
 
 
@@ -783,17 +851,21 @@ class EpochMessage:
     stop_epoch: int | None = None
     reason: str = ""
     reproducible: bool = True
+    #: Adaptive runs: the latest mix order of every island that has one (absent: none).
+    orders: tuple[MixOrder, ...] = ()
 
     def encode(self) -> bytes:
-        body = {"closed": self.closed, "stop_epoch": self.stop_epoch, "reason": self.reason,
-                "reproducible": self.reproducible}
+        body: dict[str, object] = {"closed": self.closed, "stop_epoch": self.stop_epoch, "reason": self.reason,
+                                   "reproducible": self.reproducible}
+        if self.orders:
+            body["orders"] = [o.to_wire() for o in self.orders]
         return _seal(self.run, self.sender, self.kind, body)
 
     @classmethod
     def decode(cls, payload: bytes, *, run: str, max_bytes: int = MAX_MESSAGE_BYTES) -> Self:
         sender, body = _open(payload, run, cls.kind, max_bytes)
         return cls(run, sender, body.integer("closed"), body.optional_integer("stop_epoch"), body.text("reason", 256),
-                   body.flag("reproducible"))
+                   body.flag("reproducible"), body.orders("orders") if body.has("orders") else ())
 
 
 Message: TypeAlias = "MissionMessage | TopologyMessage | MigrantsMessage | FrontMessage | StopMessage | EpochMessage"

@@ -341,3 +341,31 @@ def test_structurally_mutated_messages_only_raise_protocol_error(which: int, pic
         plans = getattr(result, "plans", None) or getattr(result, "front", None)
         if isinstance(plans, PlanBatch):
             assert plans.genomes.shape_problems(DIMS.n_tasks, DIMS.n_uavs, DIMS.n_gcs, DIMS.n_sensor_types) == []
+
+
+def test_adaptive_settings_orders_and_mix_since_travel_and_a_fixed_run_is_as_before() -> None:
+    """`mixes`/`adapt_every`, the mix orders of the topology and epoch messages and a report's
+    `mix_since` come back; a fixed run's settings, topology, epoch word and reports carry none of
+    these keys (their bytes are what they were before adaptive mixes), and reading them gives
+    fixed, no orders, mix since 0. A malformed order is a `field` drop."""
+    from common.bus.wire import MixMode, MixOrder
+
+    adaptive = RunSettings(mixes=MixMode.ADAPTIVE, adapt_every=3)
+    assert RunSettings.from_plain(adaptive.to_wire()) == adaptive
+    assert "mixes" not in RunSettings().to_wire() and "adapt_every" not in RunSettings().to_wire()
+    assert RunSettings.from_plain(RunSettings().to_wire()).mixes is MixMode.FIXED
+    orders = (MixOrder("a", 1, 0, StrategyMix.parse("constant,harmonic,geometric")), MixOrder("b", 2, 4, StrategyMix.paper_best()))
+    topo = TopologyMessage(RUN, "coordinator", 3, TopologyKind.RING, ("a", "b"), True, orders)
+    assert TopologyMessage.decode(topo.encode(), run=RUN) == topo
+    word = EpochMessage(RUN, "coordinator", 4, None, "", True, orders)
+    assert EpochMessage.decode(word.encode(), run=RUN) == word
+    for plain in (TopologyMessage(RUN, "coordinator", 3, TopologyKind.RING, ("a", "b")), EpochMessage(RUN, "coordinator", 4)):
+        assert "orders" not in msgpack.unpackb(plain.encode(), raw=False)["body"]
+        assert type(plain).decode(plain.encode(), run=RUN).orders == ()
+    report = FrontMessage(RUN, "a", 2, IslandStatus.RUNNING, StrategyMix.paper_best(), IslandProgress(generation=9), mix_since=6)
+    assert FrontMessage.decode(report.encode(), run=RUN, dims=DIMS).mix_since == 6
+    started = FrontMessage(RUN, "a", 2, IslandStatus.RUNNING, StrategyMix.paper_best(), IslandProgress(generation=9))
+    assert "mix_since" not in msgpack.unpackb(started.encode(), raw=False)["body"]
+    assert reason_of(lambda: TopologyMessage.decode(with_body(topo.encode(), ["orders"], [["a", 1, 0, "x,y,z"]]), run=RUN)) == "field"
+    assert reason_of(lambda: EpochMessage.decode(with_body(word.encode(), ["orders"], [["a", -1, 0, "constant,constant,constant"]]), run=RUN)) == "field"
+    assert reason_of(lambda: RunSettings.from_plain({**adaptive.to_wire(), "mixes": "sometimes"})) == "field"
