@@ -39,12 +39,14 @@ from common.bus.wire import (
     FrontMessage,
     IslandStatus,
     MissionMessage,
+    MixMode,
     RunSettings,
     StopMessage,
     TopologyMessage,
 )
 from common.bus.zenoh_config import ZenohSettings, config_json5
 
+from coordinator.adaptive import MixAdapter
 from coordinator.checkpoint import Checkpoint, CheckpointError, mission_fingerprint, write_checkpoint
 from coordinator.state import IslandState, RunState, StopRule
 from coordinator.sync import ASYNC_REPRODUCIBILITY, EpochReport, EpochSync
@@ -116,7 +118,8 @@ class Coordinator:
         settings = options.settings
         sync = EpochSync(options.rule.stall_rounds, settings.sync_timeout_s, options.rule.last_report_grace_s,
                          "epsilon-progress" if spec.kind is ArchiveKind.EPSILON else "change") if settings.sync else None
-        self.state = RunState(options.rule, options.seed, options.mix, time.monotonic(), spec, sync)
+        adapter = MixAdapter(options.seed, settings.adapt_every) if settings.mixes is MixMode.ADAPTIVE else None
+        self.state = RunState(options.rule, options.seed, options.mix, time.monotonic(), spec, sync, adapter)
         self._sync_degraded_seen = False
         self.ready = threading.Event()
         self._mission_dict = mission_to_dict(mission)
@@ -253,7 +256,8 @@ class Coordinator:
 
     def _publish_topology(self) -> None:
         message = TopologyMessage(self.keys.run, COORDINATOR_ID, self.state.topology_epoch,
-                                  self.options.settings.topology, self.state.topology(), self.state.started_at is not None)
+                                  self.options.settings.topology, self.state.topology(), self.state.started_at is not None,
+                                  self.state.mix_orders())
         self._put(self.keys.ctl_topology, message.encode())
 
     def _publish_epoch(self) -> None:
@@ -261,8 +265,10 @@ class Coordinator:
         if sync is None:
             return
         closed, stop_epoch, reason, reproducible = sync.word()
+        # The orders ride on the word: an island applies the one decided at epoch k at the end of
+        # epoch k + 1, right after this word let it go on (docs/PROTOCOL.md, "Sync mode").
         self._put(self.keys.ctl_epoch, EpochMessage(self.keys.run, COORDINATOR_ID, closed, stop_epoch, reason,
-                                                    reproducible).encode())
+                                                    reproducible, self.state.mix_orders()).encode())
 
     def _answer(self, query: zenoh.Query) -> None:
         with query:
@@ -333,10 +339,10 @@ class Coordinator:
         if sync.started:
             final = message.status is not IslandStatus.RUNNING
             sync.add(EpochReport(record.slot, message.sender, epoch, final, message.status is IslandStatus.FINISHED,
-                                 message.front), now)
+                                 message.front, message.mix), now)
         elif message.front is not None:  # a report before the start cannot belong to an epoch
             sync.fault(0, f"island {message.sender} reported before the start")
-            self._merge_held(EpochReport(record.slot, message.sender, epoch, False, False, message.front))
+            self._merge_held(EpochReport(record.slot, message.sender, epoch, False, False, message.front, message.mix))
 
     def _merge_held(self, report: EpochReport) -> None:
         """Check a held front against the archive as it is now and merge it."""
@@ -351,7 +357,8 @@ class Coordinator:
         if record is not None:
             record.fronts += 1
             record.plans_received += len(front)
-        if self.state.merge(front):
+        contributor = (report.slot, report.mix) if report.mix is not None else None
+        if self.state.merge(front, contributor, step=report.epoch):
             front_size = len(self.state.front) if self.state.front is not None else 0
             log.info("event=global_front_changed island=%s epoch=%d size=%d", report.island, report.epoch, front_size)
 
@@ -367,6 +374,7 @@ class Coordinator:
             for report in reports:
                 self._merge_held(report)
             sync.epoch_merged(epoch, state.progress_version != progress, state.front_is_valid, now)
+            state.adapt_epoch(epoch)
             log.info("event=epoch_merged epoch=%d reports=%d stalled_epochs=%d front=%d%s", epoch, len(reports),
                      sync.stalled, len(state.front) if state.front is not None else 0,
                      f" stop={sync.stop_reason!r}" if sync.stop_epoch == epoch or sync.done else "")
@@ -430,6 +438,7 @@ class Coordinator:
         began = time.monotonic()
         last_topology = 0.0
         last_epoch = -1
+        last_orders = 0
         was_started = False
         reason: str | None = None
         while reason is None:
@@ -446,11 +455,13 @@ class Coordinator:
             if reason is not None:
                 break
             started = state.started_at is not None
-            if state.topology_epoch != last_epoch or started != was_started or now - last_topology >= options.topology_every_s:
+            if (state.topology_epoch != last_epoch or started != was_started or state.orders_version != last_orders
+                    or now - last_topology >= options.topology_every_s):
                 self._publish_topology()
                 if started:
                     self._publish_epoch()  # again every second: a lost word costs an island a second at most
                 last_topology, last_epoch, was_started = now, state.topology_epoch, started
+                last_orders = state.orders_version
             self._pump(now + options.tick_s)
             self._sync_tick(time.monotonic())
             self._maybe_checkpoint(time.monotonic())
@@ -480,6 +491,7 @@ class Coordinator:
             max_backlog=self._max_backlog,
             extra={"archive": self.archive_spec.as_summary(OBJECTIVES),
                    "reproducibility": state.sync.summary() if state.sync is not None else dict(ASYNC_REPRODUCIBILITY),
+                   **({"adaptive": state.adapter.summary()} if state.adapter is not None else {}),
                    **({"resumed": options.resume is not None, "checkpoints_written": self.checkpoints_written}
                       if options.checkpoint_dir is not None else {})},
         )

@@ -28,8 +28,9 @@ from common.search.pareto import dominance_update, merge_fronts, plan_keys
 from common.search.plan_archive import ArchiveKind, ArchiveLog, ArchiveSpec, PlanArchive
 from common.search.strategies import StrategyMix
 from common.search.strategies import StrategyMix as _Mix
-from common.bus.wire import Assignment, Dims, FrontMessage, IslandProgress, IslandStatus, pack_plans, unpack_plans, unpack_progress
+from common.bus.wire import Assignment, Dims, FrontMessage, MixOrder, IslandProgress, IslandStatus, pack_plans, unpack_plans, unpack_progress
 
+from coordinator.adaptive import Contribution, MixAdapter
 from coordinator.mixes import MixBook
 from coordinator.sync import EpochSync
 
@@ -93,6 +94,18 @@ class IslandRecord:
     plans_received: int = 0
     joined_at: float | None = None
     lost_at: float | None = None
+    #: (first generation bred with the mix, mix), as the island's reports say; the start first.
+    mix_history: list[tuple[int, StrategyMix]] = field(default_factory=list)
+
+    def note_mix(self, mix: StrategyMix, since: int) -> None:
+        """The mix a report says the island runs, and since which generation."""
+        self.mix = mix
+        last = self.mix_history[-1] if self.mix_history else None
+        if last is None or since > last[0]:
+            if last is None or last[1] != mix:
+                self.mix_history.append((since, mix))
+        elif since == last[0] and last[1] != mix:  # the island knows better (a coordinator restarted)
+            self.mix_history[-1] = (since, mix)
 
     def as_summary(self) -> dict[str, object]:
         """The island's entry in summary.json `islands`."""
@@ -121,6 +134,10 @@ class IslandRecord:
             "dropped_messages": dict(p.dropped),
             "sync_wait_s": p.sync_wait_s,
         }
+
+    def history_summary(self) -> list[dict[str, object]]:
+        """summary.json's `mix_history` of an adaptive run: [{generation, mix}, ...]."""
+        return [{"generation": g, "mix": str(m)} for g, m in self.mix_history]
 
 
 MAX_HISTORY_ROWS = 5000
@@ -184,7 +201,8 @@ class RunState:
     """Everything the coordinator knows about a run; every method takes `now` (monotonic s)."""
 
     def __init__(self, rule: StopRule, run_seed: int, mix: StrategyMix | None, began_at: float,
-                 archive: ArchiveSpec | None = None, sync: EpochSync | None = None) -> None:
+                 archive: ArchiveSpec | None = None, sync: EpochSync | None = None,
+                 adapter: MixAdapter | None = None) -> None:
         self.rule = rule
         self.archive_spec = archive or ArchiveSpec.full()
         #: The global archive of an epsilon run (None: the full archive, kept in `front`).
@@ -210,6 +228,10 @@ class RunState:
         self.history = RunHistory()
         #: The epochs of a sync run (None: asynchronous).
         self.sync = sync
+        #: Adaptive strategy allocation (None: fixed mixes).
+        self.adapter = adapter
+        #: Counts the mix orders given (the coordinator tells the islands at once when it moved).
+        self.orders_version = 0
 
     # -- checkpoints ---------------------------------------------------------------------------
     def snapshot(self, now: float) -> dict[str, object]:
@@ -219,6 +241,7 @@ class RunState:
             {
                 "id": r.id, "slot": r.slot, "mix": str(r.mix), "state": r.state.value, "progress": r.progress.to_wire(),
                 "last_seq": r.last_seq, "reports": r.reports, "fronts": r.fronts, "plans_received": r.plans_received,
+                "mix_history": [[g, str(m)] for g, m in r.mix_history],
             }
             for r in sorted(self.islands.values(), key=lambda r: r.slot)
         ]
@@ -234,6 +257,7 @@ class RunState:
             "history": self.history.rows,
             "archive_log": self.history.archive_log.to_plain(),
             **({"sync": self.sync.snapshot()} if self.sync is not None else {}),
+            **({"adaptive": self.adapter.snapshot()} if self.adapter is not None else {}),
         }
 
     def restore(self, data: dict[str, object], dims: Dims, now: float) -> None:
@@ -249,6 +273,7 @@ class RunState:
                 progress=unpack_progress(row["progress"]), last_seq=int(row["last_seq"]), reports=int(row["reports"]),
                 fronts=int(row["fronts"]), plans_received=int(row["plans_received"]),
                 last_report_at=now, lost_at=now if not state.terminal else None,
+                mix_history=[(int(g), _Mix.parse(str(m))) for g, m in row.get("mix_history") or ()],
             )
             self.islands[record.id] = record
         front = data["front"]
@@ -272,6 +297,9 @@ class RunState:
             self.history.archive_log = ArchiveLog.from_plain(data["archive_log"])  # type: ignore[arg-type]
         if self.sync is not None and isinstance(data.get("sync"), dict):
             self.sync.restore(data["sync"])  # type: ignore[arg-type]
+        if self.adapter is not None and isinstance(data.get("adaptive"), dict):
+            self.adapter.restore(data["adaptive"])  # type: ignore[arg-type]
+            self.adapter.contributions.keep_only(self._front_keys)
         self._pending = set()
         self._round_reports = 0
         self._round_changed = False
@@ -286,9 +314,10 @@ class RunState:
         assignment = self.book.assign(island)
         record = self.islands.get(island)
         if record is None:
-            self.islands[island] = IslandRecord(island, assignment.slot, assignment.mix)
+            self.islands[island] = IslandRecord(island, assignment.slot, assignment.mix,
+                                                mix_history=[(0, assignment.mix)])
             log.info("event=island_assigned island=%s slot=%d mix=%s", island, assignment.slot, assignment.mix)
-        elif (record.slot, record.mix) != (assignment.slot, assignment.mix):  # lost, back under its id
+        elif record.slot != assignment.slot:  # lost, back under its id (an adaptive island's mix may differ)
             record.slot, record.mix = assignment.slot, assignment.mix
             log.info("event=island_reassigned island=%s slot=%d mix=%s", island, assignment.slot, assignment.mix)
         return assignment
@@ -373,6 +402,7 @@ class RunState:
             record.mix = message.mix
         if message.seq <= record.last_seq:
             return False
+        record.note_mix(message.mix, message.mix_since)
         record.last_seq = message.seq
         record.progress = message.progress
         record.last_report_at = now
@@ -388,7 +418,7 @@ class RunState:
         if front is not None:
             record.fronts += 1
             record.plans_received += len(front)
-            changed = self.merge(front)
+            changed = self.merge(front, (record.slot, message.mix))
         self._pending.discard(message.sender)
         self._round_reports += 1
         self._update_start(now)
@@ -415,10 +445,21 @@ class RunState:
             return candidates.take(np.flatnonzero(enter))
         return candidates.take(np.flatnonzero(candidates.violations <= current.violations.min()))
 
-    def merge(self, batch: PlanBatch) -> bool:
-        """Merge plans into the global non-dominated set; whether any plan entered it."""
+    def merge(self, batch: PlanBatch, contributor: tuple[int, StrategyMix] | None = None, step: int | None = None) -> bool:
+        """Merge plans into the global non-dominated set; whether any plan entered it. An adaptive
+        run credits the plans that entered to `contributor` (slot, mix it ran) at round (sync:
+        epoch) `step` (default: the round in progress)."""
         if len(batch) == 0:
             return False
+        before = self._front_keys
+        changed = self._merge(batch)
+        if self.adapter is not None and contributor is not None and self._front_keys != before:
+            slot, mix = contributor
+            self.adapter.contributions.update(before, self._front_keys,
+                                              Contribution(slot, mix, self.rounds + 1 if step is None else step))
+        return changed
+
+    def _merge(self, batch: PlanBatch) -> bool:
         if self._archive is not None:
             valid = batch.take(np.flatnonzero(batch.violations == 0))
             if len(valid) or self.front_is_valid:
@@ -508,6 +549,34 @@ class RunState:
         self._round_archive_changed = False
         self._round_reports = 0
         self._pending = self._active(now)
+        if self.adapter is not None and (self.sync is None or self.sync.degraded):
+            # A sync run decides on epochs (`adapt_epoch`) until a fault makes it asynchronous.
+            running = [r for r in self.islands.values() if r.alive and not r.state.terminal]
+            self._adapt(self.rounds, [(r.slot, r.id) for r in sorted(running, key=lambda r: r.slot)], 0)
+
+    def adapt_epoch(self, epoch: int) -> None:
+        """A sync run's decision after merging `epoch`, from what that merge settled only: the
+        starting islands whose last report is not of an earlier epoch (reports of later epochs
+        may or may not have arrived, so they do not count), with the mixes the coordinator
+        ordered (not the ones reported)."""
+        sync = self.sync
+        if self.adapter is None or sync is None or sync.done or sync.stop_epoch is not None:
+            return
+        self._adapt(epoch, sync.running_after(epoch), epoch)
+
+    def _adapt(self, step: int, members: list[tuple[int, str]], epoch: int) -> None:
+        assert self.adapter is not None
+        islands = [(slot, island, self.adapter.current_mix(island, self.book.mix_of_slot(slot))) for slot, island in members]
+        order = self.adapter.decide(step, islands, epoch)
+        if order is not None:
+            self.orders_version += 1
+            log.info("event=mix_switch_ordered island=%s step=%d mix=%s seq=%d", order.island, step, order.mix, order.seq)
+
+    def mix_orders(self) -> tuple[MixOrder, ...]:
+        """The latest mix order of every island that has one, oldest order first."""
+        if self.adapter is None:
+            return ()
+        return tuple(sorted(self.adapter.orders.values(), key=lambda o: o.seq))
 
     def stop_reason(self, now: float) -> str | None:
         """Why the run should stop now, or None to go on."""
@@ -562,7 +631,13 @@ class RunState:
         return [r.id for r in self.islands.values() if r.alive and not r.state.terminal]
 
     def islands_summary(self) -> list[dict[str, object]]:
-        return [r.as_summary() for r in sorted(self.islands.values(), key=lambda r: r.slot)]
+        rows = []
+        for record in sorted(self.islands.values(), key=lambda r: r.slot):
+            row = record.as_summary()
+            if self.adapter is not None:
+                row["mix_history"] = record.history_summary()
+            rows.append(row)
+        return rows
 
     def dropped_totals(self, own: dict[str, int]) -> dict[str, int]:
         """The coordinator's own drops plus the latest counts every island reported, by reason."""

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 from common.bus.wire import SyncBreak
 from common.mission.encoding import PlanBatch
+from common.search.strategies import StrategyMix
 
 __all__ = ["ASYNC_REPRODUCIBILITY", "EpochReport", "EpochSync"]
 
@@ -47,6 +48,8 @@ class EpochReport:
     final: bool
     finished: bool
     front: PlanBatch | None
+    #: The mix the island ran (its report's), credited with what the front brings (adaptive runs).
+    mix: StrategyMix | None = None
 
     @property
     def member(self) -> Member:
@@ -146,6 +149,12 @@ class EpochSync:
             self._lost_at.pop(member, None)
             if report.finished:
                 self._finished.add(member)
+
+    def running_after(self, epoch: int) -> list[Member]:
+        """Starting islands, in slot order, that go on after merged `epoch`: all but those whose
+        last report was of `epoch` or an earlier one (known once `epoch` is merged, whatever the
+        timing of later reports)."""
+        return [m for m in self.members if self._final.get(m, epoch + 1) > epoch]
 
     def _expected(self, epoch: int) -> list[Member]:
         """Starting islands that report for `epoch`: all but those whose last report came earlier."""

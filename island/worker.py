@@ -44,6 +44,7 @@ from common.bus.wire import (
     IslandStatus,
     MigrantsMessage,
     MissionMessage,
+    MixOrder,
     RunSettings,
     StopMessage,
     TopologyKind,
@@ -195,7 +196,16 @@ class _View:
     stop_epoch: int | None = None
     stop_epoch_reason: str = ""
     reproducible: bool = True
+    #: Adaptive runs: the coordinator's latest mix order per island (the highest seq seen).
+    orders: dict[str, MixOrder] = field(default_factory=dict)
     extra: dict[str, int] = field(default_factory=dict)
+
+    def take_orders(self, orders: tuple[MixOrder, ...]) -> None:
+        """Orders only move forward: a late copy of an older message changes nothing."""
+        for order in orders:
+            known = self.orders.get(order.island)
+            if known is None or order.seq > known.seq:
+                self.orders[order.island] = order
 
 
 class IslandWorker:
@@ -223,6 +233,9 @@ class IslandWorker:
         self._sent_keys: frozenset[bytes] = frozenset()
         self._last_progress = IslandProgress()
         self._sync: IslandSync | None = None
+        #: Adaptive runs: the first generation bred with the current mix, and the last order applied.
+        self._mix_since = 0
+        self._applied_order = 0
 
     # -- control from outside ------------------------------------------------------------------
     def stop(self, reason: str = "signal") -> None:
@@ -390,6 +403,7 @@ class IslandWorker:
             counters.messaging_cpu_s += ended_cpu - stepped_cpu
             if finished:
                 return IslandStatus.FINISHED, "generation limit"
+            self._apply_order(engine, generation, self._view.orders.get(self.island_id))
             view = self._view
             if view.stop_reason is not None:
                 return IslandStatus.STOPPED, view.stop_reason
@@ -439,6 +453,7 @@ class IslandWorker:
                 outcome, waited_s = self._end_epoch(session, keys, engine, settings, dims, rng, generation)
             elif sync.degraded:
                 self._immigrate(engine, sync.migrants.take_all())
+                self._apply_order(engine, generation, view.orders.get(me))
             ended, ended_cpu = time.perf_counter(), time.thread_time()
             # Time spent waiting at an epoch is neither search nor messaging: it is `sync_wait_s`.
             counters.busy_s += ended - began - waited_s
@@ -488,6 +503,12 @@ class IslandWorker:
                 self._degrade(epoch, "the coordinator says the run is no longer reproducible")
         if view.stop_epoch is not None and (view.stop_epoch < epoch or sync.degraded):
             return (IslandStatus.STOPPED, f"coordinator: {view.stop_epoch_reason}"), waited_s
+        # The switch this epoch applies: the order decided at epoch - 1 or before, taken now that
+        # the word on epoch - 1 is here and before this island's report lets the coordinator
+        # decide again (an order of this epoch would replace it in the view meanwhile).
+        order = view.orders.get(self.island_id)
+        if order is not None and not sync.degraded and not 0 < order.epoch <= epoch - 1:
+            order = None
         if settings.migrants > 0:
             if sync.degraded:
                 self._emigrate(session, keys, engine, settings, rng, generation)
@@ -506,7 +527,22 @@ class IslandWorker:
             if outcome == "abandoned":
                 self._degrade(epoch, "the coordinator says the run is no longer reproducible")
         self._immigrate(engine, sync.migrants.take_all() if sync.degraded else sync.migrants.take(epoch))
+        self._apply_order(engine, generation, view.orders.get(self.island_id) if sync.degraded else order)
         return None, waited_s
+
+    def _apply_order(self, engine: Engine, generation: int, order: MixOrder | None) -> None:
+        """Switch the engine's mix as ordered, between generations (population and archive
+        stay); an order is applied once."""
+        if order is None or order.seq <= self._applied_order:
+            return
+        self._applied_order = order.seq
+        if order.mix == self.mix:
+            return
+        engine.set_mix(order.mix)
+        log.info("event=mix_switched run=%s island=%s generation=%d from=%s to=%s", self.run_id, self.island_id,
+                 generation + 1, self.mix, order.mix)
+        self.mix = order.mix
+        self._mix_since = generation + 1
 
     def _wait_sync(
         self, keys: RunKeys, dims: Dims, settings: RunSettings, condition: Callable[[], bool]
@@ -629,6 +665,7 @@ class IslandWorker:
                     if topology.epoch >= view.epoch:
                         view.epoch, view.topology, view.islands = topology.epoch, topology.topology, topology.islands
                     view.started = view.started or topology.started
+                    view.take_orders(topology.orders)
                 elif key == keys.ctl_epoch:
                     word = EpochMessage.decode(payload, run=keys.run)
                     # Words only move forward: a late copy of an older one changes nothing.
@@ -636,6 +673,7 @@ class IslandWorker:
                     if word.stop_epoch is not None and view.stop_epoch is None:
                         view.stop_epoch, view.stop_epoch_reason = word.stop_epoch, word.reason
                     view.reproducible = view.reproducible and word.reproducible
+                    view.take_orders(word.orders)
                 else:
                     raise ProtocolError(DropReason.KIND.value, f"nothing is expected on {key}")
             except ProtocolError as error:
@@ -723,7 +761,7 @@ class IslandWorker:
             self._sent_keys = frozenset(front_keys)
         message = FrontMessage(keys.run, self.island_id, counters.reports, status, self.mix, progress, batch, plans == "all",
                                epoch=sync.epoch_of(report.generation) if sync is not None else None,
-                               broken=sync.broken if sync is not None else None)
+                               broken=sync.broken if sync is not None else None, mix_since=self._mix_since)
         payload = message.encode()
         self._publisher(session, keys.front(self.island_id)).put(payload)
         counters.messages_sent += 1

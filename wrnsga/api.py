@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from common.bus.keys import new_run_id
-from common.bus.wire import DEFAULT_SYNC_TIMEOUT_S, RunSettings, TopologyKind
+from common.bus.wire import DEFAULT_ADAPT_EVERY, DEFAULT_SYNC_TIMEOUT_S, MixMode, RunSettings, TopologyKind
 from common.bus.zenoh_config import ZenohSettings
 from common.errors import PlanError, Problem
 from common.fitness.evaluator import OBJECTIVES, Fitness
@@ -219,6 +219,8 @@ def solve(
     topology: TopologyKind | str = TopologyKind.RING,
     sync: bool = False,
     sync_timeout_s: float = DEFAULT_SYNC_TIMEOUT_S,
+    mixes: MixMode | str = MixMode.FIXED,
+    adapt_every: int = DEFAULT_ADAPT_EVERY,
     stall_rounds: int | None = None,
     time_limit_s: float | None = None,
     restart: bool = True,
@@ -251,6 +253,10 @@ def solve(
     processes alike; `stall_rounds` then counts epochs. A wait longer than `sync_timeout_s`
     (a lost or stuck island) lets the run go on, and summary["reproducibility"] says where it
     stopped being reproducible. One island is reproducible anyway.
+    mixes (island model): "fixed" (each island keeps its slot's mix) or "adaptive": every
+    `adapt_every` rounds (sync: epochs) the island whose plans hold the least of the global
+    archive switches to a mix drawn by credit (docs/MODEL.md, "Adaptive mixes");
+    summary["islands"][k]["mix_history"] lists each island's mixes by generation.
     Raises `MissionError` for a bad mission file, ValueError for bad settings.
     """
     began = time.perf_counter()
@@ -270,6 +276,14 @@ def solve(
     )
     if islands < 1:
         raise ValueError(f"islands must be at least 1, got {islands}")
+    try:
+        mix_mode = MixMode(mixes)
+    except ValueError:
+        raise ValueError(f"mixes must be fixed or adaptive, got {mixes!r}") from None
+    if mix_mode is MixMode.ADAPTIVE and islands == 1:
+        raise ValueError("mixes='adaptive' needs the island model (islands > 1): one island has no one to compare with")
+    if adapt_every < 1:
+        raise ValueError(f"adapt_every must be at least 1, got {adapt_every}")
     if islands == 1:
         run = run_single_island(
             fitness, mix or StrategyMix.paper_best(), settings, seed,
@@ -286,6 +300,8 @@ def solve(
         topology=TopologyKind(topology),
         sync=sync,
         sync_timeout_s=sync_timeout_s,
+        mixes=mix_mode,
+        adapt_every=adapt_every,
     )
     options = CoordinatorOptions(
         run_id=run_id or new_run_id(),

@@ -12,7 +12,7 @@ from common.errors import MissionError, ProtocolError
 from common.bus.keys import check_id, new_run_id
 from common.search.plan_archive import ArchiveKind, parse_epsilon
 from common.search.strategies import StrategyMix
-from common.bus.wire import DEFAULT_SYNC_TIMEOUT_S, RunSettings, TopologyKind
+from common.bus.wire import DEFAULT_ADAPT_EVERY, DEFAULT_SYNC_TIMEOUT_S, MixMode, RunSettings, TopologyKind
 from common.bus.zenoh_config import Mode, ZenohSettings
 from wrnsga.cli import app
 
@@ -64,6 +64,8 @@ def coordinator(
     topology: Annotated[TopologyKind, typer.Option(help="Migration topology.")] = TopologyKind.RING,
     sync: Annotated[bool, typer.Option("--sync", help="Reproducible mode: islands migrate and report at fixed epochs, migrants and fronts are used in slot order (same seed and islands, same front; --stall-rounds counts epochs). Islands learn it from the run settings.")] = False,
     sync_timeout: Annotated[float, typer.Option(min=0.1, help="With --sync: seconds an epoch waits for a lost or slow island before the run goes on, no longer reproducible.")] = DEFAULT_SYNC_TIMEOUT_S,
+    mixes: Annotated[MixMode, typer.Option(help="fixed: each island keeps its slot's mix; adaptive: every --adapt-every rounds (--sync: epochs) the least-credited island switches to a mix drawn by credit.")] = MixMode.FIXED,
+    adapt_every: Annotated[int, typer.Option(min=1, help="With --mixes adaptive: rounds (--sync: epochs) between switches.")] = DEFAULT_ADAPT_EVERY,
     stall_rounds: Annotated[int | None, typer.Option(min=1, help="Stop after this many rounds without progress of the global archive [10].")] = None,
     archive: Annotated[ArchiveKind, typer.Option(help="epsilon: at most one plan per box of --epsilon, progress = a new box (default); full: every non-dominated plan, the paper's rule. Islands use the same.")] = ArchiveKind.EPSILON,
     epsilon: Annotated[str | None, typer.Option(help="Box sizes of the epsilon archive, e.g. makespan_s=300,fuel_kg=20 (names as in front.csv; others: the mission's defaults).")] = None,
@@ -125,6 +127,8 @@ def coordinator(
             topology=topology,
             sync=sync,
             sync_timeout_s=sync_timeout,
+            mixes=mixes,
+            adapt_every=adapt_every,
         ) if checkpoint is None else RunSettings.from_plain(checkpoint.settings, "checkpoint.settings")
         options = CoordinatorOptions(
             run_id=run,

@@ -18,7 +18,7 @@ from common.reports.outputs import EXACT_HV_MAX_POINTS
 from common.fitness.evaluator import OBJECTIVES
 from common.search.plan_archive import ArchiveKind, parse_epsilon
 from common.search.strategies import StrategyKind, StrategyMix
-from common.bus.wire import DEFAULT_SYNC_TIMEOUT_S, TopologyKind
+from common.bus.wire import DEFAULT_ADAPT_EVERY, DEFAULT_SYNC_TIMEOUT_S, MixMode, TopologyKind
 from island.engine import Engine, EngineReport
 from wrnsga.cli import app
 
@@ -94,6 +94,8 @@ def solve(
     topology: Annotated[TopologyKind, typer.Option(help="With --islands > 1: who sends migrants to whom.")] = TopologyKind.RING,
     sync: Annotated[bool, typer.Option("--sync", help="With --islands > 1: reproducible mode: migrants and fronts at fixed epochs, used in slot order (same seed, same front; --stall-generations counts epochs).")] = False,
     sync_timeout: Annotated[float, typer.Option(min=0.1, help="With --sync: seconds an epoch waits for a lost or slow island before the run goes on, no longer reproducible.")] = DEFAULT_SYNC_TIMEOUT_S,
+    mixes: Annotated[MixMode, typer.Option(help="With --islands > 1: fixed (each island keeps its mix) or adaptive (every --adapt-every rounds the least-credited island switches to a mix drawn by credit; summary.json's mix_history).")] = MixMode.FIXED,
+    adapt_every: Annotated[int, typer.Option(min=1, help="With --mixes adaptive: rounds (--sync: epochs) between switches.")] = DEFAULT_ADAPT_EVERY,
     time_limit: Annotated[float | None, typer.Option(min=0.0, help="With --islands > 1: stop after this many seconds.")] = None,
     no_restart: Annotated[bool, typer.Option("--no-restart", help="With --islands > 1: do not replace island processes that die.")] = False,
 ) -> None:
@@ -114,7 +116,7 @@ def solve(
             epsilon=parse_epsilon(epsilon, OBJECTIVES) if epsilon else None,
             population_size=population_size, offspring_size=offspring_size, mutation_rate=mutation_rate,
             migration_interval=migration_interval, migrants=migrants, topology=topology, time_limit_s=time_limit,
-            sync=sync, sync_timeout_s=sync_timeout,
+            sync=sync, sync_timeout_s=sync_timeout, mixes=mixes, adapt_every=adapt_every,
             restart=not no_restart, exact_hypervolume=exact_hypervolume, on_generation=callback,
         )
     except MissionError as error:
