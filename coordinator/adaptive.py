@@ -73,7 +73,7 @@ class Contributions:
         by_slot: dict[int, int] = {}
         by_mix: dict[StrategyMix, int] = {}
         for c in self._by_key.values():
-            if c.step > now - window:
+            if now - window < c.step <= now:
                 by_slot[c.slot] = by_slot.get(c.slot, 0) + 1
                 by_mix[c.mix] = by_mix.get(c.mix, 0) + 1
         return by_slot, by_mix
