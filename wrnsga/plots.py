@@ -25,7 +25,7 @@ from common.fitness.evaluator import Fitness  # noqa: E402
 from common.fitness.trajectory import UavTrajectory  # noqa: E402
 # The data the figures draw lives in run_data, shared with the interactive report; re-exported
 # here because callers and tests know these names as `plots.*`.
-from wrnsga.run_data import TimeToTarget  # noqa: E402
+from wrnsga.run_data import MixHistory, TimeToTarget  # noqa: E402
 from wrnsga.run_data import (  # noqa: E402
     CATEGORY_COLOURS,
     CLUSTER_SEED,
@@ -54,6 +54,7 @@ __all__ = [
     "gantt_figure",
     "convergence_figure",
     "time_to_target_figure",
+    "mix_history_figure",
     "read_history",
 ]
 
@@ -241,4 +242,30 @@ def convergence_figure(history: Sequence[Mapping[str, object]], title: str) -> F
         axes[0, 1].set_ylabel("hypervolume (approx., own bounds)")
     axes[0, 0].legend(frameon=False, fontsize=8)
     figure.suptitle(title)
+    return figure
+
+
+def mix_history_figure(histories: Sequence[MixHistory], title: str) -> Figure:
+    """An adaptive run's strategy mixes over generations: one row per island, a coloured band
+    per mix it ran (one colour per mix across islands, labelled nus,dus,dgs in the legend)."""
+    mixes = sorted({mix for h in histories for _, mix in h.steps})
+    # The palette's 10 colours while they last, then tab20, tab20b and tab20c: 70 distinct colours,
+    # more than the 64 mixes, so two mixes never share one.
+    extra = [plt.get_cmap(name)(k) for name in ("tab20", "tab20b", "tab20c") for k in range(20)]
+    colour = {mix: _colour(k) if k < len(PALETTE) else extra[(k - len(PALETTE)) % len(extra)]
+              for k, mix in enumerate(mixes)}
+    figure, ax = plt.subplots(figsize=(10, 0.5 * len(histories) + 1.5 + 0.1 * len(mixes)))
+    for row, history in enumerate(histories):
+        ends = [g for g, _ in history.steps[1:]] + [history.generations]
+        for (start, mix), end in zip(history.steps, ends):
+            ax.broken_barh([(start, max(end - start, 0.5))], (row - 0.35, 0.7), facecolors=colour[mix],
+                           edgecolors="white", linewidth=0.5)
+    ax.set_yticks(range(len(histories)), [f"{h.island} (slot {h.slot})" for h in histories])
+    ax.invert_yaxis()
+    ax.set_xlabel("generation")
+    ax.set_xlim(0, max(h.generations for h in histories))
+    handles = [Patch(color=colour[mix], label=mix) for mix in mixes]
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.25), ncol=3, frameon=False, fontsize=7,
+              title="mix (nus,dus,dgs)", title_fontsize=8)
+    ax.set_title(title)
     return figure

@@ -26,6 +26,8 @@ from common.mission.model import Mission
 from common.reports.choice import ChoiceProfile, FrontFile, pick_plans, profile_weights, read_front
 
 __all__ = [
+    "MixHistory",
+    "read_mix_histories",
     "OBJECTIVE_LABELS",
     "OBJECTIVE_AXIS_LABELS",
     "CATEGORY_COLOURS",
@@ -183,6 +185,38 @@ def read_history(run_dir: Path) -> list[Mapping[str, object]] | None:
         if isinstance(rows, list) and rows:
             return rows
     return None
+
+
+@dataclass(frozen=True, slots=True)
+class MixHistory:
+    """One island's strategy mixes over an adaptive run: `steps` [(first generation, mix), ...]
+    from generation 0, and `generations`, how many it ran (the last band's end)."""
+
+    island: str
+    slot: int
+    steps: tuple[tuple[int, str], ...]
+    generations: int
+
+
+def read_mix_histories(run_dir: Path) -> list[MixHistory] | None:
+    """summary.json's per-island `mix_history` (adaptive runs), in slot order; None when the run
+    has none (one island, or fixed mixes)."""
+    try:
+        data = json.loads((run_dir / "summary.json").read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError):
+        return None
+    islands = data.get("islands") if isinstance(data, dict) else None
+    if not isinstance(islands, list):
+        return None
+    out: list[MixHistory] = []
+    for island in islands:
+        history = island.get("mix_history") if isinstance(island, dict) else None
+        if not isinstance(history, list) or not history:
+            continue
+        steps = tuple((int(step["generation"]), str(step["mix"])) for step in history)
+        ran = max(int(island.get("generations") or 0), steps[-1][0] + 1)
+        out.append(MixHistory(str(island.get("id", "?")), int(island.get("slot", len(out))), steps, ran))
+    return sorted(out, key=lambda h: h.slot) or None
 
 
 def read_archive_log(run_dir: Path) -> Mapping[str, object] | None:

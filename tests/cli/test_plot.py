@@ -9,6 +9,7 @@ import pytest
 from typer.testing import CliRunner
 
 from wrnsga import plots
+from wrnsga.run_data import MixHistory, read_mix_histories
 from wrnsga.cli import app
 import wrnsga
 
@@ -127,3 +128,37 @@ def test_time_to_target_is_drawn_from_the_archive_log(tmp_path: Path) -> None:
     result = CliRunner().invoke(app, ["plot", str(run), "--out", str(out)])
     assert result.exit_code == 0, result.output
     assert_not_blank(out / "time_to_target.png")
+
+
+def test_plot_draws_the_mixes_of_an_adaptive_run_and_nothing_for_a_fixed_one(run_dir: Path, tmp_path: Path) -> None:
+    """summary.json with two islands' mix_history (an adaptive run) gives a non-blank mixes.png
+    with one band per step; the one-island run of the fixture has none and gets no mixes.png."""
+    run = tmp_path / "run"
+    run.mkdir()
+    for name in ("front.json", "front.csv"):
+        (run / name).write_text((run_dir / name).read_text())
+    summary = json.loads((run_dir / "summary.json").read_text())
+    summary["islands"] = [
+        {"id": "a", "slot": 0, "generations": 30, "mix_history": [
+            {"generation": 0, "mix": "geometric,harmonic,harmonic"}, {"generation": 11, "mix": "constant,geometric,arithmetic"}]},
+        {"id": "b", "slot": 1, "generations": 30, "mix_history": [{"generation": 0, "mix": "geometric,geometric,harmonic"}]},
+    ]
+    (run / "summary.json").write_text(json.dumps(summary))
+    histories = plots_data_histories(run)
+    assert [h.steps for h in histories] == [((0, "geometric,harmonic,harmonic"), (11, "constant,geometric,arithmetic")),
+                                            ((0, "geometric,geometric,harmonic"),)]
+    figure = plots.mix_history_figure(histories, "mixes")
+    assert len(figure.axes[0].collections) == 3
+    out = tmp_path / "fig"
+    result = CliRunner().invoke(app, ["plot", str(run), "--out", str(out), "--plan", "0"])
+    assert result.exit_code == 0, result.output
+    assert_not_blank(out / "mixes.png")
+    fixed_out = tmp_path / "fixed"
+    assert CliRunner().invoke(app, ["plot", str(run_dir), "--out", str(fixed_out)]).exit_code == 0
+    assert not (fixed_out / "mixes.png").exists()
+
+
+def plots_data_histories(run: Path) -> "list[MixHistory]":
+    histories = read_mix_histories(run)
+    assert histories is not None
+    return histories

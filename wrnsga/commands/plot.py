@@ -20,7 +20,8 @@ def plot_run(run_dir: Path, out_dir: Path, plan: int | None = None, mission: Pat
     skipped). `plan` (index in front.json) defaults to the balanced pick (`common.reports.choice`)."""
     from common.fitness.evaluator import Fitness
     from wrnsga import plots
-    from wrnsga.run_data import balanced_plan, plan_flights, read_archive_log, read_run, time_to_target
+    from wrnsga.run_data import (balanced_plan, plan_flights, read_archive_log, read_mix_histories, read_run,
+                                 time_to_target)
 
     run = read_run(run_dir, mission)
     front = run.front
@@ -56,6 +57,10 @@ def plot_run(run_dir: Path, out_dir: Path, plan: int | None = None, mission: Pat
     else:
         written += plots.save_figure(plots.time_to_target_figure(curve, f"{name}: time to target"), out_dir,
                                      "time_to_target")
+    mixes = read_mix_histories(run_dir)
+    if mixes is not None:  # only adaptive runs have one: no note for the others
+        written += plots.save_figure(plots.mix_history_figure(mixes, f"{name}: strategy mixes per island"), out_dir,
+                                     "mixes")
     return written, notes
 
 
@@ -67,7 +72,8 @@ def plot(
     mission: Annotated[Path | None, typer.Option(help="Mission file (default: the run's summary.json).")] = None,
     clusters: Annotated[int | None, typer.Option(min=1, help="Number of k-means clusters (default from the front size).")] = None,
 ) -> None:
-    """Parallel coordinates, RadViz, map, Gantt chart and convergence curves of a run."""
+    """Parallel coordinates, RadViz, map, Gantt chart and convergence curves of a run (and the
+    islands' strategy mixes over generations, mixes.png, for an adaptive run)."""
     try:
         written, notes = plot_run(run_dir, out, plan, mission, clusters)
     except (MissionError, PlanError) as error:
