@@ -249,11 +249,10 @@ def mix_history_figure(histories: Sequence[MixHistory], title: str) -> Figure:
     """An adaptive run's strategy mixes over generations: one row per island, a coloured band
     per mix it ran (one colour per mix across islands, labelled nus,dus,dgs in the legend)."""
     mixes = sorted({mix for h in histories for _, mix in h.steps})
-    # The palette's 10 colours while they last, then tab20, tab20b and tab20c: 70 distinct colours,
-    # more than the 64 mixes, so two mixes never share one.
-    extra = [plt.get_cmap(name)(k) for name in ("tab20", "tab20b", "tab20c") for k in range(20)]
-    colour = {mix: _colour(k) if k < len(PALETTE) else extra[(k - len(PALETTE)) % len(extra)]
-              for k, mix in enumerate(mixes)}
+    # tab20, tab20b and tab20c: 60 distinct colours (the 10-colour palette would repeat after 10
+    # mixes, and an adaptive run easily tries 40); only a run that tried over 60 mixes repeats one.
+    colours = [plt.get_cmap(name)(k) for name in ("tab20", "tab20b", "tab20c") for k in range(20)]
+    colour = {mix: colours[k % len(colours)] for k, mix in enumerate(mixes)}
     figure, ax = plt.subplots(figsize=(10, 0.5 * len(histories) + 1.5 + 0.1 * len(mixes)))
     for row, history in enumerate(histories):
         ends = [g for g, _ in history.steps[1:]] + [history.generations]
