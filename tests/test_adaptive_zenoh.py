@@ -64,3 +64,25 @@ def test_two_adaptive_sync_runs_give_the_same_front_and_mix_histories(tmp_path: 
     _, mix_histories, switches = runs[0]
     assert switches and sum(len(h) - 1 for h in mix_histories) >= 1
     assert all(step["generation"] % 3 == 1 for h in mix_histories for step in h[1:])
+
+
+def test_the_solve_command_takes_mixes_adaptive_and_refuses_it_on_one_island(tmp_path: Path) -> None:
+    """`wrnsga solve --islands 2 --in-process --mixes adaptive --adapt-every 2` writes a
+    summary.json with each island's mix_history and a switch; `--mixes adaptive` on one island
+    is a clear error (exit 2), since one island has no other to be compared with."""
+    import json
+
+    from typer.testing import CliRunner
+
+    from wrnsga.cli import app
+
+    options = [f"--{name.replace('_', '-')}={value}" for name, value in SMALL.items()]
+    out = tmp_path / "run"
+    result = CliRunner().invoke(app, ["solve", str(DATASET_1), "--islands", "2", "--in-process", "--mixes", "adaptive",
+                                      "--adapt-every", "2", "--seed", "2", "--out", str(out), *options])
+    assert result.exit_code == 0, result.output
+    summary = json.loads((out / "summary.json").read_text())
+    assert all(len(h) >= 1 and h[0]["generation"] == 0 for h in histories(summary))
+    assert summary["adaptive"]["switches"] and summary["adaptive"]["every"] == 2
+    refused = CliRunner().invoke(app, ["solve", str(DATASET_1), "--mixes", "adaptive", "--out", str(tmp_path / "one")])
+    assert refused.exit_code == 2 and "islands > 1" in refused.output
