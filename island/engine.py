@@ -191,6 +191,14 @@ class Engine:
     def mix(self) -> StrategyMix:
         return self._mix
 
+    def set_mix(self, mix: StrategyMix) -> None:
+        """Breed the next generations with `mix` (an adaptive run's switch, docs/MODEL.md
+        "Adaptive mixes"). Only the weighted tables that `random_population`, `vary` and the
+        repair draw from change: population, archive, stall counter and generator stay, so the
+        search goes on where it is instead of restarting. Call it between steps; a snapshot taken
+        afterwards carries the new mix."""
+        self._mix = mix
+
     @property
     def archive_spec(self) -> ArchiveSpec:
         """The archive's kind and resolutions, resolved from the mission once."""
@@ -311,8 +319,8 @@ class Engine:
         return self._population
 
     def front(self) -> PlanBatch:
-        """The archive (non-dominated valid plans of everything evaluated, in the order they
-        entered); with no valid plan yet, the current population's plans with the fewest
+        """The archive's plans (full: in the order they entered; epsilon: in the order of their
+        boxes); with no valid plan yet, the current population's plans with the fewest
         violations (objectives of those mean nothing)."""
         population = self._require_started("front")
         archive = self._epsilon_archive.front() if self._epsilon_archive is not None else self._archive

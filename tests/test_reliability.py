@@ -21,14 +21,14 @@ from common.mission.encoding import PlanBatch
 from common.fitness.evaluator import Fitness
 from common.bus.keys import RunKeys
 from common.files.mission_file import load_mission
-from common.search.strategies import all_mixes
+from coordinator.mixes import fixed_order
 from common.bus.wire import Dims, FrontMessage, RunSettings
 from common.bus.zenoh_config import ZenohSettings
 from coordinator.checkpoint import read_checkpoint
 from coordinator.service import Coordinator, CoordinatorOptions, RunResult
 from coordinator.state import IslandState, StopRule
 from island.local import LocalIslands
-from samples import covered
+from samples import archive_of, covered
 from waiting import wait_for
 
 zenoh = pytest.importorskip("zenoh")
@@ -95,12 +95,12 @@ def test_a_killed_island_is_noticed_its_front_kept_and_a_replacement_takes_its_s
             assert "island-0" not in coordinator.state.topology()
             with lock:
                 plans = PlanBatch.concat(sent)
-            assert len(plans) > 0 and covered(coordinator.state.front, plans)
+            assert len(plans) > 0 and covered(coordinator.state.front, plans, coordinator.archive_spec)
             assert wait_for(lambda: "island-0-r1" in islands and islands["island-0-r1"].reports >= 2, 90.0), \
                 "no replacement island searched"
             replacement = islands["island-0-r1"]
             assert (replacement.slot, replacement.mix) == (dead_slot, dead_mix)
-            assert dead_mix in all_mixes()[:2]
+            assert dead_mix in fixed_order()[:2]
             assert "island-0-r1" in coordinator.state.topology()
             stop.set()
         result = out["result"]
@@ -179,7 +179,7 @@ def test_a_killed_coordinator_resumes_from_its_checkpoint_and_loses_nothing(tmp_
     after = read_checkpoint(out)
     assert after.run == run_id
     final_front = unpack_plans(after.state["front"], dims)
-    assert covered(final_front, saved_front), "a plan of the checkpointed front was lost"
+    assert covered(final_front, saved_front, archive_of(after)), "a plan of the checkpointed front was lost"
     import json
 
     summary = json.loads((out / "summary.json").read_text())

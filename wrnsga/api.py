@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from common.bus.keys import new_run_id
-from common.bus.wire import RunSettings, TopologyKind
+from common.bus.wire import DEFAULT_ADAPT_EVERY, DEFAULT_SYNC_TIMEOUT_S, MixMode, RunSettings, TopologyKind
 from common.bus.zenoh_config import ZenohSettings
 from common.errors import PlanError, Problem
 from common.fitness.evaluator import OBJECTIVES, Fitness
@@ -217,6 +217,10 @@ def solve(
     migration_interval: int = 5,
     migrants: int = 3,
     topology: TopologyKind | str = TopologyKind.RING,
+    sync: bool = False,
+    sync_timeout_s: float = DEFAULT_SYNC_TIMEOUT_S,
+    mixes: MixMode | str = MixMode.FIXED,
+    adapt_every: int = DEFAULT_ADAPT_EVERY,
     stall_rounds: int | None = None,
     time_limit_s: float | None = None,
     restart: bool = True,
@@ -242,6 +246,17 @@ def solve(
     strategies: a StrategyMix or "nus,dus,dgs" (e.g. "geometric,harmonic,harmonic"); None is
     the paper's best mix on one island, and a distinct mix per island (the paper's best first)
     in the island model. Same mission, settings and seed: the same front on one island.
+
+    sync (island model): the reproducible mode (docs/PROTOCOL.md, "Sync mode"): islands migrate
+    and report at fixed epochs and use migrants, and the coordinator fronts, in slot order, so
+    the same mission, settings, seed and island count give the same front, threads or
+    processes alike; `stall_rounds` then counts epochs. A wait longer than `sync_timeout_s`
+    (a lost or stuck island) lets the run go on, and summary["reproducibility"] says where it
+    stopped being reproducible. One island is reproducible anyway.
+    mixes (island model): "fixed" (each island keeps its slot's mix) or "adaptive": every
+    `adapt_every` rounds (sync: epochs) the island whose plans hold the least of the global
+    archive switches to a mix drawn by credit (docs/MODEL.md, "Adaptive mixes");
+    summary["islands"][k]["mix_history"] lists each island's mixes by generation.
     Raises `MissionError` for a bad mission file, ValueError for bad settings.
     """
     began = time.perf_counter()
@@ -261,6 +276,14 @@ def solve(
     )
     if islands < 1:
         raise ValueError(f"islands must be at least 1, got {islands}")
+    try:
+        mix_mode = MixMode(mixes)
+    except ValueError:
+        raise ValueError(f"mixes must be fixed or adaptive, got {mixes!r}") from None
+    if mix_mode is MixMode.ADAPTIVE and islands == 1:
+        raise ValueError("mixes='adaptive' needs the island model (islands > 1): one island has no one to compare with")
+    if adapt_every < 1:
+        raise ValueError(f"adapt_every must be at least 1, got {adapt_every}")
     if islands == 1:
         run = run_single_island(
             fitness, mix or StrategyMix.paper_best(), settings, seed,
@@ -275,6 +298,10 @@ def solve(
         migration_interval=migration_interval,
         migrants=migrants,
         topology=TopologyKind(topology),
+        sync=sync,
+        sync_timeout_s=sync_timeout_s,
+        mixes=mix_mode,
+        adapt_every=adapt_every,
     )
     options = CoordinatorOptions(
         run_id=run_id or new_run_id(),
@@ -301,5 +328,5 @@ def solve(
     if local.errors:
         raise local.errors[0]
     result = coordinated.result
-    summary = summary_of_run(fitness, loaded.source, run_settings, seed, result)
+    summary = summary_of_run(fitness, loaded.source, coordinated.settings, seed, result)
     return SolveResult(fitness, front_of_run(fitness, result), summary, coordinated.history)
