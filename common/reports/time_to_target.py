@@ -32,25 +32,34 @@ def target_key(target: float, unit: str) -> str:
 @dataclass(frozen=True, slots=True)
 class ArchiveHistory:
     """An archive log as arrays: objectives (n, 7), entered (n,) and left (n,) steps (-1: still
-    in), and the evaluation count at each step in which the archive changed (ascending)."""
+    in), and at each step in which the archive changed (ascending) the evaluation count and,
+    when the log has them (logs written before they were kept do not), the seconds since the
+    run began."""
 
     objectives: np.ndarray
     entered: np.ndarray
     left: np.ndarray
     steps: np.ndarray
     evaluations: np.ndarray
+    seconds: np.ndarray | None = None
 
     @classmethod
     def of(cls, log: Mapping[str, object]) -> "ArchiveHistory":
         """From an archive log as history.json and study run files keep it."""
         counts = {int(step): int(n) for step, n in log["evaluations"].items()}  # type: ignore[union-attr]
         steps = np.asarray(sorted(counts), dtype=np.int64)
+        clock = log.get("seconds")
+        seconds = None
+        if isinstance(clock, Mapping) and clock:
+            times = {int(step): float(t) for step, t in clock.items()}
+            seconds = np.asarray([times[int(s)] for s in steps], dtype=np.float64)
         return cls(
             np.asarray(log["objectives"], dtype=np.float64).reshape(-1, 7),
             np.asarray(log["entered"], dtype=np.int64),
             np.asarray(log["left"], dtype=np.int64),
             steps,
             np.asarray([counts[int(s)] for s in steps], dtype=np.int64),
+            seconds,
         )
 
     def archive_at(self, step: int) -> np.ndarray:
@@ -58,20 +67,20 @@ class ArchiveHistory:
         alive = (self.entered <= step) & ((self.left < 0) | (self.left > step))
         return self.objectives[alive]
 
+    def archive_within(self, evaluations: int) -> np.ndarray:
+        """(k, 7) the archive as it stood once `evaluations` plans had been evaluated: after the
+        last logged step that had not used more (empty if even the first step used more)."""
+        k = int(np.searchsorted(self.evaluations, evaluations, side="right")) - 1
+        return self.archive_at(int(self.steps[k])) if k >= 0 else self.objectives[:0]
+
     def hypervolume_curve(self, bounds: Normalisation, n_samples: int = TTT_SAMPLES) -> np.ndarray:
         """(len(steps),) the archive's hypervolume after each logged step."""
         return np.asarray([hv_approx(self.archive_at(int(s)), bounds, n_samples=n_samples) for s in self.steps])
 
-    def time_to_target(self, bounds: Normalisation | None, reference_hv: float | None,
-                       targets: Sequence[float] = TARGETS, n_samples: int = TTT_SAMPLES) -> dict[str, int | None]:
-        """{ttt_90_generation, ttt_90_evaluations, ...}: the first logged step whose archive
-        reaches target x reference_hv, and its evaluation count (None: never reached)."""
-        figures: dict[str, int | None] = {}
-        for target in targets:
-            figures[target_key(target, "generation")] = None
-            figures[target_key(target, "evaluations")] = None
-        if bounds is None or not reference_hv or not len(self.steps):
-            return figures
+    def first_reaching(self, goals: Sequence[float], bounds: Normalisation,
+                       n_samples: int = TTT_SAMPLES) -> list[int | None]:
+        """For each hypervolume goal, the index into `steps` of the first logged step whose
+        archive reaches it (None: never reached), by bisection; estimates are shared across goals."""
         cache: dict[int, float] = {}
 
         def hv_at(k: int) -> float:
@@ -80,9 +89,10 @@ class ArchiveHistory:
             return cache[k]
 
         last = len(self.steps) - 1
-        for target in targets:
-            goal = target * reference_hv
-            if hv_at(last) < goal:
+        found: list[int | None] = []
+        for goal in goals:
+            if last < 0 or hv_at(last) < goal:
+                found.append(None)
                 continue
             low, high = -1, last  # the archive after steps[high] reaches the goal
             while high - low > 1:
@@ -91,6 +101,24 @@ class ArchiveHistory:
                     high = middle
                 else:
                     low = middle
-            figures[target_key(target, "generation")] = int(self.steps[high])
-            figures[target_key(target, "evaluations")] = int(self.evaluations[high])
+            found.append(high)
+        return found
+
+    def time_to_target(self, bounds: Normalisation | None, reference_hv: float | None,
+                       targets: Sequence[float] = TARGETS, n_samples: int = TTT_SAMPLES,
+                       units: Sequence[str] = ("generation", "evaluations")) -> dict[str, int | float | None]:
+        """{ttt_90_generation, ttt_90_evaluations, ...}: the first logged step whose archive
+        reaches target x reference_hv, its evaluation count and (unit "seconds", when the log
+        has them) the seconds since the run began (None: never reached)."""
+        figures: dict[str, int | float | None] = {target_key(t, unit): None for t in targets for unit in units}
+        if bounds is None or not reference_hv or not len(self.steps):
+            return figures
+        columns: dict[str, np.ndarray | None] = {"generation": self.steps, "evaluations": self.evaluations,
+                                                 "seconds": self.seconds}
+        hits = self.first_reaching([t * reference_hv for t in targets], bounds, n_samples)
+        for target, hit in zip(targets, hits):
+            for unit in units:
+                column = columns[unit]
+                if hit is not None and column is not None:
+                    figures[target_key(target, unit)] = column[hit].item()
         return figures

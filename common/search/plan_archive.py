@@ -14,7 +14,8 @@ checkpoints; `PlanArchive` keeps the plans (genomes with objectives) of either k
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+import time
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from enum import Enum
 
@@ -208,15 +209,21 @@ class PlanArchive:
 class ArchiveLog:
     """Every plan that entered an archive, identified by its plan key: its objectives, the
     generation (or coordinator round) it entered and the one it left (-1 while it stays), and
-    the evaluation count at each step in which the archive changed. The archive at step t is
-    the rows with entered <= t and (left == -1 or left > t)."""
+    the evaluation count and the seconds since the log began at each step in which the archive
+    changed. The archive at step t is the rows with entered <= t and (left == -1 or left > t).
 
-    def __init__(self) -> None:
+    Seconds are wall-clock measurements, so they differ between otherwise identical runs; they
+    let time to target be read in seconds (bench/islands.py) as well as in evaluations."""
+
+    def __init__(self, clock: Callable[[], float] = time.monotonic) -> None:
+        self._clock = clock
+        self._began = clock()
         self._open: dict[bytes, int] = {}  # plan key -> row, for plans in the archive now
         self._objectives: list[np.ndarray] = []
         self._entered: list[int] = []
         self._left: list[int] = []
         self._evaluations: dict[int, int] = {}
+        self._seconds: dict[int, float] = {}
 
     def record(self, generation: int, evaluations: int, objectives: np.ndarray, keys: list[bytes]) -> None:
         """The archive after `generation` is `objectives` (n, 7) with plan `keys` (n,)."""
@@ -230,6 +237,7 @@ class ArchiveLog:
                 self._entered.append(generation)
                 self._left.append(-1)
         self._evaluations[generation] = evaluations
+        self._seconds[generation] = round(self._clock() - self._began, 3)
 
     def document(self) -> dict[str, object]:
         objectives = np.asarray(self._objectives, dtype=np.float64).reshape(-1, N_OBJECTIVES)
@@ -238,6 +246,7 @@ class ArchiveLog:
             "entered": list(self._entered),
             "left": list(self._left),
             "evaluations": {str(g): e for g, e in sorted(self._evaluations.items())},
+            "seconds": {str(g): t for g, t in sorted(self._seconds.items())},
         }
 
     def to_plain(self) -> dict[str, object]:
@@ -247,14 +256,18 @@ class ArchiveLog:
             "left": list(self._left),
             "open": [[key, row] for key, row in self._open.items()],
             "evaluations": [[g, e] for g, e in self._evaluations.items()],
+            "seconds": [[g, t] for g, t in self._seconds.items()],
         }
 
     @classmethod
-    def from_plain(cls, data: dict[str, object]) -> "ArchiveLog":
-        log = cls()
+    def from_plain(cls, data: dict[str, object], clock: Callable[[], float] = time.monotonic) -> "ArchiveLog":
+        log = cls(clock)
         log._objectives = list(np.frombuffer(bytes(data["objectives"]), dtype="<f8").reshape(-1, N_OBJECTIVES).copy())  # type: ignore[arg-type]
         log._entered = [int(g) for g in data["entered"]]  # type: ignore[union-attr]
         log._left = [int(g) for g in data["left"]]  # type: ignore[union-attr]
         log._open = {bytes(key): int(row) for key, row in data["open"]}  # type: ignore[union-attr, misc]
         log._evaluations = {int(g): int(e) for g, e in data["evaluations"]}  # type: ignore[union-attr, misc]
+        log._seconds = {int(g): float(t) for g, t in data.get("seconds", [])}  # type: ignore[union-attr, misc]
+        # A resumed run's clock goes on from its last logged step, not from zero.
+        log._began -= max(log._seconds.values(), default=0.0)
         return log

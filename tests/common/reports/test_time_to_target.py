@@ -44,3 +44,26 @@ def test_targets_are_reached_at_the_first_step_that_passes_them() -> None:
     assert lower["ttt_95_generation"] == 9
     assert history.time_to_target(bounds, 2.0)["ttt_90_generation"] is None  # never reached
     assert history.time_to_target(None, 1.0)["ttt_90_generation"] is None
+
+
+def test_the_archive_within_a_budget_is_the_last_step_that_fits_it() -> None:
+    """Steps 0, 3, 7, 9 used 100, 400, 800, 1000 evaluations: 799 evaluations buy step 3's
+    archive, 800 step 7's, 99 nothing yet."""
+    history = ArchiveHistory.of(_log())
+    assert history.archive_within(799).tolist() == [[0.5] * 7]
+    assert history.archive_within(800).tolist() == [[0.2] * 7]
+    assert history.archive_within(10**6).tolist() == [[0.0] * 7]
+    assert history.archive_within(99).shape == (0, 7)
+
+
+def test_targets_in_seconds_come_from_the_logs_clock() -> None:
+    """A log that timed its steps at 1, 2, 4 and 8 s reaches 90 % of 0.26 at step 7, 4 s in; a
+    log written before steps were timed has no seconds to give."""
+    timed = {**_log(), "seconds": {"0": 1.0, "3": 2.0, "7": 4.0, "9": 8.0}}
+    bounds = Normalisation(np.zeros(7), np.ones(7))
+    figures = ArchiveHistory.of(timed).time_to_target(bounds, 0.26, units=("seconds", "evaluations"))
+    assert figures["ttt_90_seconds"] == 4.0 and figures["ttt_90_evaluations"] == 800
+    assert figures["ttt_95_seconds"] == 8.0
+    untimed = ArchiveHistory.of(_log()).time_to_target(bounds, 0.26, units=("seconds",))
+    assert untimed["ttt_90_seconds"] is None
+    assert ArchiveHistory.of(timed).first_reaching([0.01, 0.5, 5.0], bounds) == [1, 3, None]

@@ -134,3 +134,17 @@ def test_the_log_knows_the_archive_at_every_step() -> None:
     assert document["evaluations"] == {"0": 300, "2": 900, "5": 1800}
     again = ArchiveLog.from_plain(msgpack.unpackb(msgpack.packb(log.to_plain()), raw=False))
     assert again.document() == document
+
+
+def test_the_log_times_its_steps_and_a_restored_log_keeps_counting() -> None:
+    """With a clock that reads 10, 12.5 and 14 s: steps are timed from the log's creation, and a
+    log restored from its plain form (a resumed run) times its next step after the last one."""
+    readings = iter([10.0, 12.5, 14.0])
+    log = ArchiveLog(clock=lambda: next(readings))
+    log.record(0, 300, np.full((1, 7), 1.0), [b"a"])
+    log.record(3, 1200, np.full((1, 7), 0.5), [b"b"])
+    assert log.document()["seconds"] == {"0": 2.5, "3": 4.0}
+    later = iter([100.0, 101.0])
+    again = ArchiveLog.from_plain(log.to_plain(), clock=lambda: next(later))
+    again.record(4, 1500, np.full((1, 7), 0.25), [b"c"])
+    assert again.document()["seconds"] == {"0": 2.5, "3": 4.0, "4": 5.0}
