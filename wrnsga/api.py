@@ -329,4 +329,5 @@ def solve(
         raise local.errors[0]
     result = coordinated.result
     summary = summary_of_run(fitness, loaded.source, coordinated.settings, seed, result)
+    summary["precompute_s"] = precompute_s
     return SolveResult(fitness, front_of_run(fitness, result), summary, coordinated.history)
