@@ -30,6 +30,11 @@ Archive and stopping rule (docs/MODEL.md, "Archives and stopping"):
 
 Randomness comes only from the engine's `numpy.random.default_rng(seed)`; `snapshot()` and
 `restore()` carry its state so a restored engine continues bit-identically.
+
+`survival` (keyword of `Engine`) swaps the survival step for another rule
+(`common.search.survival`; `bench/peers.py` plugs pymoo's NSGA-III and AGE-MOEA2 in); the
+default is NSGA-II's. Only the default can be snapshotted: another rule's state (a running
+normalisation, its own generator) is not plain data.
 """
 from __future__ import annotations
 
@@ -41,10 +46,11 @@ import numpy as np
 
 from common.mission.encoding import Genomes, PlanBatch
 from common.errors import WrnsgaError
-from common.search.nsga2 import rank_and_crowding, survival_order, tournament
+from common.search.nsga2 import tournament
 from common.search.pareto import dominance_update, plan_keys, unique_rows
 from common.search.plan_archive import ArchiveKind, ArchiveLog, ArchiveSpec, PlanArchive
 from common.search.strategies import StrategyKind, StrategyMix
+from common.search.survival import Survival, nsga2_survival
 from common.search.variation import random_population, vary
 
 if TYPE_CHECKING:
@@ -160,9 +166,13 @@ class Engine:
     """WRNSGA-II on one island: `step()` in a loop until `finished`; `front()`, `emigrants(k)`,
     `immigrate(genomes)`, `report()` between steps; `snapshot()` / `restore()` for checkpoints."""
 
-    def __init__(self, fitness: "Fitness", mix: StrategyMix, settings: EngineSettings, seed: int) -> None:
+    def __init__(
+        self, fitness: "Fitness", mix: StrategyMix, settings: EngineSettings, seed: int,
+        *, survival: Survival = nsga2_survival,
+    ) -> None:
         from common.fitness.scales import archive_spec_for  # builds the defaults from the mission
         self._fitness = fitness
+        self._survival = survival
         self._space = fitness.space
         self._mix = mix
         self._settings = settings
@@ -265,11 +275,11 @@ class Engine:
         if unique.size < len(pool):
             pool = pool.take(unique)
             pool_keys = [pool_keys[i] for i in unique]
-        rank, crowding = rank_and_crowding(pool.objectives, pool.violations, settings.population_size)
-        keep = survival_order(rank, crowding)[: settings.population_size]
+        survivors = self._survival(pool.objectives, pool.violations, settings.population_size)
+        keep = survivors.indices
         self._population = pool.take(keep)
         self._population_keys = [pool_keys[i] for i in keep]
-        self._rank, self._crowding = rank[keep], crowding[keep]
+        self._rank, self._crowding = survivors.rank, survivors.crowding
         self._generation += 1
         self._update_archive(fresh, fresh_keys)
         return self.report()
@@ -364,7 +374,12 @@ class Engine:
     # -- checkpoints --------------------------------------------------------------------------
     def snapshot(self) -> dict[str, object]:
         """Plain, msgpack-able data: numbers, strings, lists, dicts and bytes (arrays as dtype,
-        shape and raw bytes; the RNG state as JSON text, its integers exceed 64 bits)."""
+        shape and raw bytes; the RNG state as JSON text, its integers exceed 64 bits). Raises
+        EngineOrderError with a survival other than NSGA-II's (its state is not plain data)."""
+        if self._survival is not nsga2_survival:
+            raise EngineOrderError(
+                f"Engine.snapshot() needs the default NSGA-II survival, this engine runs {self._survival!r}"
+            )
         pending = Genomes.concat(self._immigrants) if self._immigrants else None
         return {
             "format": SNAPSHOT_FORMAT,

@@ -1,6 +1,6 @@
 """WRNSGA-II's search: the search space, weighted strategies and generator, variation operators,
-NSGA-II survival, Pareto filtering, the archives (full and epsilon) and hypervolume (paper
-section 3; docs/MODEL.md).
+NSGA-II survival (and the survival step as a swappable rule), Pareto filtering, the archives
+(full and epsilon) and hypervolume (paper section 3; docs/MODEL.md).
 """
 
 # Each module's __all__ is its public part; the package re-exports them all.
@@ -15,6 +15,7 @@ from . import pareto as _pareto
 from . import hypervolume as _hypervolume
 from . import epsilon_archive as _epsilon_archive
 from . import plan_archive as _plan_archive
+from . import survival as _survival
 from .strategies import *  # noqa: F403
 from .space import *  # noqa: F403
 from .weighted import *  # noqa: F403
@@ -26,6 +27,7 @@ from .pareto import *  # noqa: F403
 from .hypervolume import *  # noqa: F403
 from .epsilon_archive import *  # noqa: F403
 from .plan_archive import *  # noqa: F403
+from .survival import *  # noqa: F403
 
 __all__ = [
     *_strategies.__all__,
@@ -39,4 +41,5 @@ __all__ = [
     *_hypervolume.__all__,
     *_epsilon_archive.__all__,
     *_plan_archive.__all__,
+    *_survival.__all__,
 ]
