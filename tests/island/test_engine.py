@@ -183,6 +183,28 @@ def test_max_generations_zero_finishes_after_initial_population(fitness) -> None
     assert len(engine.population()) == 7
 
 
+def test_a_survival_rule_replaces_nsga2_and_blocks_snapshots(fitness) -> None:  # type: ignore[no-untyped-def]
+    """A survival handed to the engine decides the population: here the plans with the lowest
+    cost among those it was offered, valid or not (what NSGA-II would never do); the tournament
+    reads its keys. Such an engine refuses to snapshot (the rule's state is not plain data)."""
+    from common.search.survival import Survivors
+
+    offered: list[np.ndarray] = []
+
+    def cheapest(objectives: np.ndarray, violations: np.ndarray, n_survivors: int) -> Survivors:
+        offered.append(objectives.copy())
+        keep = np.argsort(objectives[:, 0], kind="stable")[:n_survivors]
+        return Survivors(keep, np.zeros(keep.size, np.int64), np.zeros(keep.size))
+
+    engine = Engine(fitness, StrategyMix.paper_best(), SMALL, seed=4, survival=cheapest)
+    for _ in range(3):
+        engine.step()
+    assert len(offered) == 3
+    np.testing.assert_array_equal(engine.population().objectives[:, 0], np.sort(offered[-1][:, 0])[: SMALL.population_size])
+    with pytest.raises(EngineOrderError, match="NSGA-II survival"):
+        engine.snapshot()
+
+
 def test_settings_are_validated() -> None:
     """Nonsense settings are refused with the reason."""
     with pytest.raises(ValueError, match="mutation_rate"):
