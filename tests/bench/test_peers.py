@@ -97,12 +97,13 @@ def test_a_peer_survival_keeps_distinct_plans_valid_ones_first(algorithm: str) -
 
 @pytest.mark.parametrize("algorithm", PEERS)
 def test_a_peer_run_repeats_with_the_same_seed(tiny: Fitness, algorithm: str) -> None:
-    """Same seed, same archive and same archive log (NSGA-III's niching draws from the
-    survival's own seeded generator, nothing from global state)."""
+    """Same seed, same archive and same archive log but for its wall-clock seconds (NSGA-III's
+    niching draws from the survival's own seeded generator, nothing from global state)."""
     settings = budget_settings(BUDGET, 12, 40)
     first, second = (run_one(tiny, "tiny", algorithm, 7, settings) for _ in range(2))
     assert np.array_equal(first.front, second.front)
-    assert first.archive_log == second.archive_log
+    untimed = [{k: v for k, v in run.archive_log.items() if k != "seconds"} for run in (first, second)]
+    assert untimed[0] == untimed[1] and "seconds" in first.archive_log
 
 
 def test_only_the_survival_differs(dataset_1_runs: list[PeerRun]) -> None:
