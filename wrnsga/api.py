@@ -24,7 +24,7 @@ from common.bus.wire import DEFAULT_ADAPT_EVERY, DEFAULT_SYNC_TIMEOUT_S, MixMode
 from common.bus.zenoh_config import ZenohSettings
 from common.errors import PlanError, Problem
 from common.fitness.evaluator import OBJECTIVES, Fitness
-from common.fitness.scales import archive_spec_for
+from common.fitness.scales import archive_spec_with
 from common.files.mission_file import load_mission as _load_mission_file
 from common.files.plan_file import load_plan, plan_from_dict, plan_to_dict
 from common.lifecycle import stop_on_signals
@@ -37,7 +37,7 @@ from common.reports.outputs import (
     write_history,
     write_run_files,
 )
-from common.search.plan_archive import ArchiveKind, ArchiveSpec
+from common.search.plan_archive import ArchiveKind
 from common.search.strategies import StrategyMix
 from coordinator.outputs import front_of_run, summary_of_run
 from coordinator.run import run_coordinator
@@ -176,24 +176,6 @@ class SolveResult:
         return paths
 
 
-def _archive_spec(fitness: Fitness, archive: ArchiveKind | str, epsilon: Mapping[str, float] | None) -> ArchiveSpec:
-    """The run's archive: `full`, or `epsilon` with the mission's default resolutions, any of
-    them replaced by `epsilon` ({front.csv objective name: value})."""
-    try:
-        kind = ArchiveKind(archive)
-    except ValueError:
-        raise ValueError(f"archive must be epsilon or full, got {archive!r}") from None
-    spec = archive_spec_for(fitness, kind)
-    if epsilon:
-        if kind is not ArchiveKind.EPSILON:
-            raise ValueError("epsilon resolutions need archive='epsilon'")
-        unknown = sorted(set(epsilon) - set(OBJECTIVES))
-        if unknown:
-            raise ValueError(f"epsilon: unknown objective {', '.join(unknown)}; objectives are {', '.join(OBJECTIVES)}")
-        spec = spec.with_epsilon(epsilon, OBJECTIVES)
-    return spec
-
-
 def _mix(strategies: StrategyMix | str | None) -> StrategyMix | None:
     if strategies is None or isinstance(strategies, StrategyMix):
         return strategies
@@ -264,7 +246,7 @@ def solve(
     fitness = _fitness(loaded)
     precompute_s = time.perf_counter() - began
     mix = _mix(strategies)
-    spec = _archive_spec(fitness, archive, epsilon)
+    spec = archive_spec_with(fitness, archive, epsilon)
     settings = EngineSettings(
         population_size=population_size,
         offspring_size=offspring_size,

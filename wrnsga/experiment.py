@@ -163,9 +163,9 @@ def run_one(task: RunTask) -> dict[str, object]:
     began = time.perf_counter()
     settings = EngineSettings(**task.engine)  # type: ignore[arg-type]
     if task.epsilon and settings.archive is ArchiveKind.EPSILON:
-        from common.fitness.scales import archive_spec_for
+        from common.fitness.scales import archive_spec_with
 
-        spec = archive_spec_for(fitness, ArchiveKind.EPSILON).with_epsilon(task.epsilon, OBJECTIVES)
+        spec = archive_spec_with(fitness, ArchiveKind.EPSILON, task.epsilon)
         settings = EngineSettings(**{**settings.as_dict(), "epsilon": spec.epsilon})  # type: ignore[arg-type]
     engine = Engine(fitness, StrategyMix.parse(task.mix), settings, task.seed)
     front_sizes: list[int] = []

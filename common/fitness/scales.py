@@ -12,6 +12,8 @@ every objective.
 """
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import numpy as np
 
 from common.fitness.evaluator import OBJECTIVES, Fitness
@@ -21,6 +23,7 @@ from common.search.variation import random_population
 
 __all__ = [
     "SCALE_SAMPLE_PLANS", "SCALE_SEED", "EPSILON_FRACTION", "typical_objectives", "default_archive_spec", "archive_spec_for",
+    "archive_spec_with",
 ]
 
 SCALE_SAMPLE_PLANS = 1000
@@ -80,3 +83,22 @@ def archive_spec_for(fitness: Fitness, kind: ArchiveKind | str, epsilon: tuple[f
     _DEFAULTS.insert(0, (fitness, spec))
     del _DEFAULTS[4:]
     return spec
+
+
+def archive_spec_with(fitness: Fitness, kind: ArchiveKind | str, overrides: Mapping[str, float] | None) -> ArchiveSpec:
+    """The archive of a run whose operator named some resolutions ({front.csv objective name:
+    value}, e.g. {"makespan_s": 300}): the mission's defaults with those replaced. ValueError
+    for a kind other than epsilon or full, resolutions for a full archive, or an unknown name."""
+    try:
+        kind = ArchiveKind(kind)
+    except ValueError:
+        raise ValueError(f"archive must be epsilon or full, got {kind!r}") from None
+    spec = archive_spec_for(fitness, kind)
+    if not overrides:
+        return spec
+    if kind is not ArchiveKind.EPSILON:
+        raise ValueError("epsilon resolutions need the epsilon archive")
+    unknown = sorted(set(overrides) - set(OBJECTIVES))
+    if unknown:
+        raise ValueError(f"epsilon: unknown objective {', '.join(unknown)}; objectives are {', '.join(OBJECTIVES)}")
+    return spec.with_epsilon(overrides, OBJECTIVES)

@@ -40,12 +40,11 @@ def _resolutions(mission: Path, archive: ArchiveKind, epsilon: str | None) -> tu
     if archive is not ArchiveKind.EPSILON:
         raise ValueError("--epsilon needs --archive epsilon")
     from common.fitness.evaluator import OBJECTIVES, Fitness
-    from common.fitness.scales import archive_spec_for
+    from common.fitness.scales import archive_spec_with
     from common.files.mission_file import load_mission
 
     overrides = parse_epsilon(epsilon, OBJECTIVES)
-    spec = archive_spec_for(Fitness.of(load_mission(mission)), ArchiveKind.EPSILON)
-    return spec.with_epsilon(overrides, OBJECTIVES).epsilon
+    return archive_spec_with(Fitness.of(load_mission(mission)), archive, overrides).epsilon
 
 
 @app.command()

@@ -9,7 +9,13 @@ import pytest
 
 from common.files.mission_file import load_mission
 from common.fitness.evaluator import OBJECTIVES, Fitness
-from common.fitness.scales import EPSILON_FRACTION, archive_spec_for, default_archive_spec, typical_objectives
+from common.fitness.scales import (
+    EPSILON_FRACTION,
+    archive_spec_for,
+    archive_spec_with,
+    default_archive_spec,
+    typical_objectives,
+)
 from common.search.plan_archive import ArchiveKind, ArchiveSpec, nice_resolution
 
 MISSIONS = Path(__file__).resolve().parents[3] / "missions"
@@ -51,3 +57,21 @@ def test_a_spec_is_full_given_or_default(fitness: Fitness) -> None:
     assert archive_spec_for(fitness, ArchiveKind.EPSILON, given).epsilon == given
     assert archive_spec_for(fitness, "epsilon") is archive_spec_for(fitness, "epsilon")
     assert np.all(np.asarray(archive_spec_for(fitness, "epsilon").epsilon) > 0)
+
+
+def test_named_resolutions_replace_only_their_own_defaults(fitness: Fitness) -> None:
+    """{"makespan_s": 300} changes makespan's resolution and no other; a full archive takes
+    none, an unknown name or archive kind is refused with the valid names."""
+    defaults = archive_spec_for(fitness, ArchiveKind.EPSILON)
+    spec = archive_spec_with(fitness, "epsilon", {"makespan_s": 300})
+    at = OBJECTIVES.index("makespan_s")
+    assert spec.epsilon[at] == 300.0
+    assert spec.epsilon[:at] + spec.epsilon[at + 1:] == defaults.epsilon[:at] + defaults.epsilon[at + 1:]
+    assert archive_spec_with(fitness, "epsilon", None) == defaults
+    assert archive_spec_with(fitness, "full", {}).kind is ArchiveKind.FULL
+    with pytest.raises(ValueError, match="need the epsilon archive"):
+        archive_spec_with(fitness, "full", {"fuel_kg": 5})
+    with pytest.raises(ValueError, match="objectives are cost, makespan_s"):
+        archive_spec_with(fitness, "epsilon", {"fuel": 5})
+    with pytest.raises(ValueError, match="epsilon or full"):
+        archive_spec_with(fitness, "boxes", None)
