@@ -198,6 +198,7 @@ def solve(
     mutation_rate: float = 0.1,
     migration_interval: int = 5,
     migrants: int = 3,
+    report_interval: int = 1,
     topology: TopologyKind | str = TopologyKind.RING,
     sync: bool = False,
     sync_timeout_s: float = DEFAULT_SYNC_TIMEOUT_S,
@@ -218,7 +219,9 @@ def solve(
     model on this machine: a coordinator and `islands` island processes over loopback Zenoh
     (`in_process`: threads instead), migrating every `migration_interval` generations;
     `stop_event` set, SIGINT or SIGTERM stop it cleanly and `restart` replaces island processes
-    that die. `time_limit_s` bounds either (seconds of wall time, mission precomputation included).
+    that die. Islands report their fronts every `report_interval` generations (larger: fewer
+    messages for the coordinator of many islands, and its rounds, and so `stall_rounds`, span
+    that many generations; sync runs report at epochs). `time_limit_s` bounds either (seconds of wall time, mission precomputation included).
 
     archive: "epsilon" (default; resolutions from the mission, any replaced by `epsilon`, e.g.
     {"makespan_s": 300}) or "full" (the paper's archive and rule). The run stops after
@@ -279,6 +282,7 @@ def solve(
         **settings.as_dict(),
         migration_interval=migration_interval,
         migrants=migrants,
+        report_interval=report_interval,
         topology=TopologyKind(topology),
         sync=sync,
         sync_timeout_s=sync_timeout_s,

@@ -154,3 +154,17 @@ def test_islands_in_process_through_the_api(tmp_path: Path) -> None:
     paths = result.save(tmp_path)
     assert json.loads(paths.summary_json.read_text())["n_islands"] == 2
     assert (tmp_path / "history.json").exists()
+
+
+@pytest.mark.slow
+def test_islands_report_every_report_interval_generations() -> None:
+    """report_interval=4: each island's rows in history.json are at generations 0, 4, 8 and its
+    last one (11); with the default every generation reports."""
+    every_fourth = wrnsga.solve(TINY, islands=2, in_process=True, seed=3, max_generations=12, report_interval=4,
+                                stall_generations=1000)
+    rows = [r for r in every_fourth.history["generations"] if r["island"] != "global"]
+    assert rows and all(r["generation"] % 4 == 0 or r["generation"] == 11 for r in rows)
+    assert every_fourth.summary["settings"]["report_interval"] == 4
+    every = wrnsga.solve(TINY, islands=2, in_process=True, seed=3, max_generations=12, stall_generations=1000)
+    generations = {r["generation"] for r in every.history["generations"] if r["island"] != "global"}
+    assert {1, 2, 3, 5} <= generations

@@ -91,6 +91,7 @@ def solve(
     in_process: Annotated[bool, typer.Option(help="With --islands > 1: islands as threads of this process.")] = False,
     migration_interval: Annotated[int, typer.Option(min=1, help="With --islands > 1: generations between migrations.")] = 5,
     migrants: Annotated[int, typer.Option(min=0, help="With --islands > 1: plans sent to each neighbour.")] = 3,
+    report_interval: Annotated[int, typer.Option(min=1, help="With --islands > 1: generations between an island's front reports (a round, and so --stall-generations, spans as many; ignored with --sync).")] = 1,
     topology: Annotated[TopologyKind, typer.Option(help="With --islands > 1: who sends migrants to whom.")] = TopologyKind.RING,
     sync: Annotated[bool, typer.Option("--sync", help="With --islands > 1: reproducible mode: migrants and fronts at fixed epochs, used in slot order (same seed, same front; --stall-generations counts epochs).")] = False,
     sync_timeout: Annotated[float, typer.Option(min=0.1, help="With --sync: seconds an epoch waits for a lost or slow island before the run goes on, no longer reproducible.")] = DEFAULT_SYNC_TIMEOUT_S,
@@ -115,7 +116,8 @@ def solve(
             max_generations=max_generations, stall_generations=stall_generations, archive=archive,
             epsilon=parse_epsilon(epsilon, OBJECTIVES) if epsilon else None,
             population_size=population_size, offspring_size=offspring_size, mutation_rate=mutation_rate,
-            migration_interval=migration_interval, migrants=migrants, topology=topology, time_limit_s=time_limit,
+            migration_interval=migration_interval, migrants=migrants, report_interval=report_interval,
+            topology=topology, time_limit_s=time_limit,
             sync=sync, sync_timeout_s=sync_timeout, mixes=mixes, adapt_every=adapt_every,
             restart=not no_restart, exact_hypervolume=exact_hypervolume, on_generation=callback,
         )
