@@ -273,9 +273,14 @@ def test_garbage_on_every_topic_is_dropped_and_counted(
                 (keys.ctl_stop, other_run),
                 (keys.ctl_topology, b"\x93\x01\x02"),
             ]
-            for key, payload in puts:
-                publisher = rogue.declare_publisher(key, congestion_control=zenoh.CongestionControl.BLOCK)  # type: ignore[attr-defined]
+            publishers = [rogue.declare_publisher(key, congestion_control=zenoh.CongestionControl.BLOCK)  # type: ignore[attr-defined]
+                          for key, _ in puts]
+            for (key, _), publisher in zip(puts, publishers):
                 assert _wait_matching(publisher, 10.0), key
+            # Matching means SOME subscriber is known; the second island's declarations of the
+            # keys both islands subscribe to may reach the rogue a moment later.
+            time.sleep(1.0)
+            for (_, payload), publisher in zip(puts, publishers):
                 publisher.put(payload)
             replies = list(rogue.get(f"{keys.mission}?island=bad*id", timeout=5.0))  # type: ignore[attr-defined]
             assert replies and replies[0].err is not None
