@@ -431,7 +431,10 @@ class Coordinator:
         except queue.Empty:
             return False
         changed |= self._handle(event, time.monotonic())
-        for _ in range(10_000):
+        # A backlog is drained only until `until`: the loop must get back to the stopping rule
+        # and the stop event on time (a coordinator sharing the GIL with busy in-process
+        # islands once took a minute to notice its time limit).
+        while time.monotonic() < until:
             try:
                 event = self._events.get_nowait()
             except queue.Empty:

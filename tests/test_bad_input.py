@@ -171,3 +171,18 @@ def test_random_bytes_on_the_front_topic_are_dropped(payload: bytes) -> None:
 
 
 _SHARED = coordinator()
+
+
+def test_a_backlog_is_drained_only_until_the_deadline() -> None:
+    """Five garbage fronts queued: a pump whose deadline has passed handles one and leaves the
+    rest for the next turn of the loop (which first checks the stopping rule); a pump with time
+    to spare drains them all and returns as soon as the queue is empty."""
+    import time
+
+    c = coordinator()
+    for _ in range(5):
+        c._events.put(("front", (c.keys.front("g0"), b"not msgpack")))
+    c._pump(time.monotonic() - 1.0)
+    assert c.drops.total == 1 and c._events.qsize() == 4
+    c._pump(time.monotonic() + 60.0)
+    assert c.drops.total == 5 and c._events.qsize() == 0
