@@ -14,6 +14,13 @@ and the archive is the coordinator's global archive:
     fixed order puts the weaker mixes last) switches to a mix drawn with probability
     (credit of the mix + floor) / sum over the 64 mixes, its own current mix excluded (a
     switch always changes something). Mixes not in play have credit 0 and keep the floor.
+    When that island holds as much credit as any other (late in a run, often none at all),
+    nothing tells the mixes apart and nobody switches.
+
+The floor is 0.1 per mix, 6.4 over the 64: Borg's floor of 1 per operator over its six
+operators, kept at the same total. A floor of 1 per mix (the first version) outweighed
+windows of tens of credited plans, so the draw was close to uniform: on dataset 12 an
+island switched 50 times in 300 generations through 33 mixes.
 
 The draw uses one generator seeded from the run seed (its own stream, independent of every
 island's), and decisions are taken on the merged state of a round or, in a sync run, of an
@@ -34,8 +41,8 @@ from coordinator.mixes import fixed_order
 
 __all__ = ["CREDIT_FLOOR", "Contribution", "Contributions", "MixAdapter", "switch_probabilities", "least_credited"]
 
-#: Borg's floor: each mix's share is credit + 1, so a mix without credit keeps 1 / (total + 64).
-CREDIT_FLOOR = 1.0
+#: Each mix's share is credit + floor: a mix without credit keeps 0.1 / (total + 6.4).
+CREDIT_FLOOR = 0.1
 #: The SeedSequence word of the draw's stream (islands use [run seed, slot]).
 _ADAPTIVE_STREAM = 13_013
 
@@ -135,11 +142,14 @@ class MixAdapter:
 
     def decide(self, step: int, islands: Sequence[tuple[int, str, StrategyMix]], epoch: int = 0) -> MixOrder | None:
         """At the end of round (or epoch) `step`, with the running islands (slot, id, current
-        mix): the switch order, or None (not due, or no island). `epoch`: a sync run's epoch."""
+        mix): the switch order, or None (not due, no island, or no island with less credit
+        than another). `epoch`: a sync run's epoch."""
         if not self.due(step) or not islands:
             return None
         slot_credits, mix_credits = self.contributions.credits(step, self.window)
         slot, island = least_credited([(s, i) for s, i, _ in islands], slot_credits)
+        if slot_credits.get(slot, 0) >= max(slot_credits.get(s, 0) for s, _, _ in islands):
+            return None  # every island holds as much: no evidence against this one's mix
         current = next(m for s, i, m in islands if (s, i) == (slot, island))
         probabilities = switch_probabilities(mix_credits, self.floor, exclude=current)
         pick = int(self._rng.choice(len(probabilities), p=probabilities))

@@ -82,7 +82,7 @@ _MAX_DIM = 1 << 20
 #: before it goes on without them and stops being reproducible.
 DEFAULT_SYNC_TIMEOUT_S = 30.0
 #: Adaptive runs: rounds (sync: epochs) between two mix switches.
-DEFAULT_ADAPT_EVERY = 5
+DEFAULT_ADAPT_EVERY = 10
 
 JsonValue: TypeAlias = "None | bool | int | float | str | list[JsonValue] | dict[str, JsonValue]"
 

@@ -61,19 +61,23 @@ def test_the_least_credited_island_switches_ties_to_the_highest_slot() -> None:
 
 
 def test_the_draw_is_due_every_k_steps_and_the_same_for_the_same_run_seed() -> None:
-    """decide() returns nothing off the K-step beat; on it, two adapters of one run seed fed
+    """Slot 0 brings a plan into the archive every step: decide() returns nothing off the
+    K-step beat; on it, island b (no credit) switches, and two adapters of one run seed fed
     alike give the same orders, another seed (after a few draws) others; an order never gives
     the island the mix it has, and `orders` keeps the latest per island."""
     def orders(seed: int) -> list[MixOrder]:
         adapter = MixAdapter(seed, every=2)
-        adapter.contributions.update(keys(), keys("a", "b", "c"), Contribution(0, GHH, 1))
+        archived = keys()
         out = []
         for step in range(1, 21):
+            grown = archived | keys(f"a{step}")
+            adapter.contributions.update(archived, grown, Contribution(0, adapter.current_mix("a", GHH), step))
+            archived = grown
             islands = [(0, "a", adapter.current_mix("a", GHH)), (1, "b", adapter.current_mix("b", GGH))]
             order = adapter.decide(step, islands)
             assert (order is None) == (step % 2 == 1)
             if order is not None:
-                assert order.mix != dict((i, m) for _, i, m in islands)[order.island]
+                assert order.island == "b" and order.mix != dict((i, m) for _, i, m in islands)["b"]
                 out.append(order)
         assert adapter.orders[out[-1].island] == out[-1]
         return out
@@ -81,8 +85,20 @@ def test_the_draw_is_due_every_k_steps_and_the_same_for_the_same_run_seed() -> N
     first, again, other = orders(3), orders(3), orders(4)
     assert first == again and [o.mix for o in first] != [o.mix for o in other]
     assert [o.seq for o in first] == list(range(1, 11))
-    # Slot 1 has no credit in the window (steps 1-2 only hold slot 0's plans), so it switches first.
-    assert first[0].island == "b"
+
+
+def test_nobody_switches_without_evidence() -> None:
+    """On the beat, but every island holds as much credit (none in the window, or the same
+    number of plans): no order, no switch recorded. One plan more for slot 0 and b switches."""
+    adapter = MixAdapter(3, every=2)
+    islands = [(0, "a", GHH), (1, "b", GGH)]
+    assert adapter.decide(2, islands) is None
+    adapter.contributions.update(keys(), keys("a1"), Contribution(0, GHH, 2))
+    adapter.contributions.update(keys("a1"), keys("a1", "b1"), Contribution(1, GGH, 2))
+    assert adapter.decide(2, islands) is None and adapter.switches == []
+    adapter.contributions.update(keys("a1", "b1"), keys("a1", "b1", "a2"), Contribution(0, GHH, 4))
+    order = adapter.decide(4, islands)
+    assert order is not None and order.island == "b" and len(adapter.switches) == 1
 
 
 def valid(n: int, seed: int, offset: float) -> PlanBatch:
