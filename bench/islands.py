@@ -131,7 +131,7 @@ class Figures:
     evaluations: int
     hv_at_wall: float
     hv_at_baseline_evaluations: float
-    ttt_90_s: float | None
+    ttt_90_s: float | None  # None: never within the wall time
     ttt_95_s: float | None
     ttt_99_s: float | None
     reach_baseline_s: float | None
@@ -194,6 +194,13 @@ def _median(values: list[float | None]) -> float | None:
     return float(np.median(present)) if present else None
 
 
+def _median_never_as_infinite(values: list[float | None]) -> float | None:
+    """The median over every run, a run that never got there counting as infinitely late (so
+    a configuration that got there in 2 of 5 runs has no finite median): None when infinite."""
+    median = float(np.median([np.inf if v is None else v for v in values])) if values else np.inf
+    return None if not np.isfinite(median) else median
+
+
 def _show(value: float | None, digits: int = 3) -> str:
     return "-" if value is None else f"{value:.{digits}f}"
 
@@ -221,8 +228,8 @@ def table(figures: list[Figures], configs: list[str]) -> tuple[str, list[dict[st
                 "hv_at_baseline_evaluations": _median([f.hv_at_baseline_evaluations for f in mine]),
                 "ttt_90_s": _median([f.ttt_90_s for f in mine]), "ttt_95_s": _median([f.ttt_95_s for f in mine]),
                 "ttt_99_s": _median([f.ttt_99_s for f in mine]),
-                "reach_baseline_s": _median([f.reach_baseline_s for f in mine]),
-                "reach_share": _median([f.reach_share for f in mine]),
+                "reach_baseline_s": _median_never_as_infinite([f.reach_baseline_s for f in mine]),
+                "reach_share": _median_never_as_infinite([f.reach_share for f in mine]),
                 "reached": sum(f.reach_baseline_s is not None for f in mine),
                 "switches": _median([f.switches for f in mine]),
             }
@@ -232,8 +239,11 @@ def table(figures: list[Figures], configs: list[str]) -> tuple[str, list[dict[st
                 f"{_show(p, 3):>6} {_show(row['hv_at_baseline_evaluations']):>8} {_show(row['ttt_90_s'], 1):>6} "
                 f"{_show(row['ttt_95_s'], 1):>6} {_show(row['ttt_99_s'], 1):>6} {_show(row['reach_baseline_s'], 1):>7} "
                 f"{_show(row['reach_share'], 2):>6} {row['reached']:>3}/{len(mine):<3} {row['switches']:>6.0f}")
-    lines.append(f"share: seconds to reach the 1-island run's final hypervolume (same seed) over the seconds that "
-                 f"run needed; goal for 2 islands <= {GOAL_SHARE}")
+    lines.append(f"evals: evaluations by the last archive change within the wall time; p: Mann-Whitney U of HV wall "
+                 f"against 1 island; HV evals: at the 1-island run's evaluations; t90-t99: seconds to 90-99 % of the "
+                 f"dataset's best final HV; reach s / share: seconds to the 1-island run's final HV (same seed), and "
+                 f"as a share of that run's own seconds, medians with a run that never reached it counted as "
+                 f"infinitely late (-: the median never did); goal for 2 islands <= {GOAL_SHARE}")
     return "\n".join(lines), summary
 
 
