@@ -15,12 +15,16 @@ and the archive is the coordinator's global archive:
     (credit of the mix + floor) / sum over the 64 mixes, its own current mix excluded (a
     switch always changes something). Mixes not in play have credit 0 and keep the floor.
     When that island holds as much credit as any other (late in a run, often none at all),
-    nothing tells the mixes apart and nobody switches.
+    nothing tells the mixes apart and nobody switches;
+  * a mix is judged on a whole window: an island that switched is not a candidate again until
+    `window` rounds later (its new mix has earned credit over a full window by then).
 
 The floor is 0.1 per mix, 6.4 over the 64: Borg's floor of 1 per operator over its six
 operators, kept at the same total. A floor of 1 per mix (the first version) outweighed
 windows of tens of credited plans, so the draw was close to uniform: on dataset 12 an
-island switched 50 times in 300 generations through 33 mixes.
+island switched 50 times in 300 generations through 33 mixes; without the dwell of a window
+the island that had just switched, its new mix judged on a few rounds, was nearly always the
+least credited again (dataset 8: 81 switches of 2 islands in 20 s).
 
 The draw uses one generator seeded from the run seed (its own stream, independent of every
 island's), and decisions are taken on the merged state of a round or, in a sync run, of an
@@ -142,14 +146,18 @@ class MixAdapter:
 
     def decide(self, step: int, islands: Sequence[tuple[int, str, StrategyMix]], epoch: int = 0) -> MixOrder | None:
         """At the end of round (or epoch) `step`, with the running islands (slot, id, current
-        mix): the switch order, or None (not due, no island, or no island with less credit
-        than another). `epoch`: a sync run's epoch."""
+        mix): the switch order, or None (not due, no island that has run its mix for a whole
+        window, or none of those with less credit than another). `epoch`: a sync run's epoch."""
         if not self.due(step) or not islands:
             return None
         slot_credits, mix_credits = self.contributions.credits(step, self.window)
-        slot, island = least_credited([(s, i) for s, i, _ in islands], slot_credits)
+        switched = self.last_switches()
+        candidates = [(s, i) for s, i, _ in islands if step - switched.get(i, -self.window) >= self.window]
+        if not candidates:
+            return None  # every island's mix is still earning its first window of credit
+        slot, island = least_credited(candidates, slot_credits)
         if slot_credits.get(slot, 0) >= max(slot_credits.get(s, 0) for s, _, _ in islands):
-            return None  # every island holds as much: no evidence against this one's mix
+            return None  # it holds as much as any island: no evidence against its mix
         current = next(m for s, i, m in islands if (s, i) == (slot, island))
         probabilities = switch_probabilities(mix_credits, self.floor, exclude=current)
         pick = int(self._rng.choice(len(probabilities), p=probabilities))
@@ -163,6 +171,10 @@ class MixAdapter:
             "credits": {str(s): slot_credits.get(s, 0) for s, _, _ in islands},
         })
         return order
+
+    def last_switches(self) -> dict[str, int]:
+        """The step of every island's latest switch."""
+        return {str(row["island"]): int(row["step"]) for row in self.switches}  # type: ignore[call-overload]
 
     def current_mix(self, island: str, assigned: StrategyMix) -> StrategyMix:
         """The mix `island` runs by the coordinator's own orders (not by its reports, which

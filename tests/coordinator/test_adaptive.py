@@ -61,10 +61,11 @@ def test_the_least_credited_island_switches_ties_to_the_highest_slot() -> None:
 
 
 def test_the_draw_is_due_every_k_steps_and_the_same_for_the_same_run_seed() -> None:
-    """Slot 0 brings a plan into the archive every step: decide() returns nothing off the
-    K-step beat; on it, island b (no credit) switches, and two adapters of one run seed fed
-    alike give the same orders, another seed (after a few draws) others; an order never gives
-    the island the mix it has, and `orders` keeps the latest per island."""
+    """Slot 0 brings a plan into the archive every step, K = 2 (window 4): island b (no credit)
+    switches on the beat once its mix has had a whole window, at steps 2, 6, 10, ...; two
+    adapters of one run seed fed alike give the same orders, another seed (after a few draws)
+    others; an order never gives the island the mix it has, and `orders` keeps the latest per
+    island."""
     def orders(seed: int) -> list[MixOrder]:
         adapter = MixAdapter(seed, every=2)
         archived = keys()
@@ -75,7 +76,7 @@ def test_the_draw_is_due_every_k_steps_and_the_same_for_the_same_run_seed() -> N
             archived = grown
             islands = [(0, "a", adapter.current_mix("a", GHH)), (1, "b", adapter.current_mix("b", GGH))]
             order = adapter.decide(step, islands)
-            assert (order is None) == (step % 2 == 1)
+            assert (order is None) == (step % 4 != 2)
             if order is not None:
                 assert order.island == "b" and order.mix != dict((i, m) for _, i, m in islands)["b"]
                 out.append(order)
@@ -84,7 +85,7 @@ def test_the_draw_is_due_every_k_steps_and_the_same_for_the_same_run_seed() -> N
 
     first, again, other = orders(3), orders(3), orders(4)
     assert first == again and [o.mix for o in first] != [o.mix for o in other]
-    assert [o.seq for o in first] == list(range(1, 11))
+    assert [o.seq for o in first] == list(range(1, 6))
 
 
 def test_nobody_switches_without_evidence() -> None:
