@@ -128,7 +128,7 @@ class Figures:
     dataset: int
     config: str
     seed: int
-    evaluations: int
+    evaluations: int | None  # None: no valid plan, so no logged step, within the wall time
     hv_at_wall: float
     hv_at_baseline_evaluations: float
     ttt_90_s: float | None  # None: never within the wall time
@@ -137,10 +137,14 @@ class Figures:
     reach_baseline_s: float | None
     reach_share: float | None
     switches: int
+    valid: bool  # a valid plan within the wall time
 
 
 def _clock(history: ArchiveHistory, record: dict[str, object]) -> np.ndarray:
-    """The seconds of each logged step on the clock of the call."""
+    """The seconds of each logged step on the clock of the call (none: a run that never found
+    a valid plan logs no step)."""
+    if not len(history.steps):
+        return np.zeros(0)
     if history.seconds is None:
         raise SystemExit(f"dataset {record['dataset']} {record['config']} seed {record['seed']}: the archive log "
                          "has no seconds (a run stored before logs were timed); delete it and run again")
@@ -173,18 +177,20 @@ def analyse(records: list[dict[str, object]]) -> list[Figures]:
         base = baseline.get(seed)
         ttt = seconds_to(k, [t * reference for t in TARGETS])
         reach = own = None
-        if base is not None:
+        if base is not None and finals[base] > 0:  # a baseline without a valid plan sets no bar
             [reach] = seconds_to(k, [finals[base]])
             [own] = seconds_to(base, [finals[base]])
-        spent = int(history.evaluations[cuts[k]]) if cuts[k] >= 0 else 0
+        spent = int(history.evaluations[cuts[k]]) if cuts[k] >= 0 else None
         budget = int(histories[base].evaluations[cuts[base]]) if base is not None and cuts[base] >= 0 else spent
         rows.append(Figures(
             dataset=int(record["dataset"]), config=str(record["config"]), seed=seed,  # type: ignore[call-overload]
             evaluations=spent, hv_at_wall=finals[k],
-            hv_at_baseline_evaluations=hv_approx(history.archive_within(budget), bounds, n_samples=TTT_SAMPLES),
+            hv_at_baseline_evaluations=(hv_approx(history.archive_within(budget), bounds, n_samples=TTT_SAMPLES)
+                                        if budget is not None else 0.0),
             ttt_90_s=ttt[0], ttt_95_s=ttt[1], ttt_99_s=ttt[2],
             reach_baseline_s=reach, reach_share=reach / own if reach is not None and own else None,
             switches=int(record["switches"]),  # type: ignore[call-overload]
+            valid=cuts[k] >= 0,
         ))
     return rows
 
@@ -209,7 +215,7 @@ def table(figures: list[Figures], configs: list[str]) -> tuple[str, list[dict[st
     """Medians over seeds per dataset and config, with the Mann-Whitney p of the hypervolume at
     equal wall time against one island."""
     header = (f"{'data':>4} {'config':<19} {'runs':>4} {'evals':>8} {'HV wall':>7} {'p':>6} {'HV evals':>8} "
-              f"{'t90 s':>6} {'t95 s':>6} {'t99 s':>6} {'reach s':>7} {'share':>6} {'reached':>7} {'switch':>6}")
+              f"{'t90 s':>6} {'t95 s':>6} {'t99 s':>6} {'reach s':>7} {'share':>6} {'reached':>7} {'valid':>5} {'switch':>6}")
     lines, summary = [header], []
     for dataset in sorted({f.dataset for f in figures}):
         base = [f.hv_at_wall for f in figures if f.dataset == dataset and f.config == BASELINE]
@@ -231,19 +237,22 @@ def table(figures: list[Figures], configs: list[str]) -> tuple[str, list[dict[st
                 "reach_baseline_s": _median_never_as_infinite([f.reach_baseline_s for f in mine]),
                 "reach_share": _median_never_as_infinite([f.reach_share for f in mine]),
                 "reached": sum(f.reach_baseline_s is not None for f in mine),
+                "with_valid_plan": sum(f.valid for f in mine),
                 "switches": _median([f.switches for f in mine]),
             }
             summary.append(row)
             lines.append(
-                f"{dataset:>4} {config:<19} {len(mine):>4} {row['evaluations']:>8.0f} {_show(row['hv_at_wall']):>7} "
+                f"{dataset:>4} {config:<19} {len(mine):>4} {_show(row['evaluations'], 0):>8} {_show(row['hv_at_wall']):>7} "
                 f"{_show(p, 3):>6} {_show(row['hv_at_baseline_evaluations']):>8} {_show(row['ttt_90_s'], 1):>6} "
                 f"{_show(row['ttt_95_s'], 1):>6} {_show(row['ttt_99_s'], 1):>6} {_show(row['reach_baseline_s'], 1):>7} "
-                f"{_show(row['reach_share'], 2):>6} {row['reached']:>3}/{len(mine):<3} {row['switches']:>6.0f}")
+                f"{_show(row['reach_share'], 2):>6} {row['reached']:>3}/{len(mine):<3} {row['with_valid_plan']:>3}/{len(mine):<1} "
+                f"{row['switches']:>6.0f}")
     lines.append(f"evals: evaluations by the last archive change within the wall time; p: Mann-Whitney U of HV wall "
                  f"against 1 island; HV evals: at the 1-island run's evaluations; t90-t99: seconds to 90-99 % of the "
                  f"dataset's best final HV; reach s / share: seconds to the 1-island run's final HV (same seed), and "
                  f"as a share of that run's own seconds, medians with a run that never reached it counted as "
-                 f"infinitely late (-: the median never did); goal for 2 islands <= {GOAL_SHARE}")
+                 f"infinitely late (-: the median never did; a 1-island run without a valid plan sets no bar); "
+                 f"valid: runs with a valid plan within the wall time; goal for 2 islands <= {GOAL_SHARE}")
     return "\n".join(lines), summary
 
 
