@@ -221,7 +221,8 @@ def solve(
     `stop_event` set, SIGINT or SIGTERM stop it cleanly and `restart` replaces island processes
     that die. Islands report their fronts every `report_interval` generations (larger: fewer
     messages for the coordinator of many islands, and its rounds, and so `stall_rounds`, span
-    that many generations; sync runs report at epochs). `time_limit_s` bounds either (seconds of wall time, mission precomputation included).
+    that many generations; sync runs report at epochs). `time_limit_s` bounds either (seconds
+    of wall time, mission precomputation included).
 
     archive: "epsilon" (default; resolutions from the mission, any replaced by `epsilon`, e.g.
     {"makespan_s": 300}) or "full" (the paper's archive and rule). The run stops after
