@@ -43,10 +43,11 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.stats import mannwhitneyu
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from common.atomic import write_bytes_atomic  # noqa: E402
+from common.reports.statistics import mann_whitney_p  # noqa: E402
 from common.reports.time_to_target import TARGETS, TTT_SAMPLES, ArchiveHistory  # noqa: E402
 from common.search.hypervolume import hv_approx, shared_bounds  # noqa: E402
 import wrnsga  # noqa: E402
@@ -109,11 +110,7 @@ def run_one(dataset: int, config: Config, seed: int, wall_s: float) -> dict[str,
 
 
 def store(path: Path, record: dict[str, object]) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    partial = path.with_suffix(".part")
-    with gzip.open(partial, "wt") as f:
-        json.dump(record, f, separators=(",", ":"))
-    partial.replace(path)
+    write_bytes_atomic(path, gzip.compress(json.dumps(record, separators=(",", ":")).encode("utf-8")))
 
 
 def load(path: Path) -> dict[str, object]:
@@ -171,15 +168,18 @@ def analyse(records: list[dict[str, object]]) -> list[Figures]:
         return [float(clocks[k][h]) if h is not None and h <= cuts[k] else None for h in hits]
 
     baseline = {int(r["seed"]): k for k, r in enumerate(records) if r["config"] == BASELINE}  # type: ignore[call-overload]
+    # A baseline without a valid plan sets no bar; the others' own time to their final value.
+    bars = {seed: k for seed, k in baseline.items() if finals[k] > 0}
+    own_time = {seed: seconds_to(k, [finals[k]])[0] for seed, k in bars.items()}
     rows = []
     for k, (record, history) in enumerate(zip(records, histories)):
         seed = int(record["seed"])  # type: ignore[call-overload]
         base = baseline.get(seed)
-        ttt = seconds_to(k, [t * reference for t in TARGETS])
-        reach = own = None
-        if base is not None and finals[base] > 0:  # a baseline without a valid plan sets no bar
-            [reach] = seconds_to(k, [finals[base]])
-            [own] = seconds_to(base, [finals[base]])
+        bar = bars.get(seed)
+        hits = seconds_to(k, [t * reference for t in TARGETS] + ([finals[bar]] if bar is not None else []))
+        ttt = hits[:len(TARGETS)]
+        reach = hits[len(TARGETS)] if bar is not None else None
+        own = own_time.get(seed)
         spent = int(history.evaluations[cuts[k]]) if cuts[k] >= 0 else None
         budget = int(histories[base].evaluations[cuts[base]]) if base is not None and cuts[base] >= 0 else spent
         rows.append(Figures(
@@ -226,7 +226,7 @@ def table(figures: list[Figures], configs: list[str]) -> tuple[str, list[dict[st
             hv = [f.hv_at_wall for f in mine]
             p = None
             if config != BASELINE and len(base) >= 2 and len(hv) >= 2:
-                p = float(mannwhitneyu(hv, base, alternative="two-sided").pvalue)
+                p = mann_whitney_p(hv, base)
             row = {
                 "dataset": dataset, "config": config, "runs": len(mine),
                 "evaluations": _median([f.evaluations for f in mine]),
