@@ -66,6 +66,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from common.fitness.evaluator import OBJECTIVES, Fitness  # noqa: E402
 from common.files.mission_file import load_mission  # noqa: E402
+from common.reports.statistics import kruskal_p as statistics_kruskal_p  # noqa: E402
+from common.reports.statistics import mann_whitney_p as statistics_mann_whitney_p  # noqa: E402
 from common.reports.time_to_target import TARGETS, TTT_SAMPLES, ArchiveHistory, target_key  # noqa: E402
 from common.search.hypervolume import Normalisation, hv_approx, hypervolume, shared_bounds  # noqa: E402
 from common.search.nsga2 import survival_order  # noqa: E402
@@ -305,28 +307,19 @@ def _median_iqr(values: Sequence[float]) -> tuple[float, float]:
 
 
 def mann_whitney_p(peer: Sequence[float], baseline: Sequence[float]) -> float | None:
-    """Two-sided Mann-Whitney U p-value (None with fewer than 2 runs a side; 1 when every value
-    is the same). Infinite values (targets never reached) rank after every finite one."""
-    from scipy.stats import mannwhitneyu
-
+    """Two-sided Mann-Whitney U p-value (`common.reports.statistics`; None with fewer than 2
+    runs a side). Infinite values (targets never reached) rank after every finite one."""
     if len(peer) < 2 or len(baseline) < 2:
         return None
-    a, b = _finite_ranks(peer, baseline)
-    if len(set(a) | set(b)) == 1:
-        return 1.0
-    return float(mannwhitneyu(a, b, alternative="two-sided").pvalue)
+    return statistics_mann_whitney_p(*_finite_ranks(peer, baseline))
 
 
 def kruskal_p(groups: Sequence[Sequence[float]]) -> float | None:
-    """Kruskal-Wallis p-value over the groups (None with fewer than 2 runs in a group)."""
-    from scipy.stats import kruskal
-
+    """Kruskal-Wallis p-value over the groups (`common.reports.statistics`; None with fewer than
+    2 runs in a group)."""
     if len(groups) < 2 or any(len(g) < 2 for g in groups):
         return None
-    values = [v for g in groups for v in g]
-    if len(set(values)) == 1:
-        return 1.0
-    return float(kruskal(*groups).pvalue)
+    return statistics_kruskal_p(*groups)
 
 
 def _finite_ranks(a: Sequence[float], b: Sequence[float]) -> tuple[list[float], list[float]]:
