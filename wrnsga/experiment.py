@@ -313,12 +313,15 @@ def _aggregate(records: list[dict[str, object]], settings: ExperimentSettings, w
     else:
         values = [_hv_of(j) for j in jobs]  # type: ignore[arg-type]
     references = {dataset: _reference_hv(runs, bounds[dataset]) for dataset, runs in by_dataset.items()}
+    median_runs = {dataset: _median_run_hv(runs, bounds[dataset]) for dataset, runs in by_dataset.items()}
     rows = []
     for record, (value, method) in zip(records, values):
         row = {k: v for k, v in record.items() if k not in ("front", "front_sizes", "format", "engine", "archive_log")}
         row["hypervolume"] = value
         row["hypervolume_method"] = method
-        row.update(_time_to_target(record, bounds[str(record["dataset"])], references[str(record["dataset"])]))
+        dataset = str(record["dataset"])
+        row.update(_time_to_target(record, bounds[dataset], references[dataset], "ttt"))
+        row.update(_time_to_target(record, bounds[dataset], median_runs[dataset], "ttt_median"))
         rows.append(row)
     return {
         "format": EXPERIMENT_FORMAT,
@@ -339,9 +342,12 @@ def _aggregate(records: list[dict[str, object]], settings: ExperimentSettings, w
         "time_to_target": {
             "targets": list(TARGETS),
             "reference_hypervolume": references,
+            "median_run_hypervolume": median_runs,
             "method": (f"moocore.hv_approx with {TTT_SAMPLES} directions on the dataset's shared bounds; the "
-                       "reference is the union of every run's final front; the generation is found by bisection "
-                       "over the generations in which the archive changed (common/reports/time_to_target.py)"),
+                       "reference (ttt_*) is the union of every run's final front, the reachable reference "
+                       "(ttt_median_*) the median of the runs' final hypervolumes; the generation is found by "
+                       "bisection over the generations in which the archive changed "
+                       "(common/reports/time_to_target.py)"),
         },
         "runs": rows,
     }
@@ -355,19 +361,33 @@ def _reference_hv(runs: Sequence[Mapping[str, object]], bounds: Normalisation | 
     return hv_approx(union, bounds, n_samples=TTT_SAMPLES)
 
 
-def _time_to_target(record: Mapping[str, object], bounds: Normalisation | None, reference: float | None) -> dict[str, object]:
-    """ttt_90_generation, ttt_90_evaluations, ... of one run (None: never reached, or no log)."""
+def _median_run_hv(runs: Sequence[Mapping[str, object]], bounds: Normalisation | None) -> float | None:
+    """The median of the final hypervolumes of a dataset's runs (no valid plan: 0), the
+    reachable reference of time to target: about half the runs end at or above it, so its
+    targets tell fast runs from slow ones where the union's are out of every run's reach."""
+    if bounds is None or not any(r.get("archive_log") for r in runs):
+        return None
+    finals = [hv_approx(np.asarray(r["front"], dtype=np.float64).reshape(-1, len(OBJECTIVES)), bounds,
+                        n_samples=TTT_SAMPLES) for r in runs]
+    return float(np.median(finals))
+
+
+def _time_to_target(record: Mapping[str, object], bounds: Normalisation | None, reference: float | None,
+                    name: str) -> dict[str, object]:
+    """{name}_90_generation, {name}_90_evaluations, ... of one run (None: never reached, or no log)."""
     log = record.get("archive_log")
     history = ArchiveHistory.of(log) if isinstance(log, Mapping) else None
     if history is None:
-        return {target_key(t, unit): None for t in TARGETS for unit in ("generation", "evaluations")}
-    return dict(history.time_to_target(bounds, reference))
+        return {target_key(t, unit, name): None for t in TARGETS for unit in ("generation", "evaluations")}
+    return dict(history.time_to_target(bounds, reference, name=name))
 
 
 CSV_COLUMNS = ("dataset", "mix", "run", "seed", "hypervolume", "hypervolume_method", "generations", "converged",
                "first_valid_generation", "valid", "front_size", "fewest_violations", "evaluations", "wall_time_s",
                "ttt_90_generation", "ttt_95_generation", "ttt_99_generation", "ttt_90_evaluations",
-               "ttt_95_evaluations", "ttt_99_evaluations", "mission_file")
+               "ttt_95_evaluations", "ttt_99_evaluations", "ttt_median_90_generation", "ttt_median_95_generation",
+               "ttt_median_99_generation", "ttt_median_90_evaluations", "ttt_median_95_evaluations",
+               "ttt_median_99_evaluations", "mission_file")
 
 
 def _runs_csv(rows: Sequence[Mapping[str, object]]) -> str:

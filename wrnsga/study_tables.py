@@ -4,6 +4,7 @@ other figures per configuration."""
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -152,33 +153,58 @@ def tables_markdown(result: Mapping[str, object]) -> str:
     return "\n".join(lines)
 
 
+REFERENCES = (
+    ("ttt", "reference_hypervolume", "Time to target",
+     "the union of every run's final front, on the shared bounds (docs/MODEL.md)"),
+    ("ttt_median", "median_run_hypervolume", "Time to a reachable target",
+     "the median of the final hypervolumes of the dataset's runs, on the shared bounds: about half the runs "
+     "end at or above it, where the union is out of every run's reach on larger datasets (docs/MODEL.md)"),
+)
+
+
 def _time_to_target(result: Mapping[str, object], rows: Sequence[Mapping[str, object]], datasets: Sequence[str],
                     constant_mix: str) -> list[str]:
-    """Generations to 90, 95 and 99 % of each dataset's reference hypervolume, per configuration
+    """For each reference hypervolume: generations to 90, 95 and 99 % of it per configuration
     (runs that reached it; how many did), with Kruskal-Wallis against constant on the 95 % figure."""
     ttt = result.get("time_to_target")
-    if not isinstance(ttt, Mapping) or not any(row.get("ttt_90_generation") is not None for row in rows):
+    if not isinstance(ttt, Mapping):
         return []
-    lines = ["", "## Time to target", "",
-             "First generation at which a run's archive reaches 90 %, 95 % and 99 % of the dataset's reference "
-             "hypervolume (the union of every run's final front, on the shared bounds): mean ± std over the runs "
-             "that reached it, and how many did; p: Kruskal-Wallis against constant on the 95 % generations "
-             f"(bold when < {ALPHA}). {ttt.get('method', '')}.", "",
+    lines: list[str] = []
+    for name, field, title, reference in REFERENCES:
+        if isinstance(ttt.get(field), Mapping) and any(row.get(f"{name}_90_generation") is not None for row in rows):
+            lines += _targets_table(rows, datasets, constant_mix, name, title, reference, str(ttt.get("method", "")))
+    return lines
+
+
+def _targets_table(rows: Sequence[Mapping[str, object]], datasets: Sequence[str], constant_mix: str, name: str,
+                   title: str, reference: str, method: str) -> list[str]:
+    lines = ["", f"## {title}", "",
+             f"First generation at which a run's archive reaches 90 %, 95 % and 99 % of the dataset's reference "
+             f"hypervolume ({reference}): mean ± std over the runs that reached it, and how many did; p: "
+             f"Kruskal-Wallis against constant on the 95 % generations, a run that never reached it counting as "
+             f"later than any that did (bold when < {ALPHA}). {method}.", "",
              "| Id. | mix (nus,dus,dgs) | gen. to 90 % | gen. to 95 % | gen. to 99 % | evaluations to 95 % | p (95 %) |",
              "|---|---|---|---|---|---|---|"]
     for dataset in datasets:
-        base = run_values(rows, dataset, constant_mix, "ttt_95_generation")
+        base = _censored(rows, dataset, constant_mix, f"{name}_95_generation")
         for mix in unique_mixes():
             total = len(run_values(rows, dataset, str(mix), "hypervolume"))
             cells = []
-            for key in ("ttt_90_generation", "ttt_95_generation", "ttt_99_generation"):
-                values = run_values(rows, dataset, str(mix), key)
+            for target in (90, 95, 99):
+                values = run_values(rows, dataset, str(mix), f"{name}_{target}_generation")
                 cells.append(f"{_mean_std(values, whole=True)} ({len(values)}/{total})")
-            evaluations = run_values(rows, dataset, str(mix), "ttt_95_evaluations")
-            mine = run_values(rows, dataset, str(mix), "ttt_95_generation")
+            evaluations = run_values(rows, dataset, str(mix), f"{name}_95_evaluations")
+            mine = _censored(rows, dataset, str(mix), f"{name}_95_generation")
             p_value = "" if str(mix) == constant_mix else _p(kruskal_p(base, mine))
             lines.append(f"| {dataset} | {mix} | " + " | ".join(cells) + f" | {_mean_std(evaluations, whole=True)} | {p_value} |")
     return lines
+
+
+def _censored(rows: Sequence[Mapping[str, object]], dataset: str, mix: str, key: str) -> list[float]:
+    """`key` of every run of `dataset` and `mix`, infinity for a run that never reached it: a
+    rank test then puts the runs that never got there behind every run that did."""
+    return [math.inf if row.get(key) is None else float(row[key])  # type: ignore[arg-type]
+            for row in rows if row["dataset"] == dataset and row["mix"] == mix]
 
 
 def _paper(figures: PaperFigures, key: str) -> str:

@@ -24,9 +24,10 @@ TTT_SAMPLES = 1 << 14
 """Directions of the estimate: about 7 ms for 200 plans in 7-D, within 0.1 % of the exact value."""
 
 
-def target_key(target: float, unit: str) -> str:
-    """`ttt_95_generation` for target 0.95 and unit "generation"."""
-    return f"ttt_{round(target * 100)}_{unit}"
+def target_key(target: float, unit: str, name: str = "ttt") -> str:
+    """`ttt_95_generation` for target 0.95 and unit "generation"; `name` tells the figures of
+    one reference from another's (`ttt_median_95_generation`)."""
+    return f"{name}_{round(target * 100)}_{unit}"
 
 
 @dataclass(frozen=True, slots=True)
@@ -106,11 +107,12 @@ class ArchiveHistory:
 
     def time_to_target(self, bounds: Normalisation | None, reference_hv: float | None,
                        targets: Sequence[float] = TARGETS, n_samples: int = TTT_SAMPLES,
-                       units: Sequence[str] = ("generation", "evaluations")) -> dict[str, int | float | None]:
+                       units: Sequence[str] = ("generation", "evaluations"),
+                       name: str = "ttt") -> dict[str, int | float | None]:
         """{ttt_90_generation, ttt_90_evaluations, ...}: the first logged step whose archive
         reaches target x reference_hv, its evaluation count and (unit "seconds", when the log
-        has them) the seconds since the run began (None: never reached)."""
-        figures: dict[str, int | float | None] = {target_key(t, unit): None for t in targets for unit in units}
+        has them) the seconds since the run began (None: never reached); keys named by `name`."""
+        figures: dict[str, int | float | None] = {target_key(t, unit, name): None for t in targets for unit in units}
         if bounds is None or not reference_hv or not len(self.steps):
             return figures
         columns: dict[str, np.ndarray | None] = {"generation": self.steps, "evaluations": self.evaluations,
@@ -120,5 +122,5 @@ class ArchiveHistory:
             for unit in units:
                 column = columns[unit]
                 if hit is not None and column is not None:
-                    figures[target_key(target, unit)] = column[hit].item()
+                    figures[target_key(target, unit, name)] = column[hit].item()
         return figures

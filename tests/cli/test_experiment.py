@@ -49,6 +49,11 @@ def test_tiny_experiment_writes_files_and_resumes(tmp_path: Path) -> None:
         assert heading in tables
     assert "| tiny |" in tables
     assert "Next to the paper" not in tables  # the paper has no such dataset
+    # The reachable reference is the median run's: at least half the runs reach 99 % of it.
+    median = data["time_to_target"]["median_run_hypervolume"]["tiny"]
+    assert 0.0 < median <= data["time_to_target"]["reference_hypervolume"]["tiny"] + 1e-9
+    assert sum(r["ttt_median_99_generation"] != "" for r in rows) >= len(rows) / 2
+    assert "## Time to a reachable target" in tables
     assert (out / "study.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert (out / "study.svg").read_text().lstrip().startswith("<?xml")
     stamps = {p: p.stat().st_mtime_ns for p in (out / "runs").rglob("run-*.json.gz")}
@@ -118,6 +123,33 @@ def test_tables_bold_only_a_unique_best() -> None:
     cells = [c.strip() for c in peak.strip("|").split("|")]
     assert cells[7:9] == ["**0.70 ± 0**", "**500 ± 0**"]  # geometric HV and generations
     assert "**" not in "".join(cells[1:7])
+
+
+def test_runs_that_never_reach_a_target_count_as_the_latest() -> None:
+    """A mix whose runs never reach 95 % of the reference is significantly slower than
+    constant, whose runs all do; the table counts the runs that reached each target."""
+    from wrnsga.study_tables import tables_markdown
+
+    rows = []
+    for mix in unique_mixes():
+        never = str(mix) == "geometric,constant,constant"
+        for run in range(10):
+            reached = {} if never else {"ttt_median_90_generation": 10 + run, "ttt_median_95_generation": 20 + run,
+                                        "ttt_median_99_generation": 30 + run, "ttt_median_95_evaluations": 2000}
+            rows.append({"dataset": "d", "mix": str(mix), "run": run, "hypervolume": 0.5, "generations": 100,
+                         "first_valid_generation": 0, "valid": True, "front_size": 10, "wall_time_s": 1.0, **reached})
+    result = {"runs": rows, "settings": {"runs": 10, "engine": {}, "hypervolume": {
+        "reference_point": 1.1, "exact_up_to_points": 150, "approximation": "x"}},
+        "time_to_target": {"median_run_hypervolume": {"d": 0.5}, "method": "m"}}
+    tables = tables_markdown(result)
+    assert "## Time to target" not in tables  # no run has figures against the union
+    reachable = tables.split("## Time to a reachable target")[1]
+    never = next(line for line in reachable.splitlines() if line.startswith("| d | geometric,constant,constant |"))
+    cells = [c.strip() for c in never.strip("|").split("|")]
+    assert cells[2:5] == ["– (0/10)"] * 3
+    assert cells[6].startswith("**") and float(cells[6].strip("*")) < 0.001
+    same = next(line for line in reachable.splitlines() if line.startswith("| d | harmonic,constant,constant |"))
+    assert same.rstrip(" |").endswith("1.00")
 
 
 def test_bundled_datasets_are_tabled_next_to_the_papers_figures() -> None:
