@@ -232,6 +232,9 @@ class RunState:
         self.adapter = adapter
         #: Counts the mix orders given (the coordinator tells the islands at once when it moved).
         self.orders_version = 0
+        #: Islands whose token went without a last report yet: lost only once the report is
+        #: `last_report_grace_s` late (a finishing island's token often goes first).
+        self._unconfirmed_losses: set[str] = set()
 
     # -- checkpoints ---------------------------------------------------------------------------
     def snapshot(self, now: float) -> dict[str, object]:
@@ -355,12 +358,24 @@ class RunState:
         if not record.state.terminal:
             record.state = IslandState.LOST
             self.book.release(island)  # a late island takes over its slot and mix
-            log.warning("event=island_lost island=%s slot=%d generation=%d fronts=%d", island, record.slot,
-                        record.progress.generation, record.fronts)
+            self._unconfirmed_losses.add(island)
+            log.info("event=island_token_gone island=%s slot=%d generation=%d", island, record.slot,
+                     record.progress.generation)
         self.topology_epoch += 1
         self._pending.discard(island)
         self._check_round(now)
         return True
+
+    def _confirm_losses(self, now: float) -> None:
+        """Warn of the islands whose token went and whose last report is now overdue."""
+        for island in sorted(self._unconfirmed_losses):
+            record = self.islands[island]
+            if record.state is not IslandState.LOST:  # its last report came, or it is back
+                self._unconfirmed_losses.discard(island)
+            elif record.lost_at is not None and now - record.lost_at >= self.rule.last_report_grace_s:
+                self._unconfirmed_losses.discard(island)
+                log.warning("event=island_lost island=%s slot=%d generation=%d fronts=%d", island, record.slot,
+                            record.progress.generation, record.fronts)
 
     def _reclaim(self, record: IslandRecord) -> None:
         """A lost island is back (a network blip, a token that came back by itself): it keeps
@@ -583,6 +598,7 @@ class RunState:
         rule = self.rule
         self._update_start(now)
         self._check_round(now)
+        self._confirm_losses(now)
         if rule.time_limit_s is not None and self.started_at is not None and now - self.started_at >= rule.time_limit_s:
             return "time limit"
         if self.started_at is None:

@@ -1,6 +1,8 @@
 """The coordinator's run state without Zenoh: assignments, rounds, the stopping rule."""
 from __future__ import annotations
 
+import logging
+
 import numpy as np
 import pytest
 from samples import DIMS, random_plans
@@ -90,6 +92,24 @@ def test_a_last_report_seen_after_the_token_loss_still_finishes_the_island() -> 
     state.accept_report(report("i1", 1, IslandStatus.FINISHED), None, 1.4)
     assert state.islands["i1"].state is IslandState.FINISHED
     assert state.stop_reason(1.4) == "every island reached the generation limit"
+
+
+def test_an_island_is_reported_lost_only_when_its_last_report_is_overdue(caplog: pytest.LogCaptureFixture) -> None:
+    """A finishing island's token often goes before its last report: no `island_lost` warning
+    for it; one whose report never comes is warned of once, after the grace."""
+    state = started_state(3)
+    with caplog.at_level(logging.INFO, logger="coordinator.state"):
+        state.island_down("i1", 1.0)
+        state.island_down("i2", 1.0)
+        state.accept_report(report("i1", 1, IslandStatus.FINISHED), None, 1.5)
+        assert state.stop_reason(1.5) is None and state.stop_reason(2.9) is None
+        assert "island_lost" not in caplog.text
+        for now in (3.0, 3.5, 4.0):
+            state.stop_reason(now)
+    lost = [r.getMessage() for r in caplog.records if "island_lost" in r.getMessage()]
+    assert len(lost) == 1 and "island=i2 " in lost[0] and all(r.levelno == logging.WARNING for r in caplog.records
+                                                            if "island_lost" in r.getMessage())
+    assert state.islands["i1"].state is IslandState.FINISHED
 
 
 def test_time_limit_grace_and_no_island() -> None:
