@@ -1,8 +1,10 @@
 """The figure of a study (`DIR/study.png` and `.svg`): per dataset, plain NSGA-II (all
 constant) against the paper's best combination, one box and the runs' dots each, for the
-hypervolume and for the generation of the first valid plan (where the weighted start shows in
-our study; symmetric log scale, since it spans 0 to several hundred). Runs without a valid plan
-have no first generation: their count is written above the dataset."""
+hypervolume, the generation of the first valid plan (where the weighted start shows in our
+study; symmetric log scale, since it spans 0 to several hundred), the generations to stop (the
+paper's claim) and, when the runs have it, the generation reaching 95 % of the reachable
+target (docs/MODEL.md, "Time to target"). Runs without a value (no valid plan, target never
+reached) are counted above their dataset."""
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
@@ -36,34 +38,45 @@ def _box(ax: Axes, values: Sequence[Sequence[float]], positions: np.ndarray, col
         ax.scatter(position + rng.uniform(-0.08, 0.08, len(v)), v, s=9, color=colour, zorder=3)
 
 
+_PANELS = (
+    ("hypervolume", "hypervolume\n(normalised per dataset)", False),
+    ("first_valid_generation", "generation of the\nfirst valid plan\n(above: runs with none)", True),
+    ("generations", "generations\nto stop", False),
+    ("ttt_median_95_generation", "generation reaching 95 %\nof the reachable target\n(above: runs that never did)", True),
+)
+
+
 def study_figure(rows: Sequence[Mapping[str, object]], datasets: Sequence[str]) -> Figure:
     """The figure for runs.json's rows, datasets in the given order."""
     combination = [c for c in study_configurations() if c.study == "combination"]
     mixes = {c.label: str(c.mix) for c in combination}
     rng = np.random.default_rng(_JITTER_SEED)
     x = np.arange(len(datasets), dtype=float)
-    figure, (ax_hv, ax_first) = plt.subplots(2, 1, figsize=(max(6.0, 0.8 * len(datasets) + 2.0), 7.0), sharex=True)
-    for k, (label, colour) in enumerate(_SERIES):
-        positions = x + (k - 0.5) * 0.38
-        _box(ax_hv, [run_values(rows, d, mixes[label], "hypervolume") for d in datasets], positions, colour, rng)
-        firsts = [run_values(rows, d, mixes[label], "first_valid_generation") for d in datasets]
-        _box(ax_first, firsts, positions, colour, rng)
-        for position, dataset, found in zip(positions, datasets, firsts):
-            missing = len(run_values(rows, dataset, mixes[label], "valid")) - len(found)
-            if missing:
-                ax_first.annotate(f"{missing} none", (position, 1.0), xycoords=("data", "axes fraction"),
-                                  ha="center", va="bottom", fontsize=7, color=colour)
-    ax_hv.set_ylabel("hypervolume\n(normalised per dataset)")
-    ax_first.set_ylabel("generation of the\nfirst valid plan")
-    ax_first.set_yscale("symlog", linthresh=10)
-    ax_first.set_xticks(x, labels=list(datasets))
-    ax_first.set_xlabel("dataset")
-    for ax in (ax_hv, ax_first):
+    panels = [p for p in _PANELS if any(row.get(p[0]) is not None for row in rows)]
+    figure, axes = plt.subplots(len(panels), 1, figsize=(max(6.0, 0.8 * len(datasets) + 2.0), 3.5 * len(panels)),
+                                sharex=True, squeeze=False)
+    for ax, (key, label, count_missing) in zip(axes[:, 0], panels):
+        for k, (series, colour) in enumerate(_SERIES):
+            positions = x + (k - 0.5) * 0.38
+            values = [run_values(rows, d, mixes[series], key) for d in datasets]
+            _box(ax, values, positions, colour, rng)
+            for position, dataset, found in zip(positions, datasets, values):
+                missing = len(run_values(rows, dataset, mixes[series], "hypervolume")) - len(found)
+                if missing and count_missing:
+                    ax.annotate(str(missing), (position, 1.0), xycoords=("data", "axes fraction"),
+                                ha="center", va="bottom", fontsize=7, color=colour)
+        ax.set_ylabel(label)
+        if key != "hypervolume":
+            ax.set_yscale("symlog", linthresh=10)
         ax.grid(axis="y", alpha=0.3)
+    bottom = axes[-1, 0]
+    bottom.set_xticks(x, labels=list(datasets))
+    bottom.set_xlabel("dataset")
     handles = [plt.Rectangle((0, 0), 1, 1, facecolor=c, alpha=0.5, edgecolor=c) for _, c in _SERIES]
-    ax_hv.legend(handles, [f"constant ({mixes['constant']})", f"combination ({mixes['combination']})"],
-                 loc="upper right", fontsize=8)
-    ax_hv.set_title("Plain NSGA-II against the paper's best combination, every run")
+    top = axes[0, 0]
+    top.legend(handles, [f"constant ({mixes['constant']})", f"combination ({mixes['combination']})"],
+               loc="upper right", fontsize=8)
+    top.set_title("Plain NSGA-II against the paper's best combination, every run", pad=14)
     figure.tight_layout()
     return figure
 

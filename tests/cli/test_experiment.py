@@ -198,15 +198,24 @@ def test_the_study_figure_draws_every_dataset(tmp_path: Path) -> None:
         for mix in unique_mixes():
             for run in range(10):
                 found = not (dataset == "3" and run < 4)
+                reached = found and run % 2 == 0
                 rows.append({"dataset": dataset, "mix": str(mix), "run": run, "hypervolume": float(rng.uniform(0.2, 0.8)),
-                             "first_valid_generation": int(rng.integers(0, 300)) if found else None, "valid": found})
+                             "first_valid_generation": int(rng.integers(0, 300)) if found else None, "valid": found,
+                             "generations": int(rng.integers(100, 1000)),
+                             "ttt_median_95_generation": int(rng.integers(10, 500)) if reached else None})
     paths = write_study_figure({"runs": rows}, tmp_path)
     assert [p.name for p in paths] == ["study.png", "study.svg"]
     assert_not_blank(tmp_path / "study.png")
     figure = study_figure(rows, ["1", "2", "3"])
+    assert [ax.get_ylabel().split("\n")[0] for ax in figure.axes] == [
+        "hypervolume", "generation of the", "generations", "generation reaching 95 %"]
     notes = [t.get_text() for t in figure.axes[1].texts]
-    assert notes == ["4 none", "4 none"]  # dataset 3, both mixes
-    assert [t.get_text() for t in figure.axes[1].get_xticklabels()] == ["1", "2", "3"]
+    assert notes == ["4", "4"]  # dataset 3, both mixes
+    assert [t.get_text() for t in figure.axes[3].texts] == ["5", "5", "7"] * 2  # per mix
+    assert [t.get_text() for t in figure.axes[-1].get_xticklabels()] == ["1", "2", "3"]
+    # A study without time to target (the full archive keeps no log) has no such panel.
+    untimed = study_figure([{k: v for k, v in r.items() if not k.startswith("ttt")} for r in rows], ["1", "2", "3"])
+    assert len(untimed.axes) == 3
 
 
 @pytest.mark.slow
