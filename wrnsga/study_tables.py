@@ -80,6 +80,7 @@ def tables_markdown(result: Mapping[str, object]) -> str:
         f"p-values: Kruskal-Wallis, bold when < {ALPHA}.",
         "",
     ]
+    lines += _claim(rows, datasets)
     titles = {"NUS": "Table 2 (NUS)", "DUS": "Table 3 (DUS)", "DGS": "Table 4 (DGS)"}
     for study in STUDIES:
         columns = [c for c in configurations if c.study == study]
@@ -205,6 +206,65 @@ def _censored(rows: Sequence[Mapping[str, object]], dataset: str, mix: str, key:
     rank test then puts the runs that never got there behind every run that did."""
     return [math.inf if row.get(key) is None else float(row[key])  # type: ignore[arg-type]
             for row in rows if row["dataset"] == dataset and row["mix"] == mix]
+
+
+def _claim(rows: Sequence[Mapping[str, object]], datasets: Sequence[str]) -> list[str]:
+    """The paper's claim on every dataset at a glance: the combination against constant in
+    generations to stop, in generations to 95 % of the reachable target (when the runs have
+    it) and in hypervolume, with a count of where it is sooner, later or level."""
+    combination = [c for c in study_configurations() if c.study == "combination"]
+    constant_mix, best_mix = str(combination[0].mix), str(combination[1].mix)
+    timed = any(row.get("ttt_median_95_generation") is not None for row in rows)
+    lines = ["## The paper's claim: the combination against constant", "",
+             f"The combination ({best_mix}) against constant ({constant_mix}): mean generations to stop, "
+             + ("median generation reaching 95 % of the reachable target (a run that never did counts as "
+                "infinitely late; 'never' when half the runs or more never did), " if timed else "")
+             + f"mean hypervolume; p: Kruskal-Wallis, bold when < {ALPHA}.", ""]
+    header = "| Id. | gen. to stop: constant | combination | p |"
+    header += " gen. to 95 % reachable: constant | combination | p |" if timed else ""
+    header += " HV: constant | combination | p |"
+    lines += [header, "|" + "---|" * (header.count("|") - 1)]
+    tally: dict[str, list[str]] = {"sooner": [], "sooner, significantly": [], "later, significantly": [],
+                                   "reaches sooner": [], "reaches sooner, significantly": [],
+                                   "reaches later, significantly": []}
+    for dataset in datasets:
+        base, best = (run_values(rows, dataset, m, "generations") for m in (constant_mix, best_mix))
+        p_stop = kruskal_p(base, best)
+        mean_base, mean_best = summarise(base).mean, summarise(best).mean
+        cells = [f"{mean_base:.0f}", f"{mean_best:.0f}", _p(p_stop)]
+        if mean_best < mean_base:
+            tally["sooner"].append(dataset)
+        if p_stop < ALPHA:
+            tally["sooner, significantly" if mean_best < mean_base else "later, significantly"].append(dataset)
+        if timed:
+            base_t, best_t = (_censored(rows, dataset, m, "ttt_median_95_generation") for m in (constant_mix, best_mix))
+            median_base, median_best = float(np.median(base_t)), float(np.median(best_t))
+            p_target = kruskal_p(base_t, best_t)
+            cells += [_generation(median_base), _generation(median_best), _p(p_target)]
+            if median_best < median_base:
+                tally["reaches sooner"].append(dataset)
+            if p_target < ALPHA:
+                tally["reaches sooner, significantly" if median_best < median_base
+                      else "reaches later, significantly"].append(dataset)
+        hv_base, hv_best = (run_values(rows, dataset, m, "hypervolume") for m in (constant_mix, best_mix))
+        cells += [_number(summarise(hv_base).mean), _number(summarise(hv_best).mean), _p(kruskal_p(hv_base, hv_best))]
+        lines.append(f"| {dataset} | " + " | ".join(cells) + " |")
+    n = len(datasets)
+    lines += ["", f"- Stops sooner on {len(tally['sooner'])} of {n} datasets; significantly sooner on "
+              f"{_datasets(tally['sooner, significantly'])}, significantly later on {_datasets(tally['later, significantly'])}."]
+    if timed:
+        lines.append(f"- Reaches 95 % of the reachable target sooner (median) on {len(tally['reaches sooner'])} of {n}; "
+                     f"significantly sooner on {_datasets(tally['reaches sooner, significantly'])}, significantly later "
+                     f"on {_datasets(tally['reaches later, significantly'])}.")
+    return lines + [""]
+
+
+def _generation(value: float) -> str:
+    return "never" if math.isinf(value) else f"{value:.0f}"
+
+
+def _datasets(ids: Sequence[str]) -> str:
+    return ("dataset " if len(ids) == 1 else "datasets ") + ", ".join(ids) if ids else "none"
 
 
 def _paper(figures: PaperFigures, key: str) -> str:

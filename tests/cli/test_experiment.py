@@ -152,6 +152,30 @@ def test_runs_that_never_reach_a_target_count_as_the_latest() -> None:
     assert same.rstrip(" |").endswith("1.00")
 
 
+def test_the_claim_table_counts_where_the_combination_is_sooner() -> None:
+    """The combination stops sooner on dataset "fast" (significantly) and later on "slow";
+    on "fast" constant's runs never reach the target, which the table says."""
+    from wrnsga.study_tables import tables_markdown
+
+    rows = []
+    for dataset in ("fast", "slow"):
+        for mix in unique_mixes():
+            best = str(mix) == "geometric,harmonic,harmonic"
+            for run in range(10):
+                generations = (300 if best else 500) + run if dataset == "fast" else 400 + run + (5 if best else 0)
+                reached = best or dataset == "slow"
+                rows.append({"dataset": dataset, "mix": str(mix), "run": run, "hypervolume": 0.5, "generations": generations,
+                             "first_valid_generation": 0, "valid": True, "front_size": 10, "wall_time_s": 1.0,
+                             "ttt_median_95_generation": 50 + run if reached else None})
+    result = {"runs": rows, "settings": {"runs": 10, "engine": {}, "hypervolume": {
+        "reference_point": 1.1, "exact_up_to_points": 150, "approximation": "x"}}}
+    claim = tables_markdown(result).split("## The paper's claim")[1].split("## Table 2")[0]
+    fast = next(line for line in claim.splitlines() if line.startswith("| fast |"))
+    assert [c.strip() for c in fast.strip("|").split("|")][1:7] == ["504", "304", "**2e-4**", "never", "54", "**5e-5**"]
+    assert "Stops sooner on 1 of 2 datasets; significantly sooner on dataset fast, significantly later on none." in claim
+    assert "Reaches 95 % of the reachable target sooner (median) on 1 of 2; significantly sooner on dataset fast" in claim
+
+
 def test_bundled_datasets_are_tabled_next_to_the_papers_figures() -> None:
     """A bundled dataset (missions/dataset-04.json) gets the paper's Table 2 and 5 figures for
     its id beside ours; a mission file of another name does not, even under a number."""
