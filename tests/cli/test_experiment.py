@@ -153,7 +153,7 @@ def test_runs_that_never_reach_a_target_count_as_the_latest() -> None:
 
 
 def test_the_claim_table_counts_where_the_combination_is_sooner() -> None:
-    """The combination stops sooner on dataset "fast" (significantly) and later on "slow";
+    """The combination stops sooner on dataset "fast" and later on "slow" (both significantly);
     on "fast" constant's runs never reach the target, which the table says."""
     from wrnsga.study_tables import tables_markdown
 
@@ -172,7 +172,7 @@ def test_the_claim_table_counts_where_the_combination_is_sooner() -> None:
     claim = tables_markdown(result).split("## The paper's claim")[1].split("## Table 2")[0]
     fast = next(line for line in claim.splitlines() if line.startswith("| fast |"))
     assert [c.strip() for c in fast.strip("|").split("|")][1:7] == ["504", "304", "**2e-4**", "never", "54", "**5e-5**"]
-    assert "Stops sooner on 1 of 2 datasets; significantly sooner on dataset fast, significantly later on none." in claim
+    assert "Stops sooner on 1 of 2 datasets; significantly sooner on dataset fast, significantly later on dataset slow." in claim
     assert "Reaches 95 % of the reachable target sooner (median) on 1 of 2; significantly sooner on dataset fast" in claim
 
 
