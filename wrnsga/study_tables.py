@@ -256,7 +256,38 @@ def _claim(rows: Sequence[Mapping[str, object]], datasets: Sequence[str]) -> lis
         lines.append(f"- Reaches 95 % of the reachable target sooner (median) on {len(tally['reaches sooner'])} of {n}; "
                      f"significantly sooner on {_datasets(tally['reaches sooner, significantly'])}, significantly later "
                      f"on {_datasets(tally['reaches later, significantly'])}.")
-    return lines + [""]
+    return lines + _any_mix(rows, datasets, constant_mix, timed) + [""]
+
+
+def _any_mix(rows: Sequence[Mapping[str, object]], datasets: Sequence[str], constant_mix: str, timed: bool) -> list[str]:
+    """Every mix that differs from constant at p < ALPHA, per dataset: in generations to stop
+    (means) and, when the runs have it, in generations to 95 % of the reachable target (medians)."""
+    measures = [("generations to stop", "generations", False)]
+    if timed:
+        measures.append(("generations to 95 % of the reachable target", "ttt_median_95_generation", True))
+    lines = []
+    for title, key, censored in measures:
+        sooner, later = [], []
+        tests = 0
+        for dataset in datasets:
+            def values(mix: str) -> list[float]:
+                return _censored(rows, dataset, mix, key) if censored else run_values(rows, dataset, mix, key)
+
+            base = values(constant_mix)
+            for mix in unique_mixes():
+                if str(mix) == constant_mix:
+                    continue
+                mine = values(str(mix))
+                p_value = kruskal_p(base, mine)
+                tests += 1
+                if p_value < ALPHA:
+                    centre = np.median if censored else np.mean
+                    ahead = float(centre(mine)) < float(centre(base))
+                    (sooner if ahead else later).append(f"{dataset}: {mix} ({_number(p_value)})")
+        lines.append(f"- Any mix against constant, {title}: significantly sooner on "
+                     f"{'; '.join(sooner) or 'none'}; significantly later on {'; '.join(later) or 'none'} "
+                     f"({tests} tests, uncorrected: about {tests * ALPHA:.0f} would fall below {ALPHA} by chance alone).")
+    return lines
 
 
 def _generation(value: float) -> str:

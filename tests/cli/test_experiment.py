@@ -174,6 +174,8 @@ def test_the_claim_table_counts_where_the_combination_is_sooner() -> None:
     assert [c.strip() for c in fast.strip("|").split("|")][1:7] == ["504", "304", "**2e-4**", "never", "54", "**5e-5**"]
     assert "Stops sooner on 1 of 2 datasets; significantly sooner on dataset fast, significantly later on dataset slow." in claim
     assert "Reaches 95 % of the reachable target sooner (median) on 1 of 2; significantly sooner on dataset fast" in claim
+    assert "generations to stop: significantly sooner on fast: geometric,harmonic,harmonic (2e-4); significantly " \
+           "later on slow: geometric,harmonic,harmonic (5e-3) (20 tests, uncorrected: about 1 would fall below" in claim
 
 
 def test_bundled_datasets_are_tabled_next_to_the_papers_figures() -> None:
