@@ -9,7 +9,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from common.reports.statistics import ALPHA, kruskal_p, pairwise_holm, summarise
+from common.reports.statistics import ALPHA, kruskal_p, pairwise_holm, sign_test_p, summarise
 from wrnsga.paper import COMBINATION, CONSTANT, PaperFigures, paper_dataset
 from wrnsga.study import STUDIES, run_values, study_configurations, unique_mixes
 
@@ -224,16 +224,16 @@ def _claim(rows: Sequence[Mapping[str, object]], datasets: Sequence[str]) -> lis
     header += " gen. to 95 % reachable: constant | combination | p |" if timed else ""
     header += " HV: constant | combination | p |"
     lines += [header, "|" + "---|" * (header.count("|") - 1)]
-    tally: dict[str, list[str]] = {"sooner": [], "sooner, significantly": [], "later, significantly": [],
-                                   "reaches sooner": [], "reaches sooner, significantly": [],
+    tally: dict[str, list[str]] = {"sooner": [], "later": [], "sooner, significantly": [], "later, significantly": [],
+                                   "reaches sooner": [], "reaches later": [], "reaches sooner, significantly": [],
                                    "reaches later, significantly": []}
     for dataset in datasets:
         base, best = (run_values(rows, dataset, m, "generations") for m in (constant_mix, best_mix))
         p_stop = kruskal_p(base, best)
         mean_base, mean_best = summarise(base).mean, summarise(best).mean
         cells = [f"{mean_base:.0f}", f"{mean_best:.0f}", _p(p_stop)]
-        if mean_best < mean_base:
-            tally["sooner"].append(dataset)
+        if mean_best != mean_base:
+            tally["sooner" if mean_best < mean_base else "later"].append(dataset)
         if p_stop < ALPHA:
             tally["sooner, significantly" if mean_best < mean_base else "later, significantly"].append(dataset)
         if timed:
@@ -241,8 +241,8 @@ def _claim(rows: Sequence[Mapping[str, object]], datasets: Sequence[str]) -> lis
             median_base, median_best = float(np.median(base_t)), float(np.median(best_t))
             p_target = kruskal_p(base_t, best_t)
             cells += [_generation(median_base), _generation(median_best), _p(p_target)]
-            if median_best < median_base:
-                tally["reaches sooner"].append(dataset)
+            if median_best != median_base:
+                tally["reaches sooner" if median_best < median_base else "reaches later"].append(dataset)
             if p_target < ALPHA:
                 tally["reaches sooner, significantly" if median_best < median_base
                       else "reaches later, significantly"].append(dataset)
@@ -250,12 +250,14 @@ def _claim(rows: Sequence[Mapping[str, object]], datasets: Sequence[str]) -> lis
         cells += [_number(summarise(hv_base).mean), _number(summarise(hv_best).mean), _p(kruskal_p(hv_base, hv_best))]
         lines.append(f"| {dataset} | " + " | ".join(cells) + " |")
     n = len(datasets)
-    lines += ["", f"- Stops sooner on {len(tally['sooner'])} of {n} datasets; significantly sooner on "
+    sign = _sign(len(tally["sooner"]), len(tally["later"]))
+    lines += ["", f"- Stops sooner on {len(tally['sooner'])} of {n} datasets ({sign}); significantly sooner on "
               f"{_datasets(tally['sooner, significantly'])}, significantly later on {_datasets(tally['later, significantly'])}."]
     if timed:
-        lines.append(f"- Reaches 95 % of the reachable target sooner (median) on {len(tally['reaches sooner'])} of {n}; "
-                     f"significantly sooner on {_datasets(tally['reaches sooner, significantly'])}, significantly later "
-                     f"on {_datasets(tally['reaches later, significantly'])}.")
+        sign = _sign(len(tally["reaches sooner"]), len(tally["reaches later"]))
+        lines.append(f"- Reaches 95 % of the reachable target sooner (median) on {len(tally['reaches sooner'])} of {n} "
+                     f"({sign}); significantly sooner on {_datasets(tally['reaches sooner, significantly'])}, "
+                     f"significantly later on {_datasets(tally['reaches later, significantly'])}.")
     return lines + _any_mix(rows, datasets, constant_mix, timed) + [""]
 
 
@@ -288,6 +290,11 @@ def _any_mix(rows: Sequence[Mapping[str, object]], datasets: Sequence[str], cons
                      f"{'; '.join(sooner) or 'none'}; significantly later on {'; '.join(later) or 'none'} "
                      f"({tests} tests, uncorrected: about {tests * ALPHA:.0f} would fall below {ALPHA} by chance alone).")
     return lines
+
+
+def _sign(sooner: int, later: int) -> str:
+    """The sign test over datasets: each dataset one independent trial, ties left out."""
+    return f"later on {later}; sign test p = {_number(sign_test_p(sooner, later))}"
 
 
 def _generation(value: float) -> str:

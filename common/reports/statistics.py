@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import stats
 
-__all__ = ["ALPHA", "Summary", "summarise", "kruskal_p", "mann_whitney_p", "holm", "pairwise_holm"]
+__all__ = ["ALPHA", "Summary", "summarise", "kruskal_p", "mann_whitney_p", "sign_test_p", "holm", "pairwise_holm"]
 
 ALPHA = 0.05
 
@@ -63,6 +63,14 @@ def mann_whitney_p(a: Sequence[float], b: Sequence[float]) -> float:
     if _all_identical([a, b]):
         return 1.0
     return float(stats.mannwhitneyu(a, b, alternative="two-sided").pvalue)
+
+
+def sign_test_p(ahead: int, behind: int) -> float:
+    """Two-sided sign test p-value: `ahead` wins against `behind` losses (ties left out), as
+    likely either way under the null (scipy's exact binomial test); 1.0 with no wins or losses."""
+    if ahead + behind == 0:
+        return 1.0
+    return float(stats.binomtest(ahead, ahead + behind, 0.5).pvalue)
 
 
 def holm(p_values: Sequence[float]) -> np.ndarray:

@@ -172,8 +172,10 @@ def test_the_claim_table_counts_where_the_combination_is_sooner() -> None:
     claim = tables_markdown(result).split("## The paper's claim")[1].split("## Table 2")[0]
     fast = next(line for line in claim.splitlines() if line.startswith("| fast |"))
     assert [c.strip() for c in fast.strip("|").split("|")][1:7] == ["504", "304", "**2e-4**", "never", "54", "**5e-5**"]
-    assert "Stops sooner on 1 of 2 datasets; significantly sooner on dataset fast, significantly later on dataset slow." in claim
-    assert "Reaches 95 % of the reachable target sooner (median) on 1 of 2; significantly sooner on dataset fast" in claim
+    assert "Stops sooner on 1 of 2 datasets (later on 1; sign test p = 1.00); significantly sooner on dataset fast, " \
+           "significantly later on dataset slow." in claim
+    assert "Reaches 95 % of the reachable target sooner (median) on 1 of 2 (later on 0; sign test p = 1.00); " \
+           "significantly sooner on dataset fast" in claim
     assert "generations to stop: significantly sooner on fast: geometric,harmonic,harmonic (2e-4); significantly " \
            "later on slow: geometric,harmonic,harmonic (5e-3) (20 tests, uncorrected: about 1 would fall below" in claim
 

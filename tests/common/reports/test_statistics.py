@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from common.reports.statistics import holm, kruskal_p, mann_whitney_p, pairwise_holm, summarise
+from common.reports.statistics import holm, kruskal_p, mann_whitney_p, pairwise_holm, sign_test_p, summarise
 
 A = [0.71, 0.72, 0.69, 0.74, 0.70, 0.73, 0.72, 0.68, 0.71, 0.70]
 B = [0.75, 0.77, 0.74, 0.78, 0.76, 0.79, 0.75, 0.74, 0.77, 0.76]
@@ -54,3 +54,13 @@ def test_pairwise_holm() -> None:
     assert list(result) == [("a", "b"), ("a", "c"), ("b", "c")]
     raw = [stats.mannwhitneyu(x, y).pvalue for x, y in ((A, B), (A, C), (B, C))]
     assert list(result.values()) == pytest.approx(holm(raw).tolist())
+
+
+def test_sign_test_by_hand() -> None:
+    """Two-sided: 2 P(X >= k) for X ~ Binomial(n, 1/2); 15 of 16 is 2 (16 + 1) / 2^16."""
+    from math import comb
+
+    assert sign_test_p(15, 1) == pytest.approx(2 * 17 / 2**16)
+    assert sign_test_p(12, 4) == pytest.approx(2 * sum(comb(16, k) for k in range(12, 17)) / 2**16)
+    assert sign_test_p(4, 12) == sign_test_p(12, 4)
+    assert sign_test_p(3, 3) == 1.0 and sign_test_p(0, 0) == 1.0
