@@ -309,11 +309,14 @@ class Engine:
                 changed = True
                 if self._archive is None:
                     self._archive, self._archive_keys = entering, entering_keys
+                    left_keys: list[bytes] = []
                 else:
                     stay = np.flatnonzero(~leave)
+                    left_keys = [self._archive_keys[i] for i in np.flatnonzero(leave)]
                     self._archive = PlanBatch.concat([self._archive.take(stay), entering])
                     self._archive_keys = [self._archive_keys[i] for i in stay] + entering_keys
-                self._log.record(self._generation, self._evaluations, self._archive.objectives, self._archive_keys)
+                self._log.record_change(self._generation, self._evaluations, entering.objectives, entering_keys,
+                                        left_keys)
         self._stall.update(self._generation, bool(self._archive_keys), changed)
 
     def archive_log(self) -> dict[str, object]:

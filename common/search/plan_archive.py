@@ -228,12 +228,21 @@ class ArchiveLog:
     def record(self, generation: int, evaluations: int, objectives: np.ndarray, keys: list[bytes]) -> None:
         """The archive after `generation` is `objectives` (n, 7) with plan `keys` (n,)."""
         current = set(keys)
-        for key in [k for k in self._open if k not in current]:
+        entering = [i for i, key in enumerate(keys) if key not in self._open]
+        self.record_change(generation, evaluations, objectives[entering], [keys[i] for i in entering],
+                           [k for k in self._open if k not in current])
+
+    def record_change(self, generation: int, evaluations: int, entered: np.ndarray, entered_keys: list[bytes],
+                      left_keys: list[bytes]) -> None:
+        """The archive changed after `generation`: plans `entered_keys` with objectives
+        `entered` (k, 7) came in, plans `left_keys` went. For an archive of thousands of plans
+        that knows its change (the full archive), cheaper than `record` with the whole archive."""
+        for key in left_keys:
             self._left[self._open.pop(key)] = generation
-        for i, key in enumerate(keys):
+        for i, key in enumerate(entered_keys):
             if key not in self._open:
                 self._open[key] = len(self._entered)
-                self._objectives.append(np.asarray(objectives[i], dtype=np.float64))
+                self._objectives.append(np.asarray(entered[i], dtype=np.float64))
                 self._entered.append(generation)
                 self._left.append(-1)
         self._evaluations[generation] = evaluations

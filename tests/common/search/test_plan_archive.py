@@ -148,3 +148,23 @@ def test_the_log_times_its_steps_and_a_restored_log_keeps_counting() -> None:
     again = ArchiveLog.from_plain(log.to_plain(), clock=lambda: next(later))
     again.record(4, 1500, np.full((1, 7), 0.25), [b"c"])
     assert again.document()["seconds"] == {"0": 2.5, "3": 4.0, "4": 5.0}
+
+
+def test_a_log_of_changes_equals_a_log_of_whole_archives() -> None:
+    """30 steps of a random archive (plans come and go): recording each change, as the full
+    archive does, gives the very document that recording each whole archive gives."""
+    rng = np.random.default_rng(11)
+    whole, changes = ArchiveLog(clock=lambda: 0.0), ArchiveLog(clock=lambda: 0.0)
+    archive: dict[bytes, np.ndarray] = {}
+    for step in range(30):
+        leaving = [k for k in archive if rng.random() < 0.3]
+        for key in leaving:
+            del archive[key]
+        entering = {f"p{step}-{i}".encode(): rng.random(7) for i in range(int(rng.integers(0, 5)))}
+        archive.update(entering)
+        evaluations = 300 * (step + 1)
+        whole.record(step, evaluations, np.asarray(list(archive.values())).reshape(-1, 7), list(archive))
+        changes.record_change(step, evaluations, np.asarray(list(entering.values())).reshape(-1, 7), list(entering),
+                              leaving)
+    assert changes.document() == whole.document()
+    assert len(whole.document()["entered"]) > 30 and -1 in whole.document()["left"]
