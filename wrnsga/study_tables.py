@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -224,40 +225,26 @@ def _claim(rows: Sequence[Mapping[str, object]], datasets: Sequence[str]) -> lis
     header += " gen. to 95 % reachable: constant | combination | p |" if timed else ""
     header += " HV: constant | combination | p |"
     lines += [header, "|" + "---|" * (header.count("|") - 1)]
-    tally: dict[str, list[str]] = {"sooner": [], "later": [], "sooner, significantly": [], "later, significantly": [],
-                                   "reaches sooner": [], "reaches later": [], "reaches sooner, significantly": [],
-                                   "reaches later, significantly": []}
+    stops, reaches = _Tally(), _Tally()
     for dataset in datasets:
         base, best = (run_values(rows, dataset, m, "generations") for m in (constant_mix, best_mix))
-        p_stop = kruskal_p(base, best)
         mean_base, mean_best = summarise(base).mean, summarise(best).mean
+        p_stop = kruskal_p(base, best)
+        stops.add(dataset, mean_best, mean_base, p_stop)
         cells = [f"{mean_base:.0f}", f"{mean_best:.0f}", _p(p_stop)]
-        if mean_best != mean_base:
-            tally["sooner" if mean_best < mean_base else "later"].append(dataset)
-        if p_stop < ALPHA:
-            tally["sooner, significantly" if mean_best < mean_base else "later, significantly"].append(dataset)
         if timed:
             base_t, best_t = (_censored(rows, dataset, m, "ttt_median_95_generation") for m in (constant_mix, best_mix))
             median_base, median_best = float(np.median(base_t)), float(np.median(best_t))
             p_target = kruskal_p(base_t, best_t)
+            reaches.add(dataset, median_best, median_base, p_target)
             cells += [_generation(median_base), _generation(median_best), _p(p_target)]
-            if median_best != median_base:
-                tally["reaches sooner" if median_best < median_base else "reaches later"].append(dataset)
-            if p_target < ALPHA:
-                tally["reaches sooner, significantly" if median_best < median_base
-                      else "reaches later, significantly"].append(dataset)
         hv_base, hv_best = (run_values(rows, dataset, m, "hypervolume") for m in (constant_mix, best_mix))
         cells += [_number(summarise(hv_base).mean), _number(summarise(hv_best).mean), _p(kruskal_p(hv_base, hv_best))]
         lines.append(f"| {dataset} | " + " | ".join(cells) + " |")
-    n = len(datasets)
-    sign = _sign(len(tally["sooner"]), len(tally["later"]))
-    lines += ["", f"- Stops sooner on {len(tally['sooner'])} of {n} datasets ({sign}); significantly sooner on "
-              f"{_datasets(tally['sooner, significantly'])}, significantly later on {_datasets(tally['later, significantly'])}."]
+    lines += ["", stops.summary(f"Stops sooner on {len(stops.sooner)} of {len(datasets)} datasets")]
     if timed:
-        sign = _sign(len(tally["reaches sooner"]), len(tally["reaches later"]))
-        lines.append(f"- Reaches 95 % of the reachable target sooner (median) on {len(tally['reaches sooner'])} of {n} "
-                     f"({sign}); significantly sooner on {_datasets(tally['reaches sooner, significantly'])}, "
-                     f"significantly later on {_datasets(tally['reaches later, significantly'])}.")
+        lines.append(reaches.summary(f"Reaches 95 % of the reachable target sooner (median) on {len(reaches.sooner)} "
+                                     f"of {len(datasets)}"))
     return lines + _any_mix(rows, datasets, constant_mix, timed) + [""]
 
 
@@ -292,9 +279,28 @@ def _any_mix(rows: Sequence[Mapping[str, object]], datasets: Sequence[str], cons
     return lines
 
 
-def _sign(sooner: int, later: int) -> str:
-    """The sign test over datasets: each dataset one independent trial, ties left out."""
-    return f"later on {later}; sign test p = {_number(sign_test_p(sooner, later))}"
+@dataclass
+class _Tally:
+    """The datasets where the combination is sooner than constant and where later (ties in
+    neither), and where significantly so."""
+
+    sooner: list[str] = field(default_factory=list)
+    later: list[str] = field(default_factory=list)
+    significantly_sooner: list[str] = field(default_factory=list)
+    significantly_later: list[str] = field(default_factory=list)
+
+    def add(self, dataset: str, mine: float, base: float, p_value: float) -> None:
+        if mine != base:
+            (self.sooner if mine < base else self.later).append(dataset)
+        if p_value < ALPHA:
+            (self.significantly_sooner if mine < base else self.significantly_later).append(dataset)
+
+    def summary(self, head: str) -> str:
+        """`- head (later on k; sign test p = ...); significantly sooner on ..., later on ...`:
+        the sign test over datasets takes each dataset as one independent trial."""
+        sign = _number(sign_test_p(len(self.sooner), len(self.later)))
+        return (f"- {head} (later on {len(self.later)}; sign test p = {sign}); significantly sooner on "
+                f"{_datasets(self.significantly_sooner)}, significantly later on {_datasets(self.significantly_later)}.")
 
 
 def _generation(value: float) -> str:
