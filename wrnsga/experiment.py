@@ -320,8 +320,8 @@ def _aggregate(records: list[dict[str, object]], settings: ExperimentSettings, w
         row["hypervolume"] = value
         row["hypervolume_method"] = method
         dataset = str(record["dataset"])
-        row.update(_time_to_target(record, bounds[dataset], references[dataset], "ttt"))
-        row.update(_time_to_target(record, bounds[dataset], median_runs[dataset], "ttt_median"))
+        row.update(_time_to_target(record, bounds[dataset], {"ttt": references[dataset],
+                                                              "ttt_median": median_runs[dataset]}))
         rows.append(row)
     return {
         "format": EXPERIMENT_FORMAT,
@@ -372,14 +372,19 @@ def _median_run_hv(runs: Sequence[Mapping[str, object]], bounds: Normalisation |
     return float(np.median(finals))
 
 
-def _time_to_target(record: Mapping[str, object], bounds: Normalisation | None, reference: float | None,
-                    name: str) -> dict[str, object]:
-    """{name}_90_generation, {name}_90_evaluations, ... of one run (None: never reached, or no log)."""
+def _time_to_target(record: Mapping[str, object], bounds: Normalisation | None,
+                    references: Mapping[str, float | None]) -> dict[str, object]:
+    """{name}_90_generation, {name}_90_evaluations, ... of one run for each named reference
+    hypervolume (None: never reached, or no log)."""
     log = record.get("archive_log")
     history = ArchiveHistory.of(log) if isinstance(log, Mapping) else None
-    if history is None:
-        return {target_key(t, unit, name): None for t in TARGETS for unit in ("generation", "evaluations")}
-    return dict(history.time_to_target(bounds, reference, name=name))
+    figures: dict[str, object] = {}
+    for name, reference in references.items():
+        if history is None:
+            figures.update({target_key(t, unit, name): None for t in TARGETS for unit in ("generation", "evaluations")})
+        else:
+            figures.update(history.time_to_target(bounds, reference, name=name))
+    return figures
 
 
 CSV_COLUMNS = ("dataset", "mix", "run", "seed", "hypervolume", "hypervolume_method", "generations", "converged",
