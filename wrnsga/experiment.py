@@ -389,10 +389,9 @@ def _time_to_target(record: Mapping[str, object], bounds: Normalisation | None,
 
 CSV_COLUMNS = ("dataset", "mix", "run", "seed", "hypervolume", "hypervolume_method", "generations", "converged",
                "first_valid_generation", "valid", "front_size", "fewest_violations", "evaluations", "wall_time_s",
-               "ttt_90_generation", "ttt_95_generation", "ttt_99_generation", "ttt_90_evaluations",
-               "ttt_95_evaluations", "ttt_99_evaluations", "ttt_median_90_generation", "ttt_median_95_generation",
-               "ttt_median_99_generation", "ttt_median_90_evaluations", "ttt_median_95_evaluations",
-               "ttt_median_99_evaluations", "mission_file")
+               *(target_key(t, unit, name) for name in ("ttt", "ttt_median") for unit in ("generation", "evaluations")
+                 for t in TARGETS),
+               "mission_file")
 
 
 def _runs_csv(rows: Sequence[Mapping[str, object]]) -> str:
