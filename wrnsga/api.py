@@ -26,6 +26,7 @@ from common.errors import PlanError, Problem
 from common.fitness.evaluator import OBJECTIVES, Fitness
 from common.fitness.scales import archive_spec_with
 from common.files.mission_file import load_mission as _load_mission_file
+from common.files.mission_file import refuse_crossings
 from common.files.plan_file import load_plan, plan_from_dict, plan_to_dict
 from common.lifecycle import stop_on_signals
 from common.mission.encoding import Genomes, PlanBatch
@@ -57,8 +58,9 @@ _FITNESS_CACHE_SIZE = 4
 
 def load_mission(path: str | os.PathLike[str]) -> Mission:
     """Read and check a `wrnsga-mission/1` file; raises `MissionError` listing every problem
-    (JSON path and what was expected)."""
-    return _load_mission_file(Path(path))
+    (JSON path and what was expected), a task that no plan can fly outside the no-fly zones
+    included (`crossing_problems`)."""
+    return refuse_crossings(_load_mission_file(Path(path)), str(path))
 
 
 _fitness_cache: list[tuple[Mission, Fitness]] = []

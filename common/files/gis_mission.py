@@ -21,8 +21,16 @@ from common.atomic import write_text_atomic
 from common.errors import MissionBuildError, MissionError, Problem, SourcedProblem
 from common.files.dem import Extent, VerticalUnit, read_dem, write_dem
 from common.files.fleet_file import Fleet, UavSpec, fleet_to_dict, load_fleet
+from common.files.gis_checks import FeatureSpot, named, outlier_warnings
 from common.files.gis_features import GisFeature, Role, features_from_dict, mission_features
-from common.files.mission_file import DEFAULT_ANTENNA_FT, json_path, mission_from_dict, mission_warnings, read_json
+from common.files.mission_file import (
+    DEFAULT_ANTENNA_FT,
+    crossing_problems,
+    json_path,
+    mission_from_dict,
+    mission_warnings,
+    read_json,
+)
 from common.mission.model import MISSION_FORMAT, LonLat, Mission, Relation, VehicleRelation
 
 __all__ = ["FEATURES_FILE", "FLEET_FILE", "TERRAIN_FILE", "BuiltMission", "build_mission", "export_mission"]
@@ -402,6 +410,7 @@ def build_mission(
     locator.add(("name",), fleet_source, ("name",))
     terrain_unit = _add_terrain(document, dem, dem_unit, gathered, locator) if dem is not None else ""
 
+    gathered.warnings += outlier_warnings(_spots(located))
     mission: Mission | None = None
     try:
         mission = mission_from_dict(document, first_source)
@@ -409,10 +418,35 @@ def build_mission(
         # An empty list here is the consequence of features or groups already reported.
         emptied = {key for key in ("uavs", "ground_stations", "tasks") if not document[key]}
         gathered.problems += [locator.locate(p) for p in error.problems if p.path not in emptied]
+    if mission is not None:
+        gathered.problems += [locator.locate(p) for p in crossing_problems(mission)]
+    labels = _labels(located)
     if gathered.problems or mission is None:
-        raise MissionBuildError(_unique(gathered.problems), _unique(gathered.warnings))
+        raise MissionBuildError(named(_unique(gathered.problems), labels), named(_unique(gathered.warnings), labels))
     gathered.warnings += [locator.locate(w) for w in mission_warnings(mission)]
-    return BuiltMission(mission, _unique(gathered.warnings), terrain_unit)
+    return BuiltMission(mission, named(_unique(gathered.warnings), labels), terrain_unit)
+
+
+def _labels(located: list[_Placed]) -> dict[tuple[str, int], str]:
+    """How a user names each feature: its role and id (`task 'coast-road'`), by (file, index)."""
+    labels: dict[tuple[str, int], str] = {}
+    for placed in located:
+        labels.setdefault((placed.source, placed.feature.index), f"{placed.feature.role.value.replace('_', ' ')} '{placed.id}'")
+    return labels
+
+
+def _spots(located: list[_Placed]) -> list[FeatureSpot]:
+    """Every sound feature's positions, the parts of a multi-part no-fly zone together."""
+    positions: dict[tuple[str, int], list[np.ndarray]] = {}
+    labels = _labels(located)
+    for placed in located:
+        geometry = placed.feature.geometry
+        if not placed.feature.sound or geometry is None:
+            continue
+        points = np.asarray(geometry.get("coordinates"), dtype=float).reshape(-1, 2)
+        positions.setdefault((placed.source, placed.feature.index), []).append(points)
+    return [FeatureSpot(source, index, labels[(source, index)], np.concatenate(parts))
+            for (source, index), parts in positions.items()]
 
 
 def _dumps(value: object, indent: int = 0) -> str:

@@ -10,7 +10,8 @@ each located by its JSON path (`tasks[3].zone: polygon ring is not closed`):
 
 Nothing is half-loaded: either a whole `Mission` comes back or one `MissionError` listing
 every problem is raised. `mission_warnings` lists what is legal but will make plans violate
-constraints.
+constraints. `crossing_problems` lists the tasks no plan can fly outside the no-fly zones: the
+doors (`wrnsga validate`, `mission build`, `wrnsga.load_mission`) refuse them, `solve` warns.
 """
 from __future__ import annotations
 
@@ -59,6 +60,8 @@ __all__ = [
     "mission_from_dict",
     "mission_to_dict",
     "mission_warnings",
+    "crossing_problems",
+    "refuse_crossings",
     "settings_to_dict",
 ]
 
@@ -727,9 +730,9 @@ def mission_warnings(mission: Mission) -> list[Problem]:
 
     A task no UAV can serve (no sensor match), a task altitude above every capable UAV's
     ceiling, a task whose window is shorter than its duration even with the most UAVs it can
-    have, a GCS that accepts no UAV type of the mission, a UAV type no GCS accepts, a
-    LineString task that crosses a grown no-fly zone, and a pair of tasks asked to be done by
-    the same and by different UAVs.
+    have, a GCS that accepts no UAV type of the mission, a UAV type no GCS accepts, and a pair
+    of tasks asked to be done by the same and by different UAVs. A LineString task that
+    crosses a grown no-fly zone is no warning but a `crossing_problems` error.
     """
     warnings: list[Problem] = []
     uav_types = {u.type for u in mission.uavs}
@@ -755,15 +758,6 @@ def mission_warnings(mission: Mission) -> list[Problem]:
     for i, uav in enumerate(mission.uavs):
         if uav.type not in accepted_types:
             warnings.append(Problem(f"uavs[{i}].type", f"no ground station accepts type '{uav.type}'"))
-    if mission.no_fly_zones:
-        geometry = MissionGeometry.of(mission)
-        for i, task in enumerate(mission.tasks):
-            if task.zone.type != "LineString":
-                continue
-            line = shapely.LineString(geometry.task_paths[i])
-            for nfz, zone in zip(mission.no_fly_zones, geometry.grown_nfz):
-                if line.intersects(zone):
-                    warnings.append(Problem(f"tasks[{i}].zone", f"the line crosses no-fly zone '{nfz.id}' (grown by its margin)"))
     pairs: dict[frozenset[str], set[VehicleRelation]] = {}
     for dep in mission.vehicle_dependencies:
         pairs.setdefault(frozenset((dep.a, dep.b)), set()).add(dep.relation)
@@ -772,3 +766,44 @@ def mission_warnings(mission: Mission) -> list[Problem]:
             a, b = sorted(pair)
             warnings.append(Problem("vehicle_dependencies", f"tasks '{a}' and '{b}' must be done by the same and by different UAVs"))
     return warnings
+
+
+def _first_crossing(geometry: MissionGeometry, task: int, zone: shapely.Polygon) -> int:
+    """Index of the first segment of the task's line that enters the zone's interior."""
+    path = geometry.task_paths[task]
+    for j in range(len(path) - 1):
+        if shapely.relate_pattern(shapely.LineString(path[j : j + 2]), zone, "T********"):
+            return j
+    return 0
+
+
+def crossing_problems(mission: Mission) -> list[Problem]:
+    """Tasks that cannot be performed outside the no-fly zones, one problem per (task, zone):
+    a LineString task whose line enters a zone grown by `settings.nfz_margin_nm`
+    (`MissionGeometry.task_crossings`). Every plan would break `path` once per UAV doing it."""
+    if not mission.no_fly_zones:
+        return []
+    geometry = MissionGeometry.of(mission)
+    margin = mission.settings.nfz_margin_nm
+    grown = f"grown by its {margin:g} NM margin" if margin > 0 else "(margin 0)"
+    problems: list[Problem] = []
+    for t, k in geometry.task_crossings():
+        task, nfz = mission.tasks[t], mission.no_fly_zones[k]
+        j = _first_crossing(geometry, t, geometry.grown_nfz[k])
+        a, b = task.zone.coordinates[j], task.zone.coordinates[j + 1]
+        problems.append(Problem(
+            json_path(["tasks", t, "zone"]),
+            f"task '{task.id}' crosses no-fly zone '{nfz.id}' {grown}: its segment {j} "
+            f"({a[0]:.5f}, {a[1]:.5f}) -> ({b[0]:.5f}, {b[1]:.5f}) enters the zone, so no plan can fly it; "
+            f"move or split the line so that it stays outside the zone, or change the zone or settings.nfz_margin_nm",
+        ))
+    return problems
+
+
+def refuse_crossings(mission: Mission, source: str) -> Mission:
+    """The mission itself, or `MissionError(source, crossing_problems)` when some task cannot
+    be flown outside the no-fly zones (the check of `validate`, `mission build` and the API)."""
+    problems = crossing_problems(mission)
+    if problems:
+        raise MissionError(source, problems)
+    return mission

@@ -298,6 +298,8 @@ def evaluate_plan(tb, assign, prof, sensor, order, gcs, ret, objectives, violati
                 s_fuel = tb.sensor_fuel_kg_h[u, s]
                 sensor_cost += tb.sensor_cost_per_h[u, s] * d_t / 3600.0
             fuel += (tb.task_fuel_kg_h[u] + s_fuel) * d_t / 3600.0
+            if not tb.task_path_ok[t]:
+                violations[PATH] += 1  # the task's own line enters a no-fly zone
             dist += tb.task_speed_kn[u] * d_t / 3600.0
             z_task = tb.task_altitude_ft[t, u]
             p0 = tb.task_path_start[t]

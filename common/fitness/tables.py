@@ -36,6 +36,7 @@ class KernelTables(NamedTuple):
     flat leg waypoints wp_t (s since departure), wp_x, wp_y (NM), wp_z (ft MSL).
     Tasks: duration_s (T,), window_lo/hi_s (T,) (0 / inf when absent), altitude_ft (T, U),
     clear (T, U) (performing the task at that UAV's altitude never goes under the terrain),
+    path_ok (T,) (the task's own line enters no grown NFZ: a `path` violation per UAV doing it),
     path_start/count (T,) into tp_frac (share of the task's duration), tp_x, tp_y.
     horizon_slope (G, A, R): per GCS, azimuth bin and range bin, the steepest terrain slope
     (ft per NM) seen from the antenna up to that range: a UAV is in line of sight when its own
@@ -64,6 +65,7 @@ class KernelTables(NamedTuple):
     task_window_hi_s: np.ndarray
     task_altitude_ft: np.ndarray
     task_clear: np.ndarray
+    task_path_ok: np.ndarray
     task_path_start: np.ndarray
     task_path_count: np.ndarray
     tp_frac: np.ndarray
@@ -162,6 +164,13 @@ def leg_trajectory(
     waypoints[-1, 0] = total_s
     return waypoints, total_s, f1 + f2 + f3, ground_nm, t1, t1 + t2
 
+
+def _task_path_ok(geometry: MissionGeometry, n_tasks: int) -> np.ndarray:
+    """(T,) bool: False for a task whose line crosses a grown NFZ (`MissionGeometry.task_crossings`)."""
+    ok = np.ones(n_tasks, dtype=np.bool_)
+    for t, _ in geometry.task_crossings():
+        ok[t] = False
+    return ok
 
 
 def build_tables(mission: Mission, space: SearchSpace, geometry: MissionGeometry | None = None,
@@ -276,6 +285,7 @@ def build_tables(mission: Mission, space: SearchSpace, geometry: MissionGeometry
         task_clear=read_only(np.array(
             [[path_clear(path[:, 0], path[:, 1], np.full(len(path), task_alt[t, u]), *grid)
               for u in range(n_u)] for t, path in enumerate(task_paths)], dtype=np.bool_).reshape(n_t, n_u)),
+        task_path_ok=read_only(_task_path_ok(geometry, n_t)),
         task_path_start=read_only(tp_start, np.int64),
         task_path_count=read_only([len(p) for p in task_paths], np.int64),
         tp_frac=read_only(np.concatenate(tp_frac_parts) if n_t else np.zeros(0), float),

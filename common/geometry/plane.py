@@ -12,6 +12,10 @@ from common.geometry.projection import LocalProjection
 
 __all__ = ["NFZ_QUAD_SEGMENTS", "MissionGeometry", "grow_no_fly_zone"]
 
+# DE-9IM pattern: the line's interior meets the zone's interior (running along the zone's edge
+# or touching a vertex is no crossing, as for route segments in `common.geometry.obstacles`).
+_CROSSES_INTERIOR = "T********"
+
 # Segments per quarter circle when growing an NFZ. The grown polygon is what routes avoid; its
 # chords cut inside the true offset curve by margin * (1 - cos(pi / 16)), under 2 % of the margin.
 NFZ_QUAD_SEGMENTS = 4
@@ -77,3 +81,18 @@ class MissionGeometry:
         for zone in self.grown_nfz:
             inside |= shapely.contains_properly(zone, points)
         return inside
+
+    def task_crossings(self) -> tuple[tuple[int, int], ...]:
+        """(task, NFZ) index pairs, in task then NFZ order, of every LineString task whose line
+        enters the interior of that grown NFZ (docs/MODEL.md, "Tasks": a `path` violation for
+        each UAV that performs it). Point and Polygon tasks are held at one point by the model
+        and never cross."""
+        crossings: list[tuple[int, int]] = []
+        for t, path in enumerate(self.task_paths):
+            if len(path) < 2:
+                continue
+            line = shapely.LineString(path)
+            for k, zone in enumerate(self.grown_nfz):
+                if shapely.relate_pattern(line, zone, _CROSSES_INTERIOR):
+                    crossings.append((t, k))
+        return tuple(crossings)

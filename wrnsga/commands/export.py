@@ -53,6 +53,7 @@ def export(
     from common.files.mission_file import load_mission
     from common.files.plan_file import plan_from_dict
     from common.reports.autopilot import plan_missions
+    from common.reports.flight_check import check_flights
     from common.reports.geojson import plan_feature_collection
     from common.reports.kml import write_kml
     from common.reports.qgc_plan import write_plan_files
@@ -78,8 +79,19 @@ def export(
         raise _fail(f"error: {front_path}: not a readable wrnsga-front/1 file ({error})") from None
     fitness = Fitness.of(loaded)
     entry = entries[plan]
-    if entry.get("valid") is False:
-        typer.echo(f"warning: plan {plan} breaks constraints (see `wrnsga evaluate`); its flights are exported as planned", err=True)
+    flying = (qgc, waypoints, kml) != (None, None, None)
+    flights = plan_missions(fitness, genomes, 0) if flying else []
+    if flying:
+        # Checked before anything is written: a refused plan leaves no file behind.
+        check = check_flights(fitness, genomes, 0, flights, claimed_valid=entry.get("valid") is True)
+        if not check.ok:
+            lines = [f"export refused: plan {plan} of {front_path} cannot be flown as exported; nothing written:"]
+            lines += [f"  {problem}" for problem in check.problems]
+            raise _fail("\n".join(lines))
+        for warning in check.warnings:
+            typer.echo(f"warning: plan {plan}: {warning}", err=True)
+    elif entry.get("valid") is False:
+        typer.echo(f"warning: plan {plan} breaks constraints (see `wrnsga evaluate`); its routes are exported as planned", err=True)
     if geojson is not None:
         collection = plan_feature_collection(fitness, genomes, 0, {
             "plan": plan, "valid": entry.get("valid"), "objectives": entry.get("objectives"),
@@ -88,9 +100,6 @@ def export(
         features = collection["features"]
         assert isinstance(features, list)
         typer.echo(f"plan {plan}: {len(features)} UAV routes written to {geojson}")
-    if qgc is None and waypoints is None and kml is None:
-        return
-    flights = plan_missions(fitness, genomes, 0)
     if qgc is not None:
         for path, flight in zip(write_plan_files(qgc, loaded, flights), flights):
             typer.echo(f"plan {plan}: {flight.uav}: {len(flight.items)} mission items written to {path}{_takeoff(flight.takeoff_s)}")

@@ -13,9 +13,10 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from common.errors import MissionError
+from common.errors import MissionError, Problem
+from common.files.mission_file import crossing_problems, load_mission
 from common.reports.outputs import EXACT_HV_MAX_POINTS
-from common.fitness.evaluator import OBJECTIVES
+from common.fitness.evaluator import FAMILIES, OBJECTIVES
 from common.search.plan_archive import ArchiveKind, parse_epsilon
 from common.search.strategies import StrategyKind, StrategyMix
 from common.bus.wire import DEFAULT_ADAPT_EVERY, DEFAULT_SYNC_TIMEOUT_S, MixMode, TopologyKind
@@ -109,10 +110,14 @@ def solve(
     callback: Callable[[Engine, EngineReport], None] | None = None
     stop: Callable[[], None] = lambda: None  # noqa: E731
     try:
+        loaded = load_mission(mission)
+        crossings = crossing_problems(loaded)
+        for problem in crossings:
+            typer.echo(f"warning: {mission}: {problem}; every plan will break `path`", err=True)
         if islands == 1 and sys.stderr.isatty():
             callback, stop = _progress_callback(max_generations, stall_generations)
         result = solve_mission(
-            mission, islands=islands, in_process=in_process, seed=seed, strategies=chosen,
+            loaded, islands=islands, in_process=in_process, seed=seed, strategies=chosen,
             max_generations=max_generations, stall_generations=stall_generations, archive=archive,
             epsilon=parse_epsilon(epsilon, OBJECTIVES) if epsilon else None,
             population_size=population_size, offspring_size=offspring_size, mutation_rate=mutation_rate,
@@ -131,7 +136,7 @@ def solve(
         raise typer.Exit(EXIT_INVALID_INPUT) from None
     stop()
     result.save(out)
-    typer.echo(_outcome(result, out))
+    typer.echo(_outcome(result, out, crossings))
 
 
 def _reference_point(hv: dict[str, object]) -> str:
@@ -150,7 +155,20 @@ def _reproducibility(summary: dict[str, object]) -> str:
     return f"; NOT reproducible from epoch {record.get('broken_at_epoch')} ({record.get('reason')})"
 
 
-def _outcome(result: "SolveResult", out: Path) -> str:
+def _breaks(result: SolveResult, crossings: list[Problem]) -> str:
+    """"; they break: path (in 19 of 19 plans), ..." for a front without a valid plan: every
+    family its plans break, most shared first, and the mission's crossing tasks as the cause."""
+    violations = result.fitness.evaluate(result.batch.genomes).violations
+    plans = len(violations)
+    counts = sorted(((int((violations[:, f] > 0).sum()), name) for f, name in enumerate(FAMILIES)), key=lambda c: -c[0])
+    broken = [f"{name} (in {n} of {plans} plans)" for n, name in counts if n]
+    if not broken:
+        return ""
+    cause = f"; cause: {'; '.join(p.message.split(':')[0] for p in crossings)}" if crossings and "path" in " ".join(broken) else ""
+    return f"; they break: {', '.join(broken)}{cause}"
+
+
+def _outcome(result: "SolveResult", out: Path, crossings: list[Problem] | None = None) -> str:
     """One line on what the run found and where it went."""
     summary = result.summary
     hv = summary["hypervolume"]
@@ -168,4 +186,5 @@ def _outcome(result: "SolveResult", out: Path) -> str:
                 f"reference point {_reference_point(hv)}; written to {out}")
     fewest = int(result.batch.violations.min()) if len(result.batch) else 0
     return (f"no valid plan found in {summary['generations']} generations; wrote the {len(result.batch)} "
-            f"least-violating plans ({fewest} violations each) with their violations to {out}")
+            f"least-violating plans ({fewest} violations each) with their violations to {out}"
+            f"{_breaks(result, crossings or []) if len(result.batch) else ''}")

@@ -1,5 +1,6 @@
 """`wrnsga validate MISSION [--json]`: check a mission file and summarise it (exit 0), or list
-every problem by JSON path (exit 2)."""
+every problem by JSON path (exit 2), a task that no plan can fly outside the no-fly zones
+included."""
 from __future__ import annotations
 
 import json
@@ -9,7 +10,7 @@ from typing import Annotated
 import typer
 
 from common.errors import MissionError, Problem
-from common.files.mission_file import load_mission
+from common.files.mission_file import load_mission, refuse_crossings
 from common.files.mission_summary import ALLELES, MissionSummary, log10_int, summarize
 from wrnsga.cli import app
 
@@ -67,7 +68,7 @@ def validate(
     """Check a mission file: print its summary and warnings (exit 0) or every problem (exit 2)."""
     source = str(mission)
     try:
-        loaded = load_mission(mission)
+        loaded = refuse_crossings(load_mission(mission), source)
     except MissionError as error:
         if json_output:
             typer.echo(json.dumps({"valid": False, "source": source, "errors": [_problem_dict(p) for p in error.problems]}, indent=2))
