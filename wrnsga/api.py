@@ -245,7 +245,9 @@ def solve(
     `adapt_every` rounds (sync: epochs) the island whose plans hold the least of the global
     archive switches to a mix drawn by credit (docs/MODEL.md, "Adaptive mixes");
     summary["islands"][k]["mix_history"] lists each island's mixes by generation.
-    Raises `MissionError` for a bad mission file, ValueError for bad settings.
+    Raises `MissionError` for a bad mission file (a task line through a no-fly zone included,
+    as `load_mission`; a `Mission` object that has one is solved, every plan breaking `path`),
+    ValueError for bad settings.
     """
     began = time.perf_counter()
     loaded = _as_mission(mission)

@@ -128,7 +128,7 @@ def _zone_checks(fitness: Fitness, flight: UavMission) -> list[FlightProblem]:
 def _terrain_checks(fitness: Fitness, flight: UavMission) -> list[FlightProblem]:
     """Every positional item at or above the mission's terrain (sea level without one)."""
     items = [(k, item) for k, item in enumerate(flight.items) if item.positional]
-    if not items or fitness.mission.terrain is None:
+    if not items:
         return []
     lonlat = np.array([[item.longitude_deg, item.latitude_deg] for _, item in items])
     ground_ft = fitness.terrain.elevation_ft(lonlat)

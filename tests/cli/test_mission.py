@@ -72,12 +72,12 @@ def test_bad_input_exits_2_lists_every_problem_and_writes_nothing(tmp_path: Path
     assert result.stdout == ""
     assert result.stderr.splitlines() == [
         "mission build: 3 problem(s); nothing written:",
-        f'{bad}: features[2].properties.duration_s: expected a number of seconds >= 0, got "ten"',
-        f"{bad}: features[3].properties.sensors: missing property 'sensors' of a task: "
+        f"{bad}: features[2] (task 't1').properties.duration_s: expected a number of seconds >= 0, got \"ten\"",
+        f"{bad}: features[3] (task 't2').properties.sensors: missing property 'sensors' of a task: "
         'a list of sensor types (["EOIR", "SAR"] or "EOIR, SAR")',
         f"{fleet}: uavs[0].base: unknown base 'Barajas': expected the id or name of a base feature (bases: base1 (Getafe))",
-        f"warning: {bad}: features[4].properties.duraton_s: unknown property; ignored (docs/GIS.md lists the vocabulary)",
-        f"warning: {bad}: features[0]: no UAV of the fleet flies from base 'base1'",
+        f"warning: {bad}: features[4] (task 't3').properties.duraton_s: unknown property; ignored (docs/GIS.md lists the vocabulary)",
+        f"warning: {bad}: features[0] (base 'base1'): no UAV of the fleet flies from base 'base1'",
     ]
     assert not out.exists()
     assert sorted(tmp_path.iterdir()) == sorted([bad, fleet])

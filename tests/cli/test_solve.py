@@ -108,8 +108,9 @@ def test_same_seed_same_front_files(tmp_path: Path) -> None:
 
 
 def test_no_valid_plan_is_not_an_error(tmp_path: Path) -> None:
-    """A mission no plan can satisfy (a 600 s task with a 10 s window): exit 0, says so, writes
-    the least-violating plans with their violations; HV 0, not converged, no first valid."""
+    """A mission no plan can satisfy (a 600 s task with a 10 s window): exit 0, says so and
+    names the family its plans break, writes the least-violating plans with their violations;
+    HV 0, not converged, no first valid."""
     mission = json.loads((DATA / "tiny.json").read_text())
     mission["tasks"][0]["window_s"] = [0, 10]
     path = tmp_path / "impossible.json"
@@ -118,6 +119,8 @@ def test_no_valid_plan_is_not_an_error(tmp_path: Path) -> None:
     result = _solve(str(path), "--out", str(out), "--max-generations", "3", "--offspring-size", "40")
     assert result.exit_code == 0, result.output
     assert "no valid plan" in result.output
+    n = len(json.loads((out / "front.json").read_text())["plans"])
+    assert f"they break: temporal (in {n} of {n} plans)" in result.output  # the family is named
     summary = json.loads((out / "summary.json").read_text())
     assert summary["hypervolume"]["value"] == 0.0
     assert summary["valid_plans"] == 0 and summary["first_valid_generation"] is None

@@ -160,12 +160,14 @@ def _breaks(result: SolveResult, crossings: list[Problem]) -> str:
     family its plans break, most shared first, and the mission's crossing tasks as the cause."""
     violations = result.fitness.evaluate(result.batch.genomes).violations
     plans = len(violations)
-    counts = sorted(((int((violations[:, f] > 0).sum()), name) for f, name in enumerate(FAMILIES)), key=lambda c: -c[0])
-    broken = [f"{name} (in {n} of {plans} plans)" for n, name in counts if n]
+    counts = {name: int((violations[:, f] > 0).sum()) for f, name in enumerate(FAMILIES)}
+    broken = sorted((name for name, n in counts.items() if n), key=lambda name: -counts[name])
     if not broken:
         return ""
-    cause = f"; cause: {'; '.join(p.message.split(':')[0] for p in crossings)}" if crossings and "path" in " ".join(broken) else ""
-    return f"; they break: {', '.join(broken)}{cause}"
+    listed = ", ".join(f"{name} (in {counts[name]} of {plans} plans)" for name in broken)
+    # A crossing problem's message opens with its cause: "task 't3' crosses no-fly zone 'n1' ...: ...".
+    causes = [p.message.partition(": ")[0] for p in crossings] if "path" in broken else []
+    return f"; they break: {listed}" + (f"; cause: {'; '.join(causes)}" if causes else "")
 
 
 def _outcome(result: "SolveResult", out: Path, crossings: list[Problem] | None = None) -> str:
@@ -178,7 +180,8 @@ def _outcome(result: "SolveResult", out: Path, crossings: list[Problem] | None =
         dropped = summary.get("dropped_messages") or "none"
         return (f"{summary['valid_plans']} non-dominated valid plans from {summary['n_islands']} islands after up to "
                 f"{summary['generations']} generations ({summary['wall_time_s']:.1f} s, {stopped}); "
-                f"dropped messages {dropped}{_reproducibility(summary)}; written to {out}")
+                f"dropped messages {dropped}{_reproducibility(summary)}; written to {out}"
+                f"{_breaks(result, crossings or []) if not result.found_valid and len(result.batch) else ''}")
     if result.found_valid:
         return (f"{summary['valid_plans']} non-dominated valid plans after {summary['generations']} generations "
                 f"({summary['evaluations']} evaluations, {summary['wall_time_s']:.1f} s, {stopped}); "

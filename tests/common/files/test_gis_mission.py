@@ -168,10 +168,10 @@ def test_every_problem_of_every_file_is_reported_at_once(tmp_path: Path) -> None
     found = problems_of(tmp_path, features, fleet)
     f, g = tmp_path / "features.geojson", tmp_path / "fleet.json"
     assert found == [
-        f'{f}: features[2].properties.duration_s: expected a number of seconds >= 0, got "ten"',
+        f"{f}: features[2] (task 't1').properties.duration_s: expected a number of seconds >= 0, got \"ten\"",
         f"{g}: uavs[1].base: unknown base 'Barajas': expected the id or name of a base feature (bases: getafe)",
-        f"{f}: features[3].properties.after[0]: unknown task 't9'",
-        f"{f}: features[4].geometry: polygon ring is not closed: first position [-3.5, 40.5] differs from last [-3.5, 40.6]",
+        f"{f}: features[3] (task 't2').properties.after[0]: unknown task 't9'",
+        f"{f}: features[4] (task 't3').geometry: polygon ring is not closed: first position [-3.5, 40.5] differs from last [-3.5, 40.6]",
     ]
 
 
@@ -181,10 +181,10 @@ def test_the_missions_positional_checks_are_located_on_the_features(tmp_path: Pa
     two UAVs fly from it)."""
     features = [BASE, GCS, feature(TASK, pt(-3.9, 40.5)), feature({"role": "no_fly_zone", "id": "z"}, box(-3.95, 40.25, -3.70, 40.55))]
     assert problems_of(tmp_path, features) == [
-        f"{tmp_path / 'features.geojson'}: features[0].geometry: the base is inside no-fly zone 'z' grown by its 0.5 NM margin",
-        f"{tmp_path / 'features.geojson'}: features[1].geometry: the ground station is inside no-fly zone 'z' grown by its "
+        f"{tmp_path / 'features.geojson'}: features[0] (base 'getafe').geometry: the base is inside no-fly zone 'z' grown by its 0.5 NM margin",
+        f"{tmp_path / 'features.geojson'}: features[1] (ground station 'g1').geometry: the ground station is inside no-fly zone 'z' grown by its "
         "0.5 NM margin",
-        f"{tmp_path / 'features.geojson'}: features[2].geometry: the point is inside no-fly zone 'z' grown by its 0.5 NM margin",
+        f"{tmp_path / 'features.geojson'}: features[2] (task 't1').geometry: the point is inside no-fly zone 'z' grown by its 0.5 NM margin",
     ]
 
 
@@ -204,7 +204,7 @@ def test_ids_bases_and_missing_roles(tmp_path: Path) -> None:
     ground station are problems."""
     twice = [BASE, GCS, feature({**TASK, "id": "a"}, pt(-3.9, 40.5)), feature({**TASK, "id": "a"}, pt(-3.8, 40.5))]
     assert problems_of(tmp_path, twice) == [
-        f"{tmp_path / 'features.geojson'}: features[3].properties.id: duplicate task id 'a' "
+        f"{tmp_path / 'features.geojson'}: features[3] (task 'a').properties.id: duplicate task id 'a' "
         f"(also {tmp_path / 'features.geojson'}: features[2])"
     ]
     shared = [feature({"role": "base", "name": "Getafe"}, pt(-3.72, 40.29)), feature({"role": "base", "name": "Getafe"}, pt(-3.73, 40.30)),
@@ -233,7 +233,7 @@ def test_dependencies_from_relation_properties(tmp_path: Path) -> None:
     assert [(d.a, d.relation.value, d.b) for d in mission.time_dependencies] == [("a", "before", "b"), ("b", "before", "c")]
     assert [(d.a, d.relation.value, d.b) for d in mission.vehicle_dependencies] == [("a", "same", "b")]
     assert [str(w) for w in built.warnings] == [
-        f"{path}: features[3].properties.same_uav[0]: the same dependency is declared at features[2].properties.same_uav[0]; counted once"
+        f"{path}: features[3] (task 'b').properties.same_uav[0]: the same dependency is declared at features[2].properties.same_uav[0]; counted once"
     ]
 
 
@@ -327,6 +327,6 @@ def test_the_missions_warnings_are_located_on_features_and_fleet(tmp_path: Path)
     path = write(tmp_path / "features.geojson", {"type": "FeatureCollection", "features": features})
     built = build_mission([path], write(tmp_path / "fleet.json", fleet), CATALOG)
     assert [str(w) for w in built.warnings] == [
-        f"{path}: features[2]: no UAV carries any of its sensors (LIDAR): every plan violates the sensor constraint",
+        f"{path}: features[2] (task 't1'): no UAV carries any of its sensors (LIDAR): every plan violates the sensor constraint",
         f"{tmp_path / 'fleet.json'}: uavs[1].type: no ground station accepts type 'HALE'",
     ]

@@ -13,11 +13,13 @@ import pytest
 
 from common.errors import MissionError, Problem
 from common.files.mission_file import (
+    crossing_problems,
     json_path,
     load_mission,
     mission_from_dict,
     mission_to_dict,
     mission_warnings,
+    refuse_crossings,
 )
 from common.mission.model import Mission, Relation, Settings
 
@@ -334,10 +336,43 @@ def test_warning_altitude_above_ceiling() -> None:
     assert any(w.startswith("tasks[2].altitude_ft:") for w in warnings)
 
 
-def test_warning_line_task_crosses_nfz() -> None:
-    """A LineString task whose line crosses a grown NFZ (ends outside it) is a warning."""
-    warnings = warnings_of(_set(["tasks", 2, "zone", "coordinates"], [[-3.65, 40.45], [-3.50, 40.45]]))
-    assert any(w.startswith("tasks[2].zone: the line crosses no-fly zone 'n1'") for w in warnings)
+def _crossing_mission(coordinates: list[list[float]], margin_nm: float | None = None) -> Mission:
+    data = edited(_set(["tasks", 2, "zone", "coordinates"], coordinates))
+    if margin_nm is not None:
+        data["settings"] = {"nfz_margin_nm": margin_nm}
+    return mission_from_dict(data, "test")
+
+
+def test_line_task_crossing_nfz_is_an_error_not_a_warning() -> None:
+    """A LineString task whose line crosses a grown NFZ (both ends outside it) loads as a
+    mission, but `crossing_problems` names the task, the zone, the segment and what to change,
+    and `refuse_crossings` raises it as a `MissionError`; it is no longer a warning."""
+    mission = _crossing_mission([[-3.65, 40.45], [-3.50, 40.45]])
+    (problem,) = crossing_problems(mission)
+    assert problem.path == "tasks[2].zone"
+    assert problem.message.startswith("task 't3' crosses no-fly zone 'n1' grown by its 0.5 NM margin: its segment 0 "
+                                      "(-3.65000, 40.45000) -> (-3.50000, 40.45000) enters the zone")
+    assert "move or split the line" in problem.message
+    assert not any("n1" in str(w) for w in mission_warnings(mission))
+    with pytest.raises(MissionError) as caught:
+        refuse_crossings(mission, "tiny")
+    assert caught.value.problems == [problem]
+
+
+def test_crossing_names_the_first_segment_that_enters() -> None:
+    """The problem names the segment that enters the zone, not the line's first one."""
+    mission = _crossing_mission([[-3.70, 40.36], [-3.65, 40.36], [-3.65, 40.45], [-3.50, 40.45]])
+    (problem,) = crossing_problems(mission)
+    assert "its segment 2 (-3.65000, 40.45000) -> (-3.50000, 40.45000)" in problem.message
+
+
+def test_line_along_a_zone_edge_or_through_a_vertex_does_not_cross() -> None:
+    """DE-9IM interior rule, as for route legs: with margin 0 a line along one of the zone's
+    edges (its two corners) or touching a corner only is no crossing; the diagonal is."""
+    assert crossing_problems(_crossing_mission([[-3.62, 40.42], [-3.56, 40.42]], 0.0)) == []
+    assert crossing_problems(_crossing_mission([[-3.62, 40.40], [-3.56, 40.42], [-3.50, 40.40]], 0.0)) == []
+    assert len(crossing_problems(_crossing_mission([[-3.62, 40.42], [-3.56, 40.48]], 0.0))) == 1
+    assert crossing_problems(mission_from_dict(tiny_dict(), "tiny")) == []
 
 
 def test_warning_same_and_different() -> None:

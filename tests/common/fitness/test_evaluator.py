@@ -288,6 +288,32 @@ def test_enclosed_task_has_no_route():
     assert out["violations"]["by_family"]["path"] == 2
 
 
+def _line_task_mission(line):
+    """Two UAVs, one multi-UAV LineString task along `line`, an NFZ square around (-3, 40.5)."""
+    square = [[-3.05, 40.45], [-2.95, 40.45], [-2.95, 40.55], [-3.05, 40.55], [-3.05, 40.45]]
+    return build(mission_dict(
+        uavs=[uav("u1"), uav("u2", base=(-3.02, 39.5))],
+        tasks=[task(zone={"type": "LineString", "coordinates": line}, multi_uav=True)],
+        no_fly_zones=[{"id": "z1", "polygon": {"type": "Polygon", "coordinates": [square]}}],
+        settings={"nfz_margin_nm": 0.5},
+    ))
+
+
+def test_a_task_line_through_a_no_fly_zone_is_a_path_violation_per_uav():
+    """A LineString task whose own line enters a grown NFZ counts one `path` violation for each
+    UAV that performs it (the legs to and from it have routes): 1 with one UAV, 2 with two.
+    The same line moved west of the zone breaks nothing."""
+    through = _line_task_mission([[-3.2, 40.5], [-2.8, 40.5]])
+    one = plan(through, {"t1": (["u1"], ["min"], ["EOIR"])}, ["t1"])
+    both = plan(through, {"t1": (["u1", "u2"], ["min", "min"], ["EOIR", "EOIR"])}, ["t1"])
+    assert only(report(through, one)) == {"path": 1}
+    # Two UAVs flying the same routes side by side also break separation: not the point here.
+    assert only(report(through, both))["path"] == 2
+    beside = _line_task_mission([[-3.2, 40.5], [-3.1, 40.6]])
+    assert report(beside, plan(beside, {"t1": (["u1"], ["min"], ["EOIR"])}, ["t1"]))["valid"]
+    assert "path" not in only(report(beside, plan(beside, {"t1": (["u1", "u2"], ["min", "min"], ["EOIR", "EOIR"])}, ["t1"])))
+
+
 def _ridge_terrain(height_ft: float) -> dict[str, object]:
     rows = [[0.0, 0.0, 0.0] for _ in range(21)]  # north 41.0 (row 0) .. south 39.0, every 0.1 deg
     rows[8] = [height_ft] * 3  # latitude 40.2, between the GCS (40.0) and the task (40.5)
