@@ -19,6 +19,7 @@ from common.files.mission_file import load_mission
 from common.files.plan_file import plan_from_dict
 from common.fitness.evaluator import Fitness
 from common.reports.autopilot import plan_missions
+from common.reports.flight_check import check_flights
 from wrnsga.cli import app
 import wrnsga
 
@@ -56,7 +57,8 @@ def test_every_format_of_real_plans(run: Path, tmp_path: Path):
     """For the first and the last plan of the front: one .plan and one .waypoints per used UAV
     and one KML, each reported on stdout; the .plan files follow the published format, pymavlink
     loads the waypoint files with the same items, and the items fly the plan's route (positions,
-    altitudes, tasks, speeds), their legs out of every no-fly zone. No temporary file is left."""
+    altitudes, tasks, speeds), their legs out of every no-fly zone, and they pass the export's
+    own check (`check_flights`). No temporary file is left."""
     mission = load_mission(ROOT / json.loads((run / "summary.json").read_text())["mission_file"])
     fitness = Fitness.of(mission)
     plans = _front(run)
@@ -70,6 +72,8 @@ def test_every_format_of_real_plans(run: Path, tmp_path: Path):
         genomes = plan_from_dict(mission, entry["plan"], "front")
         flights = plan_missions(fitness, genomes, 0)
         assert_mission_follows_plan(fitness, genomes, 0, flights)
+        # The export's own check, on the items it wrote: what the command ran before writing.
+        assert check_flights(fitness, genomes, 0, flights, claimed_valid=entry["valid"]).problems == ()
         for flight in flights:
             plan_path, wpl_path = out / "qgc" / f"{flight.uav}.plan", out / "wpl" / f"{flight.uav}.waypoints"
             assert f"{flight.uav}: {len(flight.items)} mission items written to {plan_path}" in result.output
