@@ -24,6 +24,10 @@ __all__ = ["OUTLIER_MEDIAN_FACTOR", "OUTLIER_MIN_NM", "FeatureSpot", "named", "o
 OUTLIER_MIN_NM = 100.0
 OUTLIER_MEDIAN_FACTOR = 5.0
 
+# Vertices of one feature that the gaps are measured from: a long coastline drawn as a
+# polygon needs no thousands of them to tell 100 NM from 1,000.
+_MAX_VERTICES = 32
+
 _FEATURE_PATH = re.compile(r"^features\[(\d+)\]")
 
 
@@ -53,6 +57,13 @@ def named(problems: Iterable[SourcedProblem], labels: Mapping[tuple[str, int], s
     return out
 
 
+def _thinned(lonlat: np.ndarray) -> np.ndarray:
+    """At most `_MAX_VERTICES` of the positions (k, 2), evenly spread, the first kept."""
+    if len(lonlat) <= _MAX_VERTICES:
+        return lonlat
+    return lonlat[np.linspace(0, len(lonlat) - 1, _MAX_VERTICES).round().astype(int)]
+
+
 def _gap_nm(a: np.ndarray, others: list[np.ndarray]) -> float:
     """The great-circle distance from the nearest position of `a` to the nearest of `others`."""
     if not others:
@@ -65,7 +76,7 @@ def outlier_warnings(spots: list[FeatureSpot]) -> list[SourcedProblem]:
     """A warning for every feature further than `OUTLIER_MIN_NM` and `OUTLIER_MEDIAN_FACTOR`
     times the median of every feature's gap from its nearest neighbour, with where it would
     be with longitude and latitude swapped and how far that is from the others."""
-    spots = [s for s in spots if len(s.lonlat)]
+    spots = [FeatureSpot(s.source, s.index, s.label, _thinned(s.lonlat)) for s in spots if len(s.lonlat)]
     if len(spots) < 3:
         return []  # with two features, which one is off cannot be told
     gaps = [_gap_nm(s.lonlat, [o.lonlat for o in spots if o is not s]) for s in spots]
