@@ -85,15 +85,20 @@ def _describe(fitness: Fitness, item: MissionItem, previous: MissionItem | None)
     return {"LineString": f"line of task '{task}'", "Polygon": f"survey lane of task '{task}'"}.get(zone_type, f"task '{task}'")
 
 
-def _zone_checks(fitness: Fitness, flight: UavMission) -> list[FlightProblem]:
-    """Every straight piece between positional items (from home on) against the grown zones
-    shrunk by `EDGE_TOLERANCE_NM`: a piece enters a zone when its interior meets the zone's."""
-    geometry = fitness.geometry
-    zones = [zone.buffer(-EDGE_TOLERANCE_NM) for zone in geometry.grown_nfz]
-    if not zones:
-        return []
+def _shrunk_zones(fitness: Fitness) -> list[shapely.Polygon]:
+    """The grown zones shrunk by `EDGE_TOLERANCE_NM`, prepared for many tests."""
+    zones = [zone.buffer(-EDGE_TOLERANCE_NM) for zone in fitness.geometry.grown_nfz]
     for zone in zones:
         shapely.prepare(zone)
+    return zones
+
+
+def _zone_checks(fitness: Fitness, flight: UavMission, zones: list[shapely.Polygon]) -> list[FlightProblem]:
+    """Every straight piece between positional items (from home on) against `zones` (the grown
+    zones, `_shrunk_zones`): a piece enters a zone when its interior meets the zone's."""
+    if not zones:
+        return []
+    geometry = fitness.geometry
     ids = [n.id for n in fitness.mission.no_fly_zones]
     margin = fitness.mission.settings.nfz_margin_nm
     grown = f"grown by its {margin:g} NM margin" if margin > 0 else "(margin 0)"
@@ -106,15 +111,11 @@ def _zone_checks(fitness: Fitness, flight: UavMission) -> list[FlightProblem]:
         if not item.positional:
             continue
         xy = to_xy(np.array([item.longitude_deg, item.latitude_deg]))
-        if np.allclose(xy, previous_xy, rtol=0.0, atol=1e-12):
-            piece: shapely.Geometry = shapely.Point(xy)
-            test = shapely.contains_properly
-        else:
-            piece = shapely.LineString([previous_xy, xy])
-            test = None
+        # A climb or a loiter over one point is a point: inside or not.
+        still = bool(np.allclose(xy, previous_xy, rtol=0.0, atol=1e-12))
+        piece = shapely.Point(xy) if still else shapely.LineString([previous_xy, xy])
         for zone, zone_id in zip(zones, ids):
-            entered = test(zone, piece) if test is not None else shapely.relate_pattern(piece, zone, _CROSSES_INTERIOR)
-            if entered:
+            if shapely.contains_properly(zone, piece) if still else shapely.relate_pattern(piece, zone, _CROSSES_INTERIOR):
                 a_lon, a_lat = geometry.projection.to_lonlat(previous_xy)
                 problems.append(FlightProblem(
                     flight.uav, k + 1, _describe(fitness, item, previous_item), zone_id,
@@ -167,8 +168,9 @@ def check_flights(fitness: Fitness, genomes: Genomes, i: int, flights: list[UavM
                                       f"was it solved against another mission?"))
     elif broken:
         warnings.append(f"the plan breaks {named} (see `wrnsga evaluate`); its flights are exported as planned")
+    zones = _shrunk_zones(fitness)
     for flight in flights:
-        problems += _zone_checks(fitness, flight)
+        problems += _zone_checks(fitness, flight, zones)
         problems += _terrain_checks(fitness, flight)
     if fitness.mission.terrain is None:
         warnings.append("the mission has no terrain: altitudes are from sea level (take-off and landing at 0 m AMSL); "
