@@ -40,6 +40,10 @@ class _Evaluation:
     def total(self) -> np.ndarray:
         return self.violations.sum(axis=1, dtype=np.int32)
 
+    @property
+    def cv(self) -> np.ndarray:
+        return self.total.astype(np.float64)
+
 
 class SyntheticFitness:
     """Stand-in fitness over a synthetic space: seven cheap objectives of the genes and one

@@ -28,6 +28,14 @@ Archive and stopping rule (docs/MODEL.md, "Archives and stopping"):
   * `archive_log()` lists every plan that ever entered the archive with the generations it
     entered and left: the archive at any generation, for hypervolume over time on any bounds.
 
+Invalid plans (`settings.constraints`, docs/MODEL.md section 5): "count" (the paper's rule,
+the default) ranks them by violation count in survival and tournaments, "cv" by their total
+constraint violation (Deb's rule); valid plans beat invalid ones either way. Restart
+(`settings.restart_after` N > 0): while the archive holds no valid plan and the population's
+best (by that rule) has not improved for N generations, the next generation keeps the best
+max(1, mu // 10) survivors and redraws the rest: lambda // 3 mutants of those and
+lambda - lambda // 3 weighted random plans (Borg's restart); `restarts` counts them.
+
 Randomness comes only from the engine's `numpy.random.default_rng(seed)`; `snapshot()` and
 `restore()` carry its state so a restored engine continues bit-identically.
 
@@ -50,8 +58,8 @@ from common.search.nsga2 import tournament
 from common.search.pareto import dominance_update, plan_keys, unique_rows
 from common.search.plan_archive import ArchiveKind, ArchiveLog, ArchiveSpec, PlanArchive
 from common.search.strategies import StrategyKind, StrategyMix
-from common.search.survival import Survival, nsga2_survival
-from common.search.variation import random_population, vary
+from common.search.survival import ConstraintRule, Survival, nsga2_survival
+from common.search.variation import OPERATORS, random_population, vary
 
 if TYPE_CHECKING:
     from common.fitness.evaluator import Fitness
@@ -88,9 +96,18 @@ class EngineSettings:
     tournament_size: int = 2
     archive: ArchiveKind = ArchiveKind.EPSILON
     epsilon: tuple[float, ...] | None = None
+    constraints: ConstraintRule = ConstraintRule.COUNT
+    restart_after: int = 0
+    """Generations without a better invalid best before a restart; 0: never restart."""
 
     def __post_init__(self) -> None:
         problems = []
+        try:
+            object.__setattr__(self, "constraints", ConstraintRule(self.constraints))
+        except ValueError:
+            problems.append(f"constraints must be count or cv, got {self.constraints!r}")
+        if self.restart_after < 0:
+            problems.append(f"restart_after must be at least 0 (0: no restart), got {self.restart_after}")
         for name in ("population_size", "offspring_size", "stall_generations", "tournament_size"):
             if getattr(self, name) < 1:
                 problems.append(f"{name} must be at least 1, got {getattr(self, name)}")
@@ -113,6 +130,7 @@ class EngineSettings:
         """Plain data (JSON and msgpack): the archive kind as its name, epsilon as a list."""
         plain = asdict(self)
         plain["archive"] = self.archive.value
+        plain["constraints"] = self.constraints.value
         plain["epsilon"] = None if self.epsilon is None else list(self.epsilon)
         return plain
 
@@ -136,6 +154,7 @@ class EngineReport:
     stalled_generations: int
     converged: bool
     front_changed: bool
+    restarts: int = 0
 
 
 @dataclass(slots=True)
@@ -191,6 +210,9 @@ class Engine:
         self._population_keys: list[bytes] = []  # aligned with the population's rows
         self._immigrants: list[Genomes] = []
         self._stall = StallRule(settings.stall_generations)
+        self._best_invalid = np.inf  # the best ranking key while no valid plan exists
+        self._since_better = 0  # generations since it improved
+        self._restarts = 0
 
     # -- properties ---------------------------------------------------------------------------
     @property
@@ -238,7 +260,38 @@ class Engine:
             genomes,
             np.asarray(evaluation.objectives, dtype=np.float64),
             np.asarray(evaluation.total, dtype=np.int32),
+            np.asarray(evaluation.cv, dtype=np.float64),
         )
+
+    def _ranking(self, batch: PlanBatch) -> np.ndarray:
+        """What survival and tournaments rank invalid plans by: the count or cv (0: valid)."""
+        return batch.cv if self._settings.constraints is ConstraintRule.CV else batch.violations
+
+    def _restart_due(self) -> bool:
+        after = self._settings.restart_after
+        return after > 0 and self._archive_front() is None and self._since_better >= after
+
+    def _restart_children(self, population: PlanBatch) -> tuple[PlanBatch, Genomes]:
+        """The elites a restart keeps and the plans it draws (see the module docstring)."""
+        settings = self._settings
+        elites = population.take(slice(0, max(1, settings.population_size // 10)))
+        n_mutants = settings.offspring_size // 3
+        parents = elites.genomes.take(self._rng.integers(0, len(elites), size=n_mutants))
+        mutants = OPERATORS["mutation"](self._space, self._mix, parents, parents, settings.mutation_rate, self._rng)
+        drawn = random_population(self._space, self._mix, settings.offspring_size - n_mutants, self._rng)
+        self._restarts += 1
+        self._since_better = 0
+        return elites, Genomes.concat([mutants, drawn])
+
+    def _track_best(self) -> None:
+        """Feed the restart rule with the population's best ranking key."""
+        assert self._population is not None
+        best = float(self._ranking(self._population).min()) if len(self._population) else np.inf
+        if best < self._best_invalid:
+            self._best_invalid = best
+            self._since_better = 0
+        else:
+            self._since_better += 1
 
     def _take_immigrants(self) -> list[Genomes]:
         immigrants, self._immigrants = self._immigrants, []
@@ -253,6 +306,14 @@ class Engine:
             fresh = self._evaluate(Genomes.concat(newcomers) if len(newcomers) > 1 else newcomers[0])
             pool, pool_keys = fresh, plan_keys(fresh.genomes)
             fresh_keys = pool_keys
+        elif self._restart_due():
+            elites, drawn = self._restart_children(self._population)
+            elite_keys = self._population_keys[: len(elites)]
+            newcomers = [drawn, *self._take_immigrants()]
+            fresh = self._evaluate(Genomes.concat(newcomers) if len(newcomers) > 1 else drawn)
+            fresh_keys = plan_keys(fresh.genomes)
+            pool = PlanBatch.concat([fresh, elites])
+            pool_keys = fresh_keys + elite_keys
         else:
             population = self._population
             n = settings.offspring_size
@@ -275,13 +336,14 @@ class Engine:
         if unique.size < len(pool):
             pool = pool.take(unique)
             pool_keys = [pool_keys[i] for i in unique]
-        survivors = self._survival(pool.objectives, pool.violations, settings.population_size)
+        survivors = self._survival(pool.objectives, self._ranking(pool), settings.population_size)
         keep = survivors.indices
         self._population = pool.take(keep)
         self._population_keys = [pool_keys[i] for i in keep]
         self._rank, self._crowding = survivors.rank, survivors.crowding
         self._generation += 1
         self._update_archive(fresh, fresh_keys)
+        self._track_best()
         return self.report()
 
     def _update_archive(self, fresh: PlanBatch, fresh_keys: list[bytes]) -> None:
@@ -333,13 +395,14 @@ class Engine:
 
     def front(self) -> PlanBatch:
         """The archive's plans (full: in the order they entered; epsilon: in the order of their
-        boxes); with no valid plan yet, the current population's plans with the fewest
-        violations (objectives of those mean nothing)."""
+        boxes); with no valid plan yet, the current population's least-violating plans by the
+        run's rule: the fewest violations, or the least cv (objectives of those mean nothing)."""
         population = self._require_started("front")
         archive = self._epsilon_archive.front() if self._epsilon_archive is not None else self._archive
         if archive is not None and len(archive):
             return archive
-        return population.take(np.flatnonzero(population.violations == population.violations.min()))
+        ranking = self._ranking(population)
+        return population.take(np.flatnonzero(ranking == ranking.min()))
 
     def population(self) -> PlanBatch:
         """The current population (mu plans), best first by survival order."""
@@ -372,6 +435,7 @@ class Engine:
             stalled_generations=self._stall.stalled,
             converged=self._stall.converged,
             front_changed=self._stall.changed,
+            restarts=self._restarts,
         )
 
     # -- checkpoints --------------------------------------------------------------------------
@@ -396,6 +460,11 @@ class Engine:
                 "stalled": self._stall.stalled,
                 "first_valid_generation": self._stall.first_valid_generation,
                 "changed": self._stall.changed,
+            },
+            "restart": {
+                "best": None if not np.isfinite(self._best_invalid) else self._best_invalid,
+                "since_better": self._since_better,
+                "restarts": self._restarts,
             },
             "population": None if self._population is None else _batch_to_plain(self._population),
             "rank": _array_to_plain(self._rank),
@@ -426,6 +495,11 @@ class Engine:
         engine._stall.stalled = int(stall["stalled"])
         engine._stall.first_valid_generation = stall["first_valid_generation"]
         engine._stall.changed = bool(stall["changed"])
+        restart = snapshot.get("restart")  # absent from snapshots before restarts: none yet
+        if isinstance(restart, dict):
+            engine._best_invalid = np.inf if restart["best"] is None else float(restart["best"])
+            engine._since_better = int(restart["since_better"])
+            engine._restarts = int(restart["restarts"])
         population = snapshot["population"]
         if population is not None:
             engine._population = _batch_from_plain(population)  # type: ignore[arg-type]
@@ -476,6 +550,7 @@ def _batch_to_plain(b: PlanBatch) -> dict[str, object]:
         "genomes": _genomes_to_plain(b.genomes),
         "objectives": _array_to_plain(b.objectives),
         "violations": _array_to_plain(b.violations),
+        "cv": _array_to_plain(b.cv),
     }
 
 
@@ -484,4 +559,5 @@ def _batch_from_plain(d: dict[str, object]) -> PlanBatch:
         _genomes_from_plain(d["genomes"]),  # type: ignore[arg-type]
         _array_from_plain(d["objectives"]),  # type: ignore[arg-type]
         _array_from_plain(d["violations"]),  # type: ignore[arg-type]
+        _array_from_plain(d["cv"]) if d.get("cv") is not None else None,  # type: ignore[arg-type]  # absent: the count
     )

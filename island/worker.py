@@ -74,6 +74,8 @@ class IslandOverrides:
     migrants: int | None = None
     topology: TopologyKind | None = None
     coordinator_timeout_s: float | None = None
+    constraints: str | None = None
+    restart_after: int | None = None
 
     def apply(self, settings: RunSettings) -> RunSettings:
         changes = {f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None}

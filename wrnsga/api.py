@@ -39,6 +39,7 @@ from common.reports.outputs import (
 )
 from common.search.plan_archive import ArchiveKind
 from common.search.strategies import StrategyMix
+from common.search.survival import ConstraintRule
 from coordinator.outputs import front_of_run, summary_of_run
 from coordinator.run import run_coordinator
 from coordinator.service import CoordinatorOptions
@@ -182,6 +183,13 @@ def _mix(strategies: StrategyMix | str | None) -> StrategyMix | None:
     return StrategyMix.parse(strategies)
 
 
+def _constraint_rule(constraints: ConstraintRule | str) -> ConstraintRule:
+    try:
+        return ConstraintRule(constraints)
+    except ValueError:
+        raise ValueError(f"constraints must be count or cv, got {constraints!r}") from None
+
+
 def solve(
     mission: MissionLike,
     *,
@@ -196,6 +204,8 @@ def solve(
     population_size: int = 30,
     offspring_size: int = 300,
     mutation_rate: float = 0.1,
+    constraints: ConstraintRule | str = ConstraintRule.COUNT,
+    restart_after: int = 0,
     migration_interval: int = 5,
     migrants: int = 3,
     report_interval: int = 1,
@@ -229,6 +239,11 @@ def solve(
     `stall_generations` generations (island model: `stall_rounds` rounds of the global archive)
     without progress, or at `max_generations`.
 
+    constraints: how invalid plans rank, "count" (the paper's rule, default) or "cv" (Deb's
+    rule over the graded amounts, docs/MODEL.md section 5); restart_after N > 0: a run without
+    a valid plan whose best has not improved for N generations keeps its best tenth and redraws
+    the rest (0: never). Every island of the island model uses both.
+
     strategies: a StrategyMix or "nus,dus,dgs" (e.g. "geometric,harmonic,harmonic"); None is
     the paper's best mix on one island, and a distinct mix per island (the paper's best first)
     in the island model. Same mission, settings and seed: the same front on one island.
@@ -259,6 +274,8 @@ def solve(
         max_generations=max_generations,
         archive=spec.kind,
         epsilon=spec.epsilon if spec.kind is ArchiveKind.EPSILON else None,
+        constraints=_constraint_rule(constraints),
+        restart_after=restart_after,
     )
     if islands < 1:
         raise ValueError(f"islands must be at least 1, got {islands}")

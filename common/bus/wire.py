@@ -30,6 +30,7 @@ from common.bus.keys import is_valid_id
 from common.mission.model import Mission
 from common.search.plan_archive import ArchiveKind
 from common.search.strategies import StrategyMix
+from common.search.survival import ConstraintRule
 
 __all__ = [
     "FORMAT_VERSION",
@@ -361,6 +362,7 @@ def _pack_plans(plans: PlanBatch) -> dict[str, object]:
     body: dict[str, object] = {name: _pack_array(arrays[name], dtype) for name, dtype, _ in _GENOME_FIELDS}
     body["objectives"] = _pack_array(plans.objectives, np.dtype(np.float64))
     body["violations"] = _pack_array(plans.violations, np.dtype(np.int32))
+    body["cv"] = _pack_array(plans.cv, np.dtype(np.float64))
     return body
 
 
@@ -391,11 +393,17 @@ def _unpack_plans(value: object, where: str, dims: Dims | None) -> PlanBatch:
         raise _fail(DropReason.SHAPE, f"{where}: arrays disagree on the numbers of tasks and UAVs")
     if (violations < 0).any():
         raise _fail(DropReason.PLAN, f"{where}.violations: counts must be non-negative")
+    # Absent from messages and checkpoints of versions before graded violations: the count.
+    cv = _unpack_array(fields.raw("cv"), f"{where}.cv", np.dtype(np.float64), (n,)) if fields.has("cv") else None
+    if cv is not None and not (np.isfinite(cv).all() and (cv >= 0).all() and ((cv == 0) == (violations == 0)).all()):
+        raise _fail(DropReason.PLAN, f"{where}.cv: must be finite, non-negative and 0 exactly for valid plans")
     if dims is not None:
         problems = genomes.shape_problems(dims.n_tasks, dims.n_uavs, dims.n_gcs, dims.n_sensor_types)
         if problems:
             raise _fail(DropReason.PLAN, f"{where}: " + "; ".join(problems[:3]))
-    return PlanBatch(genomes, objectives, violations)
+    if cv is None:
+        return PlanBatch(genomes, objectives, violations)
+    return PlanBatch(genomes, objectives, violations, cv)
 
 
 def pack_plans(plans: PlanBatch) -> dict[str, object]:
@@ -488,10 +496,17 @@ class RunSettings:
     #: rounds (sync: epochs) the least-credited island switches mix.
     mixes: MixMode = MixMode.FIXED
     adapt_every: int = DEFAULT_ADAPT_EVERY
+    #: How invalid plans rank (docs/MODEL.md section 5): "count" (the paper's rule) or "cv";
+    #: and generations without a better invalid best before a restart (0: never).
+    constraints: str = "count"
+    restart_after: int = 0
 
     def to_wire(self) -> dict[str, object]:
         # A fixed run's settings are written as before the adaptive mode (messages, summary.json).
         adaptive = {"mixes": self.mixes.value, "adapt_every": self.adapt_every} if self.mixes is MixMode.ADAPTIVE else {}
+        # So are a run's with the paper's ranking of invalid plans and no restarts.
+        graded = {"constraints": self.constraints} if self.constraints != "count" else {}
+        restarting = {"restart_after": self.restart_after} if self.restart_after else {}
         return {
             "population_size": self.population_size,
             "offspring_size": self.offspring_size,
@@ -509,6 +524,8 @@ class RunSettings:
             "sync": self.sync,
             "sync_timeout_s": self.sync_timeout_s,
             **adaptive,
+            **graded,
+            **restarting,
         }
 
     @classmethod
@@ -541,6 +558,10 @@ class RunSettings:
             # Absent from messages and checkpoints of versions before adaptive mixes: fixed.
             mixes=fields.enum("mixes", MixMode) if fields.has("mixes") else MixMode.FIXED,  # type: ignore[arg-type]
             adapt_every=fields.integer("adapt_every", 1, 1_000_000) if fields.has("adapt_every") else DEFAULT_ADAPT_EVERY,
+            # Absent from messages and checkpoints of versions before graded violations, and
+            # from those of runs that keep the paper's rule without restarts.
+            constraints=fields.enum("constraints", ConstraintRule).value if fields.has("constraints") else "count",  # type: ignore[attr-defined]
+            restart_after=fields.integer("restart_after", 0, 1_000_000) if fields.has("restart_after") else 0,
         )
 
 

@@ -8,14 +8,17 @@ from . import tables as _tables
 from . import evaluator as _evaluator
 from . import trajectory as _trajectory
 from . import scales as _scales
+from . import violations as _violations
 from .tables import *  # noqa: F403
 from .evaluator import *  # noqa: F403
 from .trajectory import *  # noqa: F403
 from .scales import *  # noqa: F403
+from .violations import *  # noqa: F403
 
 __all__ = [
     *_tables.__all__,
     *_evaluator.__all__,
     *_trajectory.__all__,
     *_scales.__all__,
+    *_violations.__all__,
 ]

@@ -14,6 +14,7 @@ from common.mission.model import Mission
 from common.geometry.routes import RouteMethod, Routes
 from common.search.space import SearchSpace
 from common.fitness.tables import KernelTables, build_tables
+from common.fitness.violations import describe_log, total_violation, violation_scales
 from common.geometry.terrain import TerrainModel
 
 __all__ = ["OBJECTIVES", "FAMILIES", "RISK_FACTORS", "Evaluation", "Fitness"]
@@ -33,10 +34,15 @@ RISK_FACTORS: tuple[str, ...] = ("low_fuel", "near_ground", "out_of_sight", "nea
 @dataclass(frozen=True, slots=True)
 class Evaluation:
     """objectives (N, 7) float64 in `OBJECTIVES` order (risk NaN for invalid plans);
-    violations (N, 13) int32 per family in `FAMILIES` order."""
+    violations (N, 13) int32 per family in `FAMILIES` order; amounts (N, 13) float64, how
+    much each family is broken by in its unit (`common.fitness.violations.FAMILY_UNITS`);
+    cv (N,) float64, the total constraint violation (0 for valid plans, docs/MODEL.md
+    section 5)."""
 
     objectives: np.ndarray
     violations: np.ndarray
+    amounts: np.ndarray
+    cv: np.ndarray
 
     @property
     def total(self) -> np.ndarray:
@@ -59,6 +65,8 @@ class Fitness:
     routes: Routes
     tables: KernelTables
     precompute_s: float
+    violation_scales: np.ndarray
+    """(13,) the amount of each family worth one unit of cv (`violation_scales`)."""
 
     @classmethod
     def of(cls, mission: Mission, route_method: RouteMethod = "visibility") -> "Fitness":
@@ -67,7 +75,8 @@ class Fitness:
         began = time.perf_counter()
         space = SearchSpace.of(mission)
         tables, routes, geometry, terrain = build_tables(mission, space, route_method=route_method)
-        return cls(mission, space, geometry, terrain, routes, tables, time.perf_counter() - began)
+        return cls(mission, space, geometry, terrain, routes, tables, time.perf_counter() - began,
+                   violation_scales(tables))
 
     def _genes(self, genomes: Genomes) -> tuple[np.ndarray, ...]:
         problems = genomes.shape_problems(
@@ -85,27 +94,39 @@ class Fitness:
         )
 
     def evaluate(self, genomes: Genomes) -> Evaluation:
-        """Score N plans: objectives (N, 7) and violation counts (N, 13)."""
+        """Score N plans: objectives (N, 7), violation counts and amounts (N, 13), cv (N,)."""
         n = len(genomes)
         objectives = np.zeros((n, kernel.N_OBJECTIVES))
         violations = np.zeros((n, kernel.N_FAMILIES), dtype=np.int32)
+        amounts = np.zeros((n, kernel.N_FAMILIES))
         if n:
-            kernel.evaluate_batch(self.tables, *self._genes(genomes), objectives, violations)
-        return Evaluation(objectives, violations)
+            kernel.evaluate_batch(self.tables, *self._genes(genomes), objectives, violations, amounts)
+        return Evaluation(objectives, violations, amounts, total_violation(violations, amounts, self.violation_scales))
+
+    def _log_rows(self) -> int:
+        """Rows enough for every violation instance a plan of this mission can have."""
+        t, u, g = self.space.n_tasks, self.space.n_uavs, self.space.n_gcs
+        tb = self.tables
+        return int(tb.dep_a.shape[0] + tb.vdep_a.shape[0] + g + 3 * t * u + 3 * t + 8 * u + u * u + 1)
 
     def timeline(self, genomes: Genomes, i: int = 0) -> dict[str, object]:
         """Plan i flown: per used UAV its take-off, each task's departure, start and end, its
-        landing and the fuel left (s since mission start, kg), plus objectives and violations."""
+        landing and the fuel left (s since mission start, kg), plus objectives and violations:
+        counts and amounts by family, cv, and every instance named (docs/MODEL.md section 5)."""
         genes = [g[i] for g in self._genes(genomes)]
         n_t, n_u = self.space.n_tasks, self.space.n_uavs
         objectives = np.zeros(kernel.N_OBJECTIVES)
         violations = np.zeros(kernel.N_FAMILIES, dtype=np.int32)
+        amounts = np.zeros(kernel.N_FAMILIES)
+        log = np.zeros((self._log_rows(), kernel.LOG_COLUMNS))
+        n_log = np.zeros(1, dtype=np.int64)
         start, end = np.zeros(n_t), np.zeros(n_t)
         depart = np.zeros((n_t, n_u))
         takeoff, landing, fuel_used = np.zeros(n_u), np.zeros(n_u), np.zeros(n_u)
         risk_factors = np.zeros(4)
-        kernel.evaluate_plan(self.tables, *genes, objectives, violations, start, end, depart,
-                             takeoff, landing, fuel_used, risk_factors)
+        kernel.evaluate_plan(self.tables, *genes, objectives, violations, amounts, log, n_log, start, end,
+                             depart, takeoff, landing, fuel_used, risk_factors)
+        assert n_log[0] <= log.shape[0], "violation log too short"
         assign, order = genes[0], genes[3]
         uavs = []
         for u, uav in enumerate(self.mission.uavs):
@@ -126,9 +147,16 @@ class Fitness:
                 "fuel_left_kg": float(uav.fuel_kg - fuel_used[u]),
             })
         total = int(violations.sum())
+        cv = total_violation(violations[None, :], amounts[None, :], self.violation_scales)[0]
         return {
             "valid": total == 0,
-            "violations": {"total": total, "by_family": {f: int(v) for f, v in zip(FAMILIES, violations)}},
+            "violations": {
+                "total": total,
+                "by_family": {f: int(v) for f, v in zip(FAMILIES, violations)},
+                "amounts": {f: float(a) for f, a in zip(FAMILIES, amounts) if a > 0},
+                "cv": float(cv),
+                "instances": describe_log(self.mission, assign, start, end, log[: int(n_log[0])]),
+            },
             "objectives": {
                 name: (None if np.isnan(value) else (int(value) if name == "uavs" else float(value)))
                 for name, value in zip(OBJECTIVES, objectives)

@@ -30,6 +30,14 @@ FLYING, PERFORMING, WAITING = 0, 1, 2
 EPS_S = 1e-6  # time tolerance of the schedule (s)
 GAP_S = 1.0  # strict inequalities of the Allen relations hold with this gap (docs/MODEL.md)
 FEET_PER_NM = 6076.12
+# Columns of a violation log row (docs/MODEL.md section 5): one row per violation instance.
+# `which`: the dependency's index for temporal relations and vehicle dependencies, -1 for a
+# task's window, -2 for a schedule that never settles; -1 elsewhere. Indices are -1 where
+# the instance names no task, UAV or GCS (a leg's base end is -1 too).
+(LOG_FAMILY, LOG_WHICH, LOG_TASK_A, LOG_TASK_B, LOG_UAV_A, LOG_UAV_B, LOG_GCS, LOG_BOUND, LOG_VALUE,
+ LOG_AMOUNT, LOG_AT_S) = range(11)
+LOG_COLUMNS = 11
+WINDOW, UNSETTLED = -1, -2
 
 
 @njit
@@ -58,8 +66,56 @@ def _relation_holds(rel, sa, ea, sb, eb):
 
 
 @njit
-def schedule(tb, assign, prof, order, start, end, seq, seq_len):
-    """Earliest start times (T,) written into `start`/`end`; returns (consistent, temporal count).
+def _log(log, n_log, family, which, task_a, task_b, uav_a, uav_b, g, bound, value, amount, at_s):
+    """Append one violation instance to `log` (L, LOG_COLUMNS) if it has room; `n_log` (1,)
+    counts the instances whether or not they fit (a batch evaluation passes a log of 0 rows)."""
+    i = n_log[0]
+    if i < log.shape[0]:
+        row = log[i]
+        row[LOG_FAMILY] = family
+        row[LOG_WHICH] = which
+        row[LOG_TASK_A] = task_a
+        row[LOG_TASK_B] = task_b
+        row[LOG_UAV_A] = uav_a
+        row[LOG_UAV_B] = uav_b
+        row[LOG_GCS] = g
+        row[LOG_BOUND] = bound
+        row[LOG_VALUE] = value
+        row[LOG_AMOUNT] = amount
+        row[LOG_AT_S] = at_s
+    n_log[0] = i + 1
+
+
+@njit
+def _relation_shortfall(rel, sa, ea, sb, eb):
+    """(s, bound, value) of a relation that does not hold: by how much its worst condition
+    fails, and the two instants that condition compares (what it needs, what it has)."""
+    if rel == BEFORE or rel == MEETS:
+        return abs(ea - sb), ea, sb
+    if rel == OVERLAPS:
+        worst, bound, value = sa + GAP_S - sb, sa + GAP_S, sb
+        if sb + GAP_S - ea > worst:
+            worst, bound, value = sb + GAP_S - ea, sb + GAP_S, ea
+        if ea + GAP_S - eb > worst:
+            worst, bound, value = ea + GAP_S - eb, ea + GAP_S, eb
+        return worst, bound, value
+    if rel == STARTS:
+        return abs(sa - sb), sa, sb
+    if rel == DURING:
+        if sb - sa >= ea - eb:
+            return sb - sa, sb, sa
+        return ea - eb, ea, eb
+    if rel == FINISHES:
+        return abs(ea - eb), ea, eb
+    if abs(sa - sb) >= abs(ea - eb):  # EQUALS
+        return abs(sa - sb), sa, sb
+    return abs(ea - eb), ea, eb
+
+
+@njit
+def schedule(tb, assign, prof, order, start, end, seq, seq_len, log, n_log):
+    """Earliest start times (T,) written into `start`/`end`; returns (consistent, temporal
+    count, temporal amount s), each broken relation and window logged into `log`.
 
     Lower bounds (take-off at 0 + first leg, window earliest starts) are propagated through
     the difference constraints of the UAVs' sequences and the time dependencies to a fixed
@@ -133,12 +189,18 @@ def schedule(tb, assign, prof, order, start, end, seq, seq_len):
             n_e = _add_edge(e_from, e_to, e_w, n_e, a, b, da - db)
             n_e = _add_edge(e_from, e_to, e_w, n_e, b, a, db - da)
     consistent = n_e == 0
+    moved_s = 0.0  # the largest move of the latest pass: what an unsettled schedule still moves
+    moved_task = -1
     if not consistent:
         for _ in range(n_t + 1):
             changed = False
+            moved_s = 0.0
             for e in range(n_e):
                 candidate = start[e_from[e]] + e_w[e]
                 if candidate > start[e_to[e]] + EPS_S:
+                    if candidate - start[e_to[e]] > moved_s:
+                        moved_s = candidate - start[e_to[e]]
+                        moved_task = e_to[e]
                     start[e_to[e]] = candidate
                     changed = True
             if not changed:
@@ -147,17 +209,26 @@ def schedule(tb, assign, prof, order, start, end, seq, seq_len):
     for t in range(n_t):
         end[t] = start[t] + dur[t]
     broken = 0
+    amount = 0.0
     for d in range(n_dep):
         a = tb.dep_a[d]
         b = tb.dep_b[d]
         if not _relation_holds(tb.dep_relation[d], start[a], end[a], start[b], end[b]):
             broken += 1
+            short, bound, value = _relation_shortfall(tb.dep_relation[d], start[a], end[a], start[b], end[b])
+            amount += short
+            _log(log, n_log, TEMPORAL, d, a, b, -1, -1, -1, bound, value, short, -1.0)
     for t in range(n_t):
         if end[t] > tb.task_window_hi_s[t] + EPS_S:
             broken += 1
+            late = end[t] - tb.task_window_hi_s[t]
+            amount += late
+            _log(log, n_log, TEMPORAL, WINDOW, t, -1, -1, -1, -1, tb.task_window_hi_s[t], end[t], late, -1.0)
     if not consistent and broken == 0:
         broken = 1  # the UAVs' own sequences contradict each other (a cycle through shared tasks)
-    return consistent, broken
+        amount = moved_s
+        _log(log, n_log, TEMPORAL, UNSETTLED, moved_task, -1, -1, -1, -1, 0.0, moved_s, moved_s, -1.0)
+    return consistent, broken, amount
 
 
 @njit
@@ -193,9 +264,11 @@ def _append_point(wt, wx, wy, wz, wk, wtask, wg, n, t, x, y, z, kind, task, chec
 
 
 @njit
-def evaluate_plan(tb, assign, prof, sensor, order, gcs, ret, objectives, violations,
+def evaluate_plan(tb, assign, prof, sensor, order, gcs, ret, objectives, violations, amounts, log, n_log,
                   start, end, depart, takeoff, landing, fuel_used, risk_factors):
-    """Evaluate one plan into `objectives` (7,) and `violations` (13,).
+    """Evaluate one plan into `objectives` (7,), `violations` (13,) counts and `amounts` (13,)
+    in each family's unit (docs/MODEL.md section 5); every instance into `log` (L, LOG_COLUMNS)
+    as far as it has rows, `n_log` (1,) their number.
 
     Genes: assign (T, U) bool, prof (T, U), sensor (T, U), order (T,), gcs (U,), ret (U,).
     Detail outputs: start, end (T,) s; depart (T, U) s (-1 where not assigned); takeoff,
@@ -210,10 +283,13 @@ def evaluate_plan(tb, assign, prof, sensor, order, gcs, ret, objectives, violati
     base = n_t
     for f in range(N_FAMILIES):
         violations[f] = 0
+        amounts[f] = 0.0
+    n_log[0] = 0
     seq = np.empty((n_u, max(n_t, 1)), np.int64)
     seq_len = np.zeros(n_u, np.int64)
-    consistent, broken = schedule(tb, assign, prof, order, start, end, seq, seq_len)
+    consistent, broken, late_s = schedule(tb, assign, prof, order, start, end, seq, seq_len, log, n_log)
     violations[TEMPORAL] = broken
+    amounts[TEMPORAL] = late_s
 
     for t in range(n_t):
         nobody = True
@@ -225,10 +301,18 @@ def evaluate_plan(tb, assign, prof, sensor, order, gcs, ret, objectives, violati
             s = sensor[t, u]
             if s < 0 or s >= n_s or not tb.sensor_ok[t, u, s]:
                 violations[SENSOR] += 1
+                amounts[SENSOR] += 1.0
+                _log(log, n_log, SENSOR, s, t, -1, u, -1, -1, 0.0, 0.0, 1.0, -1.0)
             if tb.task_altitude_ft[t, u] > tb.uav_max_altitude_ft[u]:
                 violations[ALTITUDE] += 1
+                above = tb.task_altitude_ft[t, u] - tb.uav_max_altitude_ft[u]
+                amounts[ALTITUDE] += above
+                _log(log, n_log, ALTITUDE, -1, t, -1, u, -1, -1, tb.uav_max_altitude_ft[u],
+                     tb.task_altitude_ft[t, u], above, -1.0)
         if nobody:
             violations[SENSOR] += 1  # a task nobody performs: no sensor does it
+            amounts[SENSOR] += 1.0
+            _log(log, n_log, SENSOR, -1, t, -1, -1, -1, -1, 0.0, 0.0, 1.0, -1.0)
 
     for d in range(tb.vdep_a.shape[0]):
         both = False
@@ -237,16 +321,24 @@ def evaluate_plan(tb, assign, prof, sensor, order, gcs, ret, objectives, violati
                 both = True
         if both == (tb.vdep_relation[d] == 1):
             violations[VEHICLE] += 1
+            amounts[VEHICLE] += 1.0
+            _log(log, n_log, VEHICLE, d, tb.vdep_a[d], tb.vdep_b[d], -1, -1, -1, 0.0, 0.0, 1.0, -1.0)
 
     per_gcs = np.zeros(max(n_g, 1), np.int64)
     for u in range(n_u):
         if seq_len[u] > 0:
             if not tb.gcs_accepts[u, gcs[u]]:
                 violations[GCS_TYPE] += 1
+                amounts[GCS_TYPE] += 1.0
+                _log(log, n_log, GCS_TYPE, -1, -1, -1, u, -1, gcs[u], 0.0, 0.0, 1.0, -1.0)
             per_gcs[gcs[u]] += 1
     for g in range(n_g):
         if per_gcs[g] > tb.gcs_max_uavs[g]:
             violations[GCS_CAPACITY] += 1
+            over = float(per_gcs[g] - tb.gcs_max_uavs[g])
+            amounts[GCS_CAPACITY] += over
+            _log(log, n_log, GCS_CAPACITY, -1, -1, -1, -1, -1, g, float(tb.gcs_max_uavs[g]), float(per_gcs[g]),
+                 over, -1.0)
 
     # Per-UAV flight: legs, tasks, waits; and the trajectory as time-stamped 3-D waypoints.
     width = 2
@@ -286,6 +378,8 @@ def evaluate_plan(tb, assign, prof, sensor, order, gcs, ret, objectives, violati
         dist = tb.leg_dist_nm[u, base, first, p]
         if not tb.leg_ok[u, base, first, p]:
             violations[PATH] += 1
+            amounts[PATH] += 1.0
+            _log(log, n_log, PATH, -1, -1, first, u, -1, -1, 0.0, 0.0, 1.0, -1.0)
         climb_end[u] = t_off + tb.leg_climb_end_s[u, base, first, p]
         n = _append_leg(tb, u, base, first, p, t_off, wt[u], wx[u], wy[u], wz[u], wk[u], wtask[u], wg[u], 0)
         sensor_cost = 0.0
@@ -331,6 +425,8 @@ def evaluate_plan(tb, assign, prof, sensor, order, gcs, ret, objectives, violati
                 dist += tb.leg_dist_nm[u, t, nxt, p]
                 if not tb.leg_ok[u, t, nxt, p]:
                     violations[PATH] += 1
+                    amounts[PATH] += 1.0
+                    _log(log, n_log, PATH, -1, t, nxt, u, -1, -1, 0.0, 0.0, 1.0, -1.0)
                 n = _append_leg(tb, u, t, nxt, p, dep, wt[u], wx[u], wy[u], wz[u], wk[u], wtask[u], wg[u], n)
             else:
                 p = ret[u]
@@ -338,6 +434,8 @@ def evaluate_plan(tb, assign, prof, sensor, order, gcs, ret, objectives, violati
                 dist += tb.leg_dist_nm[u, t, base, p]
                 if not tb.leg_ok[u, t, base, p]:
                     violations[PATH] += 1
+                    amounts[PATH] += 1.0
+                    _log(log, n_log, PATH, -1, t, -1, u, -1, -1, 0.0, 0.0, 1.0, -1.0)
                 descent_start[u] = end[t] + tb.leg_descent_start_s[u, t, base, p]
                 landing[u] = end[t] + tb.leg_time_s[u, t, base, p]
                 n = _append_leg(tb, u, t, base, p, end[t], wt[u], wx[u], wy[u], wz[u], wk[u], wtask[u], wg[u], n)
@@ -347,10 +445,17 @@ def evaluate_plan(tb, assign, prof, sensor, order, gcs, ret, objectives, violati
         flight_s = landing[u] - t_off
         if fuel > tb.uav_fuel_kg[u]:
             violations[FUEL] += 1
+            amounts[FUEL] += fuel - tb.uav_fuel_kg[u]
+            _log(log, n_log, FUEL, -1, -1, -1, u, -1, -1, tb.uav_fuel_kg[u], fuel, fuel - tb.uav_fuel_kg[u], -1.0)
         if flight_s > tb.uav_max_flight_time_s[u]:
             violations[FLIGHT_TIME] += 1
+            over_s = flight_s - tb.uav_max_flight_time_s[u]
+            amounts[FLIGHT_TIME] += over_s
+            _log(log, n_log, FLIGHT_TIME, -1, -1, -1, u, -1, -1, tb.uav_max_flight_time_s[u], flight_s, over_s, -1.0)
         if dist > tb.uav_range_nm[u]:
             violations[RANGE] += 1
+            amounts[RANGE] += dist - tb.uav_range_nm[u]
+            _log(log, n_log, RANGE, -1, -1, -1, u, -1, -1, tb.uav_range_nm[u], dist, dist - tb.uav_range_nm[u], -1.0)
         cost += tb.uav_cost_per_h[u] * flight_s / 3600.0 + sensor_cost
         total_fuel += fuel
         total_time += flight_s
@@ -366,7 +471,8 @@ def evaluate_plan(tb, assign, prof, sensor, order, gcs, ret, objectives, violati
     objectives[DISTANCE] = total_dist
     objectives[RISK] = np.nan
     _sampled_checks(tb, gcs, seq_len, n_wp, wt, wx, wy, wz, wk, wtask, wg, takeoff, landing,
-                    climb_end, descent_start, fuel_used, makespan, violations, objectives, risk_factors)
+                    climb_end, descent_start, fuel_used, makespan, violations, amounts, log, n_log,
+                    objectives, risk_factors)
 
 
 @njit
@@ -452,6 +558,97 @@ def _uav_sample_checks(tb, g, wt_u, wx_u, wy_u, wz_u, wk_u, wtask_u, wg_u, n_wp,
                     ground_broken = True
                     break
     return range_broken, ground_broken
+
+
+@njit
+def _sample_span(wt_u, n_wp, i, k0, k1, dt):
+    """The samples ka..kb that segment i of a trajectory owns (as `_uav_sample_checks` reads them)."""
+    # int(): the same integer types as `_uav_sample_checks` under numba
+    ka = max(k0, int(math.ceil(wt_u[i] / dt)))  # noqa: RUF046
+    if i == n_wp - 2:
+        kb = min(k1, int(math.floor(wt_u[i + 1] / dt)))  # noqa: RUF046
+    else:
+        kb = min(k1, int(math.ceil(wt_u[i + 1] / dt)) - 1)  # noqa: RUF046
+    return ka, kb
+
+
+@njit
+def _gcs_range_worst(tb, g, wt_u, wx_u, wy_u, wz_u, wk_u, wtask_u, n_wp, k0, k1, dt):
+    """(NM beyond the range, distance NM, instant s) at the airborne sample furthest from GCS g
+    (on a straight segment the furthest sample is its first or last)."""
+    gx = tb.gcs_x[g]
+    gy = tb.gcs_y[g]
+    far = -1.0
+    at_s = -1.0
+    for i in range(n_wp - 1):
+        if wt_u[i + 1] <= wt_u[i]:
+            continue
+        ka, kb = _sample_span(wt_u, n_wp, i, k0, k1, dt)
+        if ka > kb:
+            continue
+        for k in (ka, kb):
+            x, y, _, _, _ = _state(wt_u, wx_u, wy_u, wz_u, wk_u, wtask_u, i, k * dt)
+            distance = math.hypot(x - gx, y - gy)
+            if distance > far:
+                far = distance
+                at_s = k * dt
+    return max(0.0, far - tb.gcs_range_nm[g]), far, at_s
+
+
+@njit
+def _ground_worst(tb, wt_u, wx_u, wy_u, wz_u, wk_u, wtask_u, wg_u, n_wp, k0, k1, dt):
+    """(ft below the terrain, terrain ft, altitude ft, instant s) at the airborne sample deepest
+    under the terrain, over the samples `_uav_sample_checks` reads."""
+    deepest = 0.0
+    terrain_at = 0.0
+    z_at = 0.0
+    at_s = -1.0
+    for i in range(n_wp - 1):
+        if wt_u[i + 1] <= wt_u[i]:
+            continue
+        if not wg_u[i] or min(wz_u[i], wz_u[i + 1]) >= tb.terrain_max_ft:
+            continue
+        ka, kb = _sample_span(wt_u, n_wp, i, k0, k1, dt)
+        still = wx_u[i] == wx_u[i + 1] and wy_u[i] == wy_u[i + 1] and wz_u[i] == wz_u[i + 1]
+        last = ka if still else kb
+        for k in range(ka, last + 1):
+            x, y, z, _, _ = _state(wt_u, wx_u, wy_u, wz_u, wk_u, wtask_u, i, k * dt)
+            if _below_terrain(tb, x, y, z):
+                terrain = grid_elevation_ft(tb.terrain_grid_ft, tb.terrain_x0, tb.terrain_y0, tb.terrain_dx,
+                                            tb.terrain_dy, x, y)
+                if terrain - z > deepest:
+                    deepest = terrain - z
+                    terrain_at = terrain
+                    z_at = z
+                    at_s = k * dt
+    return deepest, terrain_at, z_at, at_s
+
+
+@njit
+def _pair_closest(dt, k_start, k_end, wt_i, wx_i, wy_i, wz_i, wk_i, wtask_i, n_i,
+                  wt_j, wx_j, wy_j, wz_j, wk_j, wtask_j, n_j):
+    """(3-D distance NM, instant s) of two UAVs at their closest common airborne sample in
+    k_start..k_end, the exempt samples of `_pair_too_close` left out: every sample, one by one
+    (only pairs already found too close come here)."""
+    closest = np.inf
+    at_s = -1.0
+    p_i = 0
+    p_j = 0
+    for k in range(k_start, k_end + 1):
+        tau = k * dt
+        p_i = _locate(wt_i, n_i, p_i, tau)
+        p_j = _locate(wt_j, n_j, p_j, tau)
+        xi, yi, zi, kind_i, task_i = _state(wt_i, wx_i, wy_i, wz_i, wk_i, wtask_i, p_i, tau)
+        xj, yj, zj, kind_j, task_j = _state(wt_j, wx_j, wy_j, wz_j, wk_j, wtask_j, p_j, tau)
+        if kind_i != FLYING and kind_i == kind_j and task_i == task_j:
+            continue
+        dh = math.hypot(xi - xj, yi - yj)
+        vz = (zi - zj) / FEET_PER_NM
+        distance = math.sqrt(dh * dh + vz * vz)
+        if distance < closest:
+            closest = distance
+            at_s = tau
+    return closest, at_s
 
 
 @njit
@@ -592,8 +789,12 @@ def _windows_too_close(threshold_nm, dt, t_lo, t_hi, a, b, wt_i, wx_i, wy_i, wz_
 
 @njit
 def _sampled_checks(tb, gcs, seq_len, n_wp, wt, wx, wy, wz, wk, wtask, wg, takeoff, landing,
-                    climb_end, descent_start, fuel_used, makespan, violations, objectives, risk_factors):
-    """GCS range, ground and separation on the airborne samples; the risk of valid plans."""
+                    climb_end, descent_start, fuel_used, makespan, violations, amounts, log, n_log,
+                    objectives, risk_factors):
+    """GCS range, ground and separation on the airborne samples; the risk of valid plans.
+
+    The checks stop at a UAV's (a pair's) first offending sample; only then is the worst
+    sample looked for, for the amount, so valid plans cost what they did."""
     n_u = tb.n_uavs
     dt = tb.sample_s
     k_first = np.zeros(n_u, np.int64)
@@ -617,8 +818,16 @@ def _sampled_checks(tb, gcs, seq_len, n_wp, wt, wx, wy, wz, wk, wtask, wg, takeo
             tb, gcs[u], wt[u], wx[u], wy[u], wz[u], wk[u], wtask[u], wg[u], nw, k_first[u], k_last[u], dt)
         if range_broken:
             violations[GCS_RANGE] += 1
+            beyond, far, at_s = _gcs_range_worst(tb, gcs[u], wt[u], wx[u], wy[u], wz[u], wk[u], wtask[u], nw,
+                                                 k_first[u], k_last[u], dt)
+            amounts[GCS_RANGE] += beyond
+            _log(log, n_log, GCS_RANGE, -1, -1, -1, u, -1, gcs[u], tb.gcs_range_nm[gcs[u]], far, beyond, at_s)
         if ground_broken:
             violations[GROUND] += 1
+            below, terrain, z, at_s = _ground_worst(tb, wt[u], wx[u], wy[u], wz[u], wk[u], wtask[u], wg[u], nw,
+                                                    k_first[u], k_last[u], dt)
+            amounts[GROUND] += below
+            _log(log, n_log, GROUND, -1, -1, -1, u, -1, -1, terrain, z, below, at_s)
     for i in range(n_u):
         for j in range(i + 1, n_u):
             k_start = max(k_first[i], k_first[j])
@@ -629,6 +838,11 @@ def _sampled_checks(tb, gcs, seq_len, n_wp, wt, wx, wy, wz, wk, wtask, wg, takeo
                                wt[i], wx[i], wy[i], wz[i], wk[i], wtask[i], n_wp[i],
                                wt[j], wx[j], wy[j], wz[j], wk[j], wtask[j], n_wp[j]):
                 violations[SEPARATION] += 1
+                closest, at_s = _pair_closest(dt, k_start, k_end, wt[i], wx[i], wy[i], wz[i], wk[i], wtask[i], n_wp[i],
+                                              wt[j], wx[j], wy[j], wz[j], wk[j], wtask[j], n_wp[j])
+                short = max(0.0, tb.min_separation_nm - closest)
+                amounts[SEPARATION] += short
+                _log(log, n_log, SEPARATION, -1, -1, -1, i, j, -1, tb.min_separation_nm, closest, short, at_s)
 
     for f in range(4):
         risk_factors[f] = np.nan
@@ -749,8 +963,9 @@ def _mark_close(threshold_nm, dt, i, j, k_first, k_last, v_max, px, py, pz, kind
 
 
 @njit
-def evaluate_batch(tb, assign, prof, sensor, order, gcs, ret, objectives, violations):
-    """Evaluate N plans: genes with a leading N axis; outputs (N, 7) and (N, 13)."""
+def evaluate_batch(tb, assign, prof, sensor, order, gcs, ret, objectives, violations, amounts):
+    """Evaluate N plans: genes with a leading N axis; outputs (N, 7), (N, 13) counts and (N, 13)
+    amounts (no instance log)."""
     n = assign.shape[0]
     n_t = tb.n_tasks
     n_u = tb.n_uavs
@@ -761,6 +976,9 @@ def evaluate_batch(tb, assign, prof, sensor, order, gcs, ret, objectives, violat
     landing = np.empty(n_u)
     fuel_used = np.empty(n_u)
     risk_factors = np.empty(4)
+    no_log = np.empty((0, LOG_COLUMNS))
+    n_log = np.zeros(1, np.int64)
     for i in range(n):
         evaluate_plan(tb, assign[i], prof[i], sensor[i], order[i], gcs[i], ret[i], objectives[i],
-                      violations[i], start, end, depart, takeoff, landing, fuel_used, risk_factors)
+                      violations[i], amounts[i], no_log, n_log, start, end, depart, takeoff, landing, fuel_used,
+                      risk_factors)

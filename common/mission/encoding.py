@@ -136,18 +136,25 @@ class PlanBatch:
     """Plans with their fitness, as the engine exports them and the wire carries them.
 
     objectives (N, 7) float64 in the order of `common.fitness.evaluator.OBJECTIVES` (meaningful for valid
-    plans only); violations (N,) int32: total constraint violations, 0 for a valid plan.
+    plans only); violations (N,) int32: total constraint violations, 0 for a valid plan; cv (N,)
+    float64: the total constraint violation, amounts over the mission's scales (docs/MODEL.md
+    section 5), 0 for a valid plan; when not given (plans from before it), the count.
     """
 
     genomes: Genomes
     objectives: np.ndarray
     violations: np.ndarray
+    cv: np.ndarray = None  # type: ignore[assignment]  # filled in __post_init__
+
+    def __post_init__(self) -> None:
+        if self.cv is None:
+            object.__setattr__(self, "cv", np.asarray(self.violations, dtype=np.float64))
 
     def __len__(self) -> int:
         return len(self.genomes)
 
     def take(self, index: "np.ndarray | list[int] | slice") -> "PlanBatch":
-        return PlanBatch(self.genomes.take(index), self.objectives[index], self.violations[index])
+        return PlanBatch(self.genomes.take(index), self.objectives[index], self.violations[index], self.cv[index])
 
     @classmethod
     def concat(cls, parts: "list[PlanBatch]") -> "PlanBatch":
@@ -155,4 +162,5 @@ class PlanBatch:
             Genomes.concat([p.genomes for p in parts]),
             np.concatenate([p.objectives for p in parts]),
             np.concatenate([p.violations for p in parts]),
+            np.concatenate([p.cv for p in parts]),
         )

@@ -2,7 +2,7 @@
 
 * `front.json`  every plan of the front as `wrnsga-plan/1` with its objectives (named as in
   `common.fitness.evaluator.OBJECTIVES`; null for an invalid plan, whose figures mean nothing) and its
-  violations (total and by family);
+  violations (total and by family; an invalid plan's also amounts, cv and every instance named);
 * `front.csv`   one row per plan: its index in front.json and the seven objectives;
 * `summary.json` mission, settings, seed, generations, evaluations, wall time, convergence,
   valid plans, hypervolume (with its normalisation bounds and reference point), first valid
@@ -90,7 +90,8 @@ def objectives_dict(values: np.ndarray, valid: bool) -> dict[str, float | int | 
 
 
 def front_document(fitness: "Fitness", front: PlanBatch) -> dict[str, object]:
-    """front.json as plain data. The plans are re-evaluated here for their violations by family."""
+    """front.json as plain data. The plans are re-evaluated here for their violations by family;
+    an invalid plan's also carry their amounts, cv and every instance (docs/FORMATS.md)."""
     from common.fitness.evaluator import FAMILIES
 
     mission = fitness.mission
@@ -98,12 +99,18 @@ def front_document(fitness: "Fitness", front: PlanBatch) -> dict[str, object]:
     plans = []
     for i in range(len(front)):
         total = int(front.violations[i])
+        violations: dict[str, object] = {"total": total, "by_family": {f: int(v) for f, v in zip(FAMILIES, by_family[i])}}
+        if total:
+            # An invalid plan says what it breaks and by how much (a valid front's file is as before).
+            flown = fitness.timeline(front.genomes, i)["violations"]
+            assert isinstance(flown, dict)
+            violations.update(amounts=flown["amounts"], cv=flown["cv"], instances=flown["instances"])
         plans.append(
             {
                 "index": i,
                 "valid": total == 0,
                 "objectives": objectives_dict(front.objectives[i], total == 0),
-                "violations": {"total": total, "by_family": {f: int(v) for f, v in zip(FAMILIES, by_family[i])}},
+                "violations": violations,
                 "plan": plan_to_dict(mission, front.genomes, i),
             }
         )

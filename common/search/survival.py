@@ -6,13 +6,23 @@ in its place to compare them on the same fitness, genomes and variation.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from enum import Enum
 from typing import Protocol
 
 import numpy as np
 
 from .nsga2 import rank_and_crowding, survival_order
 
-__all__ = ["Survivors", "Survival", "nsga2_survival"]
+__all__ = ["ConstraintRule", "Survivors", "Survival", "nsga2_survival"]
+
+
+class ConstraintRule(str, Enum):
+    """How invalid plans are ranked against each other (docs/MODEL.md section 5): by their
+    violation count (the paper's rule) or by their total constraint violation cv (Deb's rule
+    over graded amounts). Valid plans beat invalid ones under either."""
+
+    COUNT = "count"
+    CV = "cv"
 
 
 @dataclass(frozen=True, slots=True)
@@ -31,8 +41,8 @@ class Survivors:
 
 
 class Survival(Protocol):
-    """objectives (N, 7) float (read for valid rows only), violations (N,) int >= 0, and the
-    number to keep -> `Survivors` of min(n_survivors, N) rows. May keep state between calls
+    """objectives (N, 7) float (read for valid rows only), violations (N,) >= 0 (the count, or
+    cv under `ConstraintRule.CV`; 0 exactly for valid rows; fewer is better), and the number to keep -> `Survivors` of min(n_survivors, N) rows. May keep state between calls
     (a peer's running normalisation), so one instance serves one engine."""
 
     def __call__(self, objectives: np.ndarray, violations: np.ndarray, n_survivors: int) -> Survivors: ...

@@ -14,7 +14,9 @@ from common.search.plan_archive import ArchiveKind, parse_epsilon
 from common.search.strategies import StrategyMix
 from common.bus.wire import DEFAULT_ADAPT_EVERY, DEFAULT_SYNC_TIMEOUT_S, MixMode, RunSettings, TopologyKind
 from common.bus.zenoh_config import Mode, ZenohSettings
+from common.search.survival import ConstraintRule
 from wrnsga.cli import app
+from wrnsga.commands.search_options import CONSTRAINTS_HELP, RESTART_AFTER_HELP
 
 __all__ = ["coordinator"]
 
@@ -74,6 +76,8 @@ def coordinator(
     population_size: Annotated[int, typer.Option(min=2, help="mu: plans kept per generation.")] = 30,
     offspring_size: Annotated[int, typer.Option(min=1, help="lambda: children per generation.")] = 300,
     mutation_rate: Annotated[float, typer.Option(min=0.0, max=1.0, help="Per-gene mutation probability.")] = 0.1,
+    constraints: Annotated[ConstraintRule, typer.Option(help=CONSTRAINTS_HELP + " Islands use the same.")] = ConstraintRule.COUNT,
+    restart_after: Annotated[int, typer.Option(min=0, help=RESTART_AFTER_HELP)] = 0,
     mode: Annotated[Mode, typer.Option(help="Zenoh mode of the coordinator.")] = Mode.PEER,
     zenoh_config: Annotated[Path | None, typer.Option(help="A whole Zenoh JSON5 config (deploy/); --listen/--connect override its endpoints.")] = None,
     resume: Annotated[Path | None, typer.Option(help="Continue the run checkpointed in this directory (same run id, settings, seed and stopping options unless given again; islands that kept running reconnect).")] = None,
@@ -130,6 +134,8 @@ def coordinator(
             sync_timeout_s=sync_timeout,
             mixes=mixes,
             adapt_every=adapt_every,
+            constraints=constraints.value,
+            restart_after=restart_after,
         ) if checkpoint is None else RunSettings.from_plain(checkpoint.settings, "checkpoint.settings")
         options = CoordinatorOptions(
             run_id=run,

@@ -11,7 +11,9 @@ import typer
 from common.bus.keys import check_id
 from common.bus.wire import TopologyKind
 from common.bus.zenoh_config import Mode, ZenohSettings, is_loopback_endpoint
+from common.search.survival import ConstraintRule
 from wrnsga.cli import app
+from wrnsga.commands.search_options import CONSTRAINTS_HELP, RESTART_AFTER_HELP
 
 __all__ = ["island"]
 
@@ -32,6 +34,8 @@ def island(
     topology: Annotated[TopologyKind | None, typer.Option(help="Override the coordinator's topology.")] = None,
     coordinator_timeout: Annotated[float | None, typer.Option(min=0.1, help="Stop when the coordinator is gone this many seconds.")] = None,
     join_timeout: Annotated[float, typer.Option(min=0.1, help="Give up when no run answers within this many seconds.")] = 60.0,
+    constraints: Annotated[ConstraintRule | None, typer.Option(help="Override the coordinator's ranking of invalid plans. " + CONSTRAINTS_HELP)] = None,
+    restart_after: Annotated[int | None, typer.Option(min=0, help="Override the coordinator's restart setting. " + RESTART_AFTER_HELP)] = None,
 ) -> None:
     """Join a run, search until the coordinator says stop, stream the front."""
     from island.worker import IslandError, IslandOptions, IslandOverrides, IslandWorker
@@ -55,7 +59,8 @@ def island(
             run_id=check_id(run_id, "run id") if run_id else None,
             island_id=check_id(island_id, "island id") if island_id else None,
             join_timeout_s=join_timeout,
-            overrides=IslandOverrides(migration_interval, migrants, topology, coordinator_timeout),
+            overrides=IslandOverrides(migration_interval, migrants, topology, coordinator_timeout,
+                                      None if constraints is None else constraints.value, restart_after),
         )
     except (ValueError, OSError) as error:
         typer.echo(f"error: {error}", err=True)

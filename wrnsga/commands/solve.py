@@ -11,6 +11,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
+import numpy as np
 import typer
 
 from common.errors import MissionError
@@ -18,9 +19,11 @@ from common.reports.outputs import EXACT_HV_MAX_POINTS
 from common.fitness.evaluator import OBJECTIVES
 from common.search.plan_archive import ArchiveKind, parse_epsilon
 from common.search.strategies import StrategyKind, StrategyMix
+from common.search.survival import ConstraintRule
 from common.bus.wire import DEFAULT_ADAPT_EVERY, DEFAULT_SYNC_TIMEOUT_S, MixMode, TopologyKind
 from island.engine import Engine, EngineReport
 from wrnsga.cli import app
+from wrnsga.commands.search_options import CONSTRAINTS_HELP, RESTART_AFTER_HELP
 
 if TYPE_CHECKING:
     from wrnsga.api import SolveResult
@@ -84,6 +87,8 @@ def solve(
     population_size: Annotated[int, typer.Option(min=1, help="mu: plans kept per generation.")] = 30,
     offspring_size: Annotated[int, typer.Option(min=1, help="lambda: children per generation.")] = 300,
     mutation_rate: Annotated[float, typer.Option(min=0.0, max=1.0, help="Per-gene mutation probability.")] = 0.1,
+    constraints: Annotated[ConstraintRule, typer.Option(help=CONSTRAINTS_HELP)] = ConstraintRule.COUNT,
+    restart_after: Annotated[int, typer.Option(min=0, help=RESTART_AFTER_HELP)] = 0,
     exact_hypervolume: Annotated[
         bool,
         typer.Option(help=f"Exact hypervolume even for fronts over {EXACT_HV_MAX_POINTS} plans (can take minutes)."),
@@ -116,7 +121,7 @@ def solve(
             max_generations=max_generations, stall_generations=stall_generations, archive=archive,
             epsilon=parse_epsilon(epsilon, OBJECTIVES) if epsilon else None,
             population_size=population_size, offspring_size=offspring_size, mutation_rate=mutation_rate,
-            migration_interval=migration_interval, migrants=migrants, report_interval=report_interval,
+            constraints=constraints, restart_after=restart_after, migration_interval=migration_interval, migrants=migrants, report_interval=report_interval,
             topology=topology, time_limit_s=time_limit,
             sync=sync, sync_timeout_s=sync_timeout, mixes=mixes, adapt_every=adapt_every,
             restart=not no_restart, exact_hypervolume=exact_hypervolume, on_generation=callback,
@@ -168,4 +173,19 @@ def _outcome(result: "SolveResult", out: Path) -> str:
                 f"reference point {_reference_point(hv)}; written to {out}")
     fewest = int(result.batch.violations.min()) if len(result.batch) else 0
     return (f"no valid plan found in {summary['generations']} generations; wrote the {len(result.batch)} "
-            f"least-violating plans ({fewest} violations each) with their violations to {out}")
+            f"least-violating plans ({fewest} violations each) with their violations to {out}"
+            + _least_violating(result))
+
+
+def _least_violating(result: "SolveResult") -> str:
+    """The instances of the front's plan with the least total violation, one per line."""
+    batch = result.batch
+    if not len(batch):
+        return ""
+    cv = result.fitness.evaluate(batch.genomes).cv
+    best = int(np.lexsort((cv, batch.violations))[0])
+    flown = result.fitness.timeline(batch.genomes, best)["violations"]
+    assert isinstance(flown, dict)
+    lines = [f"\nfront.json plan {best} (cv {flown['cv']:.3g}) breaks:"]
+    lines += [f"  {i['family']}: {i['message']}" for i in flown["instances"]]
+    return "\n".join(lines)

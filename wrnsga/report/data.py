@@ -172,6 +172,23 @@ def _read_summary(run_dir: Path) -> Mapping[str, object] | None:
     return data if isinstance(data, dict) else None
 
 
+def _least_violating(front_path: Path) -> str:
+    """What the front's least-violating plan breaks, from front.json's instances (files written
+    before instances existed have none: nothing is added)."""
+    try:
+        plans = json.loads(front_path.read_text(encoding="utf-8")).get("plans", [])
+    except (OSError, json.JSONDecodeError, AttributeError):
+        return ""
+    named = [p for p in plans if isinstance(p, dict) and isinstance(p.get("violations"), dict)
+             and isinstance(p["violations"].get("instances"), list)]
+    if not named:
+        return ""
+    best = min(named, key=lambda p: (p["violations"].get("total", 0), p["violations"].get("cv", 0.0)))
+    lines = [f"; its plan {best.get('index')} breaks:"]
+    lines += [f"  {i.get('family')}: {i.get('message')}" for i in best["violations"]["instances"] if isinstance(i, dict)]
+    return "\n".join(lines)
+
+
 def collect_report(run_dir: Path, mission: Path | None = None, extra_plans: Sequence[int] = ()) -> ReportData:
     """Read a run directory (front.json, summary.json, history.json) and its mission into
     `ReportData`. `extra_plans` are front.json indices to offer besides the picked plans.
@@ -184,7 +201,7 @@ def collect_report(run_dir: Path, mission: Path | None = None, extra_plans: Sequ
     run = read_run(run_dir, mission)
     if not len(run.front):
         raise NothingToReportError(f"error: {run.front_path}: the front has no valid plan: nothing to compare or "
-                                   "pick from (a longer run may find one)")
+                                   "pick from (a longer run may find one)" + _least_violating(run.front_path))
     unknown = [i for i in extra_plans if i not in run.entries]
     if unknown:
         raise RunDirectoryError(f"error: {run.front_path}: no plan with index {', '.join(map(str, unknown))} "
