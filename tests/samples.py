@@ -29,7 +29,8 @@ def random_plans(n: int, dims: Dims = DIMS, seed: int = 0) -> PlanBatch:
         genomes.return_profile[i] = rng.integers(0, 2, size=dims.n_uavs)
     objectives = rng.random((n, dims.n_objectives)) * 100
     violations = rng.integers(0, 3, size=n).astype(np.int32)
-    return PlanBatch(genomes, objectives, violations)
+    cv = violations * (0.5 + rng.random(n))  # graded, and 0 exactly for the valid ones
+    return PlanBatch(genomes, objectives, violations, cv)
 
 
 def assert_same_plans(a: PlanBatch, b: PlanBatch) -> None:
@@ -39,6 +40,7 @@ def assert_same_plans(a: PlanBatch, b: PlanBatch) -> None:
         assert np.array_equal(array, other), name
     assert np.array_equal(a.objectives, b.objectives)
     assert np.array_equal(a.violations, b.violations)
+    assert np.array_equal(a.cv, b.cv)
 
 
 def covered(front: PlanBatch | None, plans: PlanBatch, archive: "ArchiveSpec | None" = None) -> bool:

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import msgpack
+import numpy as np
 import pytest
 from samples import DIMS, assert_same_plans, random_plans
 from hypothesis import HealthCheck, given, settings
@@ -369,3 +370,39 @@ def test_adaptive_settings_orders_and_mix_since_travel_and_a_fixed_run_is_as_bef
     assert reason_of(lambda: TopologyMessage.decode(with_body(topo.encode(), ["orders"], [["a", 1, 0, "x,y,z"]]), run=RUN)) == "field"
     assert reason_of(lambda: EpochMessage.decode(with_body(word.encode(), ["orders"], [["a", -1, 0, "constant,constant,constant"]]), run=RUN)) == "field"
     assert reason_of(lambda: RunSettings.from_plain({**adaptive.to_wire(), "mixes": "sometimes"})) == "field"
+
+
+def test_plans_carry_their_cv_and_older_ones_read_as_the_count() -> None:
+    """cv travels with the plans; plans from before graded violations (no `cv`) read with
+    their count as cv; a cv that is negative, or 0 for an invalid plan, is `plan`."""
+    plans = random_plans(5, seed=3)
+    assert (plans.cv[plans.violations > 0] != plans.violations[plans.violations > 0]).any()
+    got = MigrantsMessage.decode(MigrantsMessage(RUN, "a", "b", 1, plans).encode(), run=RUN, dims=DIMS)
+    assert_same_plans(plans, got.plans)
+    data = msgpack.unpackb(MigrantsMessage(RUN, "a", "b", 1, plans).encode(), raw=False)
+    del data["body"]["plans"]["cv"]
+    old = MigrantsMessage.decode(msgpack.packb(data), run=RUN, dims=DIMS).plans
+    assert old.cv.dtype == np.float64 and np.array_equal(old.cv, plans.violations.astype(np.float64))
+    invalid = int(np.flatnonzero(plans.violations > 0)[0])
+    for bad in (-1.0, 0.0):
+        cv = plans.cv.copy()
+        cv[invalid] = bad
+        payload = MigrantsMessage(RUN, "a", "b", 1, PlanBatch(plans.genomes, plans.objectives, plans.violations,
+                                                              cv)).encode()
+        assert reason_of(lambda: MigrantsMessage.decode(payload, run=RUN, dims=DIMS)) == "plan", bad
+
+
+def test_settings_carry_the_ranking_and_restarts_and_a_default_run_is_as_before() -> None:
+    """constraints and restart_after travel in the settings when not the defaults; a default
+    run's settings are written without them (as before), and settings without them read as
+    count and no restarts; an unknown rule or a negative restart_after is refused."""
+    chosen = RunSettings(constraints="cv", restart_after=10)
+    assert RunSettings.from_plain(chosen.to_wire()) == chosen
+    assert {"constraints", "restart_after"}.isdisjoint(RunSettings().to_wire())
+    plain = chosen.to_wire()
+    del plain["constraints"], plain["restart_after"]
+    assert RunSettings.from_plain(plain) == RunSettings()
+    with pytest.raises(ProtocolError, match="constraints"):
+        RunSettings.from_plain({**chosen.to_wire(), "constraints": "fewest"})
+    with pytest.raises(ProtocolError, match="restart_after"):
+        RunSettings.from_plain({**chosen.to_wire(), "restart_after": -1})
