@@ -142,6 +142,8 @@ def run_single_island(
         "first_valid_generation": report.first_valid_generation,
         "hypervolume": hypervolume_summary(front, exact_max_points=exact_hv_max_points),
     }
+    if settings.restart_after:
+        summary["restarts"] = report.restarts  # only runs that may restart have the key
     log.info(
         "solve done generations=%d evaluations=%d front=%d valid=%s wall_time_s=%.2f",
         report.generation, report.evaluations, len(front), summary["valid_plans"], wall_time_s,

@@ -26,7 +26,8 @@ def test_bundled_plan_report_lists_every_family_and_objective():
     with one entry per used UAV whose times are ordered."""
     report = _report(str(MISSION), str(PLAN))
     assert report["valid"] is True
-    assert report["violations"] == {"total": 0, "by_family": {f: 0 for f in FAMILIES}}
+    assert report["violations"] == {"total": 0, "by_family": {f: 0 for f in FAMILIES}, "amounts": {}, "cv": 0.0,
+                                    "instances": []}
     assert set(report["objectives"]) == set(OBJECTIVES)
     assert len(report["timeline"]) == report["objectives"]["uavs"]
     for uav in report["timeline"]:
@@ -54,7 +55,13 @@ def test_strict_exits_one_for_an_invalid_plan(tmp_path):
     path.write_text(json.dumps(plan))
     result = runner.invoke(app, ["evaluate", str(MISSION), str(path), "--strict"])
     assert result.exit_code == 1, result.output
-    assert json.loads(result.stdout)["violations"]["by_family"]["sensor"] >= 1
+    violations = json.loads(result.stdout)["violations"]
+    assert violations["by_family"]["sensor"] >= 1
+    # every instance is named: the swapped sensors, with the task and UAV they belong to
+    sensors = [i for i in violations["instances"] if i["family"] == "sensor"]
+    assert len(sensors) == violations["by_family"]["sensor"]
+    assert all(i["tasks"] == [first_task] and "cannot do it" in i["message"] for i in sensors)
+    assert violations["cv"] > 0 and violations["amounts"]["sensor"] == len(sensors)
 
 
 def test_plan_naming_an_unknown_uav_is_refused(tmp_path):

@@ -133,6 +133,37 @@ def test_no_valid_plan_is_not_an_error(tmp_path: Path) -> None:
     assert all(cell == "" for row in rows[1:] for cell in row[1:])
 
 
+def test_no_valid_plan_names_what_the_least_violating_plan_breaks(tmp_path: Path) -> None:
+    """The same impossible mission under `--constraints cv --restart-after 1`: the run prints
+    the instances of its least-violating plan (the late task, by how much), front.json carries
+    every plan's instances, amounts and cv, summary.json the settings, and `wrnsga report`
+    (exit 1, nothing to compare) repeats the instances."""
+    mission = json.loads((DATA / "tiny.json").read_text())
+    mission["tasks"][0]["window_s"] = [0, 10]
+    task_id = mission["tasks"][0]["id"]
+    path = tmp_path / "impossible.json"
+    path.write_text(json.dumps(mission))
+    out = tmp_path / "run"
+    result = _solve(str(path), "--out", str(out), "--max-generations", "4", "--offspring-size", "40",
+                    "--constraints", "cv", "--restart-after", "1")
+    assert result.exit_code == 0, result.output
+    assert "breaks:" in result.output
+    assert f"temporal: {task_id} (" in result.output and "its window closes at 10 s" in result.output
+    front = json.loads((out / "front.json").read_text())
+    for plan in front["plans"]:
+        violations = plan["violations"]
+        assert violations["cv"] > 0 and violations["amounts"]["temporal"] > 0
+        assert len(violations["instances"]) == violations["total"]
+        late = [i for i in violations["instances"] if i["tasks"] == [task_id] and i["family"] == "temporal"]
+        assert late and late[0]["bound"] == 10.0 and late[0]["unit"] == "s"
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["settings"]["constraints"] == "cv" and summary["settings"]["restart_after"] == 1
+    assert summary["restarts"] >= 1  # a tiny population on a plateau from the start
+    report = CliRunner().invoke(app, ["report", str(out), "--out", str(tmp_path / "r.html")])
+    assert report.exit_code == 1
+    assert "no valid plan" in report.output and "its window closes at 10 s" in report.output
+
+
 def test_bad_mission_exits_2_with_its_problems(tmp_path: Path) -> None:
     """A malformed mission file: exit status 2, the MissionError's problems on stderr, no files."""
     out = tmp_path / "run"
