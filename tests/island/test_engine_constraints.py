@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from builders import build, mission_dict, station, task, uav
 
 from common.mission.encoding import PlanBatch
 from common.search.pareto import plan_keys
@@ -13,16 +14,14 @@ from common.search.strategies import StrategyMix
 from common.search.survival import ConstraintRule
 from island.engine import Engine, EngineSettings
 
-from builders import build, mission_dict, station, task, uav
-
 TINY = Path(__file__).resolve().parents[1] / "data" / "tiny.json"
-SMALL = dict(population_size=12, offspring_size=40, stall_generations=4, max_generations=60)
+SMALL = {"population_size": 12, "offspring_size": 40, "stall_generations": 4, "max_generations": 60}
 
 
 @pytest.fixture(scope="module")
 def tiny():  # type: ignore[no-untyped-def]
-    from common.fitness.evaluator import Fitness
     from common.files.mission_file import load_mission
+    from common.fitness.evaluator import Fitness
 
     return Fitness.of(load_mission(TINY))
 

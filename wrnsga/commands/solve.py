@@ -177,7 +177,7 @@ def _outcome(result: "SolveResult", out: Path) -> str:
             + _least_violating(result))
 
 
-def _least_violating(result: "SolveResult") -> str:
+def _least_violating(result: SolveResult) -> str:
     """The instances of the front's plan with the least total violation, one per line."""
     batch = result.batch
     if not len(batch):

@@ -389,7 +389,7 @@ def test_plans_carry_their_cv_and_older_ones_read_as_the_count() -> None:
         cv[invalid] = bad
         payload = MigrantsMessage(RUN, "a", "b", 1, PlanBatch(plans.genomes, plans.objectives, plans.violations,
                                                               cv)).encode()
-        assert reason_of(lambda: MigrantsMessage.decode(payload, run=RUN, dims=DIMS)) == "plan", bad
+        assert reason_of(lambda p=payload: MigrantsMessage.decode(p, run=RUN, dims=DIMS)) == "plan", bad
 
 
 def test_settings_carry_the_ranking_and_restarts_and_a_default_run_is_as_before() -> None:

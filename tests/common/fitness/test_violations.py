@@ -5,11 +5,19 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from builders import (
+    ONE_DEGREE_NM,
+    build,
+    mission_dict,
+    plan,
+    report,
+    station,
+    task,
+    uav,
+)
 
 from common.fitness.evaluator import FAMILIES, Fitness
 from common.fitness.violations import FAMILY_UNITS, violation_scales
-
-from builders import ONE_DEGREE_NM, build, mission_dict, plan, report, station, task, uav
 
 L = ONE_DEGREE_NM
 
