@@ -71,3 +71,17 @@ def test_a_sync_run_refuses_an_island_that_would_migrate_otherwise() -> None:
     _refuse_migration_overrides(IslandOverrides(coordinator_timeout_s=3.0))
     with pytest.raises(IslandError, match="migration_interval, topology"):
         _refuse_migration_overrides(IslandOverrides(migration_interval=2, topology=TopologyKind.FULL))
+
+
+def test_an_island_may_rank_and_restart_its_own_way() -> None:
+    """`wrnsga island --constraints cv --restart-after 5` replaces the coordinator's ranking and
+    restart setting, and its engine runs with them; unset overrides keep the coordinator's."""
+    from common.search.survival import ConstraintRule
+    from island.worker import _engine_settings
+
+    coordinator = RunSettings(restart_after=2)
+    assert IslandOverrides().apply(coordinator) == coordinator
+    mine = IslandOverrides(constraints="cv", restart_after=5).apply(coordinator)
+    engine = _engine_settings(mine)
+    assert engine.constraints is ConstraintRule.CV and engine.restart_after == 5
+    assert _engine_settings(coordinator).constraints is ConstraintRule.COUNT
