@@ -768,15 +768,6 @@ def mission_warnings(mission: Mission) -> list[Problem]:
     return warnings
 
 
-def _first_crossing(geometry: MissionGeometry, task: int, zone: shapely.Polygon) -> int:
-    """Index of the first segment of the task's line that enters the zone's interior."""
-    path = geometry.task_paths[task]
-    for j in range(len(path) - 1):
-        if shapely.relate_pattern(shapely.LineString(path[j : j + 2]), zone, "T********"):
-            return j
-    return 0
-
-
 def crossing_problems(mission: Mission) -> list[Problem]:
     """Tasks that cannot be performed outside the no-fly zones, one problem per (task, zone):
     a LineString task whose line enters a zone grown by `settings.nfz_margin_nm`
@@ -787,9 +778,8 @@ def crossing_problems(mission: Mission) -> list[Problem]:
     margin = mission.settings.nfz_margin_nm
     grown = f"grown by its {margin:g} NM margin" if margin > 0 else "(margin 0)"
     problems: list[Problem] = []
-    for t, k in geometry.task_crossings():
+    for t, k, j in geometry.task_crossings():
         task, nfz = mission.tasks[t], mission.no_fly_zones[k]
-        j = _first_crossing(geometry, t, geometry.grown_nfz[k])
         a, b = task.zone.coordinates[j], task.zone.coordinates[j + 1]
         problems.append(Problem(
             json_path(["tasks", t, "zone"]),

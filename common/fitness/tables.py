@@ -168,7 +168,7 @@ def leg_trajectory(
 def _task_path_ok(geometry: MissionGeometry, n_tasks: int) -> np.ndarray:
     """(T,) bool: False for a task whose line crosses a grown NFZ (`MissionGeometry.task_crossings`)."""
     ok = np.ones(n_tasks, dtype=np.bool_)
-    for t, _ in geometry.task_crossings():
+    for t, _, _ in geometry.task_crossings():
         ok[t] = False
     return ok
 

@@ -82,17 +82,20 @@ class MissionGeometry:
             inside |= shapely.contains_properly(zone, points)
         return inside
 
-    def task_crossings(self) -> tuple[tuple[int, int], ...]:
-        """(task, NFZ) index pairs, in task then NFZ order, of every LineString task whose line
-        enters the interior of that grown NFZ (docs/MODEL.md, "Tasks": a `path` violation for
-        each UAV that performs it). Point and Polygon tasks are held at one point by the model
-        and never cross."""
-        crossings: list[tuple[int, int]] = []
+    def task_crossings(self) -> tuple[tuple[int, int, int], ...]:
+        """(task, NFZ, segment) index triples, in task then NFZ order, of every LineString task
+        whose line enters the interior of that grown NFZ, with the first of its segments that
+        does (docs/MODEL.md, "Tasks": a `path` violation for each UAV that performs it). Point
+        and Polygon tasks are held at one point by the model and never cross."""
+        crossings: list[tuple[int, int, int]] = []
         for t, path in enumerate(self.task_paths):
             if len(path) < 2:
                 continue
             line = shapely.LineString(path)
             for k, zone in enumerate(self.grown_nfz):
-                if shapely.relate_pattern(line, zone, _CROSSES_INTERIOR):
-                    crossings.append((t, k))
+                if not shapely.relate_pattern(line, zone, _CROSSES_INTERIOR):
+                    continue
+                segments = shapely.linestrings(np.stack([path[:-1], path[1:]], axis=1))
+                first = int(np.argmax(shapely.relate_pattern(segments, zone, _CROSSES_INTERIOR)))
+                crossings.append((t, k, first))
         return tuple(crossings)
