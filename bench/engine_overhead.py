@@ -48,7 +48,7 @@ class SyntheticFitness:
     def __init__(self, space: SearchSpace) -> None:
         self.space = space
 
-    def evaluate(self, genomes: Genomes) -> _Evaluation:
+    def evaluate(self, genomes: Genomes, threads: int = 1) -> _Evaluation:
         s = self.space
         assign = genomes.assign
         used = assign.any(axis=1)  # (N, U)
@@ -106,9 +106,9 @@ class _Timed:
         self.space = inner.space  # type: ignore[attr-defined]
         self.seconds = 0.0
 
-    def evaluate(self, genomes: Genomes) -> object:
+    def evaluate(self, genomes: Genomes, threads: int = 1) -> object:
         began = time.perf_counter()
-        result = self.inner.evaluate(genomes)  # type: ignore[attr-defined]
+        result = self.inner.evaluate(genomes, threads)  # type: ignore[attr-defined]
         self.seconds += time.perf_counter() - began
         return result
 

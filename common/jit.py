@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numba
 
-__all__ = ["njit", "compiled_sources", "source_digest", "prune_stale_caches", "CACHE_DIR"]
+__all__ = ["njit", "njit_nogil", "compiled_sources", "source_digest", "prune_stale_caches", "CACHE_DIR"]
 
 _PACKAGE = Path(__file__).resolve().parent
 _MARKER = "@njit"
@@ -82,3 +82,5 @@ _open_cache(CACHE_DIR)
 # Read by numba when each function is decorated, so it must be set before the first `@njit`.
 numba.config.CACHE_DIR = str(CACHE_DIR)
 njit = numba.njit(cache=True)
+# For the entry points that threads call side by side (`common.fitness.parallel`).
+njit_nogil = numba.njit(cache=True, nogil=True)

@@ -164,15 +164,20 @@ class StallRule:
 
 class Engine:
     """WRNSGA-II on one island: `step()` in a loop until `finished`; `front()`, `emigrants(k)`,
-    `immigrate(genomes)`, `report()` between steps; `snapshot()` / `restore()` for checkpoints."""
+    `immigrate(genomes)`, `report()` between steps; `snapshot()` / `restore()` for checkpoints.
+    `threads` score each generation's plans side by side (`common.fitness.parallel`): any count
+    gives the same run bit for bit."""
 
     def __init__(
         self, fitness: "Fitness", mix: StrategyMix, settings: EngineSettings, seed: int,
-        *, survival: Survival = nsga2_survival,
+        *, survival: Survival = nsga2_survival, threads: int = 1,
     ) -> None:
         from common.fitness.scales import archive_spec_for  # builds the defaults from the mission
         self._fitness = fitness
         self._survival = survival
+        if threads < 1:
+            raise ValueError(f"threads must be at least 1, got {threads}")
+        self._threads = threads  # evaluation threads: the same plans and scores for any count
         self._space = fitness.space
         self._mix = mix
         self._settings = settings
@@ -232,7 +237,7 @@ class Engine:
 
     # -- the generation -----------------------------------------------------------------------
     def _evaluate(self, genomes: Genomes) -> PlanBatch:
-        evaluation = self._fitness.evaluate(genomes)
+        evaluation = self._fitness.evaluate(genomes, self._threads)
         self._evaluations += len(genomes)
         return PlanBatch(
             genomes,

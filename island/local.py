@@ -20,13 +20,15 @@ LOOPBACK_LISTEN = "tcp/127.0.0.1:0"
 """Where a local island listens for its neighbours: loopback, any free port."""
 
 
-def _island_command(locators: list[str], run_id: str, island_id: str) -> list[str]:
+def _island_command(locators: list[str], run_id: str, island_id: str, threads: int | None) -> list[str]:
     command = [sys.executable, "-m", "wrnsga"]
     if logging.getLogger().isEnabledFor(logging.INFO):
         command.append("--verbose")
     command += ["island", "--run-id", run_id, "--island-id", island_id, "--listen", LOOPBACK_LISTEN]
     for locator in locators:
         command += ["--connect", locator]
+    if threads is not None:
+        command += ["--threads", str(threads)]
     return command
 
 
@@ -36,11 +38,12 @@ class LocalIslands:
     restart: an island process that dies (a non-zero exit or a signal, e.g. SIGKILL) while the
     run goes on is replaced by a fresh process with a new id (`island-<i>-r<k>`), which the
     coordinator hands the dead island's free slot and mix; at most `max_restarts` in all.
-    `all_gone` is set once every island has exited for good.
+    `all_gone` is set once every island has exited for good. `threads`: each island's
+    evaluation threads (None: the island's own default, every core it may use).
     """
 
     def __init__(self, n: int, run_id: str, in_process: bool, all_gone: threading.Event, *, restart: bool = True,
-                 max_restarts: int | None = None) -> None:
+                 max_restarts: int | None = None, threads: int | None = None) -> None:
         self.n = n
         self.run_id = run_id
         self.in_process = in_process
@@ -48,6 +51,7 @@ class LocalIslands:
         self.restart = restart
         self.max_restarts = 4 * n if max_restarts is None else max_restarts
         self.restarts = 0
+        self.island_threads = threads
         self.processes: list[subprocess.Popen[bytes]] = []
         self.process_ids: dict[int, str] = {}
         self.threads: list[threading.Thread] = []
@@ -77,7 +81,7 @@ class LocalIslands:
             log.info("event=island_started island=%s mode=%s", island_id, "thread" if self.in_process else "process")
 
     def _start_process(self, island_id: str, index: int, generation: int) -> None:
-        process = subprocess.Popen(_island_command(self._locators, self.run_id, island_id), stdin=subprocess.DEVNULL,
+        process = subprocess.Popen(_island_command(self._locators, self.run_id, island_id, self.island_threads), stdin=subprocess.DEVNULL,
                                    stdout=subprocess.DEVNULL)
         with self._lock:
             self.processes.append(process)
@@ -91,7 +95,7 @@ class LocalIslands:
 
     def _start_thread(self, locators: list[str], island_id: str) -> None:
         options = IslandOptions(zenoh=ZenohSettings(listen=(LOOPBACK_LISTEN,), connect=tuple(locators)),
-                                run_id=self.run_id, island_id=island_id)
+                                run_id=self.run_id, island_id=island_id, threads=self.island_threads)
         worker = IslandWorker(options, self._stop)
         self.workers.append(worker)
 

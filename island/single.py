@@ -63,6 +63,7 @@ def run_single_island(
     exact_hv_max_points: int | None = EXACT_HV_MAX_POINTS,
     precompute_s: float = 0.0,
     time_limit_s: float | None = None,
+    threads: int = 1,
 ) -> SingleIslandRun:
     """Run one engine until it converges or reaches max_generations, or until the user
     interrupts it (KeyboardInterrupt: the run so far is kept, `stopped_by` "interrupt").
@@ -71,11 +72,13 @@ def run_single_island(
     approximate hypervolume of the front every `HISTORY_HV_EVERY` generations and at the end.
     A run without a valid plan is not an error: the front is then the least-violating plans.
     `precompute_s` (the time spent building `fitness`) is counted into the wall time;
-    `time_limit_s` ends the run after the generation that passes it (`stopped_by` "time_limit").
+    `time_limit_s` ends the run after the generation that passes it (`stopped_by` "time_limit");
+    `threads` evaluate each generation's plans (the front is the same for any count).
     """
     began = time.perf_counter() - precompute_s
-    log.info("solve start mission=%s mix=%s seed=%d precompute_s=%.3f", fitness.mission.name, mix, seed, precompute_s)
-    engine = Engine(fitness, mix, settings, seed)
+    log.info("solve start mission=%s mix=%s seed=%d precompute_s=%.3f threads=%d",
+             fitness.mission.name, mix, seed, precompute_s, threads)
+    engine = Engine(fitness, mix, settings, seed, threads=threads)
     history: list[dict[str, object]] = []
     running_hv = RunningHypervolume()
 

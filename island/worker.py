@@ -27,6 +27,7 @@ from typing import Literal
 import numpy as np
 import zenoh
 
+from common.fitness.parallel import default_threads
 from common.mission.encoding import Genomes, PlanBatch
 from common.errors import MissionError, ProtocolError, WrnsgaError
 from common.mission.model import Mission
@@ -98,6 +99,8 @@ class IslandOptions:
     #: 1 ms per 1,000 plans); keep it well under the coordinator's stall_rounds.
     front_every: int = 4
     overrides: IslandOverrides = IslandOverrides()
+    #: Plans scored side by side (None: every core this process may use); the front does not depend on it.
+    threads: int | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -269,12 +272,14 @@ class IslandWorker:
             if welcome.settings.sync:
                 _refuse_migration_overrides(options.overrides)
             settings = options.overrides.apply(welcome.settings)
-            engine = Engine(fitness, welcome.assignment.mix, _engine_settings(settings), seed=welcome.assignment.seed)
+            threads = default_threads() if options.threads is None else options.threads
+            engine = Engine(fitness, welcome.assignment.mix, _engine_settings(settings), seed=welcome.assignment.seed,
+                            threads=threads)
             self.mix = welcome.assignment.mix
             rng = np.random.default_rng([welcome.assignment.seed, 1])
             log.info(
-                "event=island_joined run=%s island=%s slot=%d mix=%s seed=%d precompute_s=%.3f",
-                run, me, welcome.assignment.slot, self.mix, welcome.assignment.seed, fitness.precompute_s,
+                "event=island_joined run=%s island=%s slot=%d mix=%s seed=%d precompute_s=%.3f threads=%d",
+                run, me, welcome.assignment.slot, self.mix, welcome.assignment.seed, fitness.precompute_s, threads,
             )
             token = session.liveliness().declare_token(keys.alive_island(me))
             self.joined.set()

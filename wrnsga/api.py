@@ -24,6 +24,7 @@ from common.bus.wire import DEFAULT_ADAPT_EVERY, DEFAULT_SYNC_TIMEOUT_S, MixMode
 from common.bus.zenoh_config import ZenohSettings
 from common.errors import PlanError, Problem
 from common.fitness.evaluator import OBJECTIVES, Fitness
+from common.fitness.parallel import default_threads
 from common.fitness.scales import archive_spec_with
 from common.files.mission_file import load_mission as _load_mission_file
 from common.files.plan_file import load_plan, plan_from_dict, plan_to_dict
@@ -208,6 +209,7 @@ def solve(
     time_limit_s: float | None = None,
     restart: bool = True,
     exact_hypervolume: bool = False,
+    threads: int | None = None,
     on_generation: Callable[[Engine, EngineReport], None] | None = None,
     stop_event: threading.Event | None = None,
     run_id: str | None = None,
@@ -222,7 +224,9 @@ def solve(
     that die. Islands report their fronts every `report_interval` generations (larger: fewer
     messages for the coordinator of many islands, and its rounds, and so `stall_rounds`, span
     that many generations; sync runs report at epochs). `time_limit_s` bounds either (seconds
-    of wall time, mission precomputation included).
+    of wall time, mission precomputation included). `threads`: plans scored side by side by
+    each island (None: the cores this process may use divided among the local islands, at
+    least 1); the front does not depend on it.
 
     archive: "epsilon" (default; resolutions from the mission, any replaced by `epsilon`, e.g.
     {"makespan_s": 300}) or "full" (the paper's archive and rule). The run stops after
@@ -270,12 +274,15 @@ def solve(
         raise ValueError("mixes='adaptive' needs the island model (islands > 1): one island has no one to compare with")
     if adapt_every < 1:
         raise ValueError(f"adapt_every must be at least 1, got {adapt_every}")
+    if threads is not None and threads < 1:
+        raise ValueError(f"threads must be at least 1, got {threads}")
+    island_threads = default_threads(islands) if threads is None else threads
     if islands == 1:
         run = run_single_island(
             fitness, mix or StrategyMix.paper_best(), settings, seed,
             mission_file=loaded.source, on_generation=on_generation,
             exact_hv_max_points=None if exact_hypervolume else EXACT_HV_MAX_POINTS, precompute_s=precompute_s,
-            time_limit_s=time_limit_s,
+            time_limit_s=time_limit_s, threads=island_threads,
         )
         summary = summary_document(run.front, run.summary)
         return SolveResult(fitness, run.front, summary, run.history_document())
@@ -306,7 +313,7 @@ def solve(
     )
     stop = stop_event or threading.Event()
     all_gone = threading.Event()
-    local = LocalIslands(islands, options.run_id, in_process, all_gone, restart=restart)
+    local = LocalIslands(islands, options.run_id, in_process, all_gone, restart=restart, threads=island_threads)
     try:
         with stop_on_signals(stop):
             coordinated = run_coordinator(fitness, options, stop, on_ready=local.start, give_up=all_gone)

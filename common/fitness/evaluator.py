@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from common.fitness import kernel
+from common.fitness.parallel import run_sliced
 from common.mission.encoding import Genomes
 from common.geometry.plane import MissionGeometry
 from common.mission.model import Mission
@@ -84,13 +85,14 @@ class Fitness:
             np.ascontiguousarray(genomes.return_profile, dtype=np.int64),
         )
 
-    def evaluate(self, genomes: Genomes) -> Evaluation:
-        """Score N plans: objectives (N, 7) and violation counts (N, 13)."""
+    def evaluate(self, genomes: Genomes, threads: int = 1) -> Evaluation:
+        """Score N plans: objectives (N, 7) and violation counts (N, 13), on `threads` threads
+        (the same results bit for bit for any count, `common.fitness.parallel`)."""
         n = len(genomes)
         objectives = np.zeros((n, kernel.N_OBJECTIVES))
         violations = np.zeros((n, kernel.N_FAMILIES), dtype=np.int32)
         if n:
-            kernel.evaluate_batch(self.tables, *self._genes(genomes), objectives, violations)
+            run_sliced(kernel.evaluate_batch, self.tables, (*self._genes(genomes), objectives, violations), threads)
         return Evaluation(objectives, violations)
 
     def timeline(self, genomes: Genomes, i: int = 0) -> dict[str, object]:

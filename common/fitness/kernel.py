@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from common.geometry.horizon import horizon_visible
-from common.jit import njit
+from common.jit import njit, njit_nogil
 from common.geometry.terrain import grid_elevation_ft
 
 # Constraint families, in `common.fitness.evaluator.FAMILIES` order.
@@ -748,7 +748,7 @@ def _mark_close(threshold_nm, dt, i, j, k_first, k_last, v_max, px, py, pz, kind
         k += 1
 
 
-@njit
+@njit_nogil
 def evaluate_batch(tb, assign, prof, sensor, order, gcs, ret, objectives, violations):
     """Evaluate N plans: genes with a leading N axis; outputs (N, 7) and (N, 13)."""
     n = assign.shape[0]

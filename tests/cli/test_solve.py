@@ -107,6 +107,19 @@ def test_same_seed_same_front_files(tmp_path: Path) -> None:
     assert texts[0] == texts[1]
 
 
+def test_thread_count_does_not_change_the_front(tmp_path: Path) -> None:
+    """`--threads 1` and `--threads 3` of one seed write the same front.csv and front.json."""
+    fronts = []
+    for threads in ("1", "3"):
+        out = tmp_path / threads
+        result = _solve(str(DATA / "tiny.json"), "--out", str(out), "--seed", "7", "--max-generations", "15",
+                        "--threads", threads)
+        assert result.exit_code == 0, result.output
+        fronts.append(((out / "front.csv").read_bytes(), (out / "front.json").read_bytes()))
+    assert fronts[0] == fronts[1]
+    assert _solve(str(DATA / "tiny.json"), "--out", str(tmp_path / "0"), "--threads", "0").exit_code == 2
+
+
 def test_no_valid_plan_is_not_an_error(tmp_path: Path) -> None:
     """A mission no plan can satisfy (a 600 s task with a 10 s window): exit 0, says so, writes
     the least-violating plans with their violations; HV 0, not converged, no first valid."""

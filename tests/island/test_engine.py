@@ -135,6 +135,21 @@ def test_same_seed_same_front(fitness) -> None:  # type: ignore[no-untyped-def]
     np.testing.assert_array_equal(p1.genomes.order, p2.genomes.order)
 
 
+def test_thread_count_does_not_change_the_run(fitness) -> None:  # type: ignore[no-untyped-def]
+    """The same seed on 1, 2 and 3 evaluation threads: the same reports, front and population
+    (each generation's 40 children are scored in 1, 2 and 3 slices)."""
+    runs = []
+    for threads in (1, 2, 3):
+        engine = Engine(fitness, StrategyMix.paper_best(), SMALL, seed=5, threads=threads)
+        reports = [engine.step() for _ in range(8)]
+        front, population = engine.front(), engine.population()
+        runs.append((reports, front.objectives.tobytes(), [bytes(k) for k in plan_keys(front.genomes)],
+                     [bytes(k) for k in plan_keys(population.genomes)]))
+    assert runs[0] == runs[1] == runs[2]
+    with pytest.raises(ValueError, match="threads must be at least 1"):
+        Engine(fitness, StrategyMix.paper_best(), SMALL, seed=5, threads=0)
+
+
 def test_snapshot_restore_continues_identically(fitness) -> None:  # type: ignore[no-untyped-def]
     """A snapshot passed through msgpack and restored continues bit-identically to the
     original engine, pending immigrants included."""

@@ -142,6 +142,8 @@ def test_bad_input_raises_the_project_errors(tmp_path: Path) -> None:
         wrnsga.solve(mission, mutation_rate=2.0)
     with pytest.raises(ValueError, match="islands"):
         wrnsga.solve(mission, islands=0)
+    with pytest.raises(ValueError, match="threads must be at least 1"):
+        wrnsga.solve(mission, threads=0)
 
 
 @pytest.mark.slow

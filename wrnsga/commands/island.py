@@ -32,6 +32,7 @@ def island(
     topology: Annotated[TopologyKind | None, typer.Option(help="Override the coordinator's topology.")] = None,
     coordinator_timeout: Annotated[float | None, typer.Option(min=0.1, help="Stop when the coordinator is gone this many seconds.")] = None,
     join_timeout: Annotated[float, typer.Option(min=0.1, help="Give up when no run answers within this many seconds.")] = 60.0,
+    threads: Annotated[int | None, typer.Option(min=1, help="Plans scored side by side (default: the cores this process may use); the front does not depend on it.")] = None,
 ) -> None:
     """Join a run, search until the coordinator says stop, stream the front."""
     from island.worker import IslandError, IslandOptions, IslandOverrides, IslandWorker
@@ -56,6 +57,7 @@ def island(
             island_id=check_id(island_id, "island id") if island_id else None,
             join_timeout_s=join_timeout,
             overrides=IslandOverrides(migration_interval, migrants, topology, coordinator_timeout),
+            threads=threads,
         )
     except (ValueError, OSError) as error:
         typer.echo(f"error: {error}", err=True)

@@ -88,6 +88,7 @@ def solve(
         bool,
         typer.Option(help=f"Exact hypervolume even for fronts over {EXACT_HV_MAX_POINTS} plans (can take minutes)."),
     ] = False,
+    threads: Annotated[int | None, typer.Option(min=1, help="Plans scored side by side by each island (default: the cores this process may use, divided among the islands); the front does not depend on it.")] = None,
     in_process: Annotated[bool, typer.Option(help="With --islands > 1: islands as threads of this process.")] = False,
     migration_interval: Annotated[int, typer.Option(min=1, help="With --islands > 1: generations between migrations.")] = 5,
     migrants: Annotated[int, typer.Option(min=0, help="With --islands > 1: plans sent to each neighbour.")] = 3,
@@ -119,7 +120,7 @@ def solve(
             migration_interval=migration_interval, migrants=migrants, report_interval=report_interval,
             topology=topology, time_limit_s=time_limit,
             sync=sync, sync_timeout_s=sync_timeout, mixes=mixes, adapt_every=adapt_every,
-            restart=not no_restart, exact_hypervolume=exact_hypervolume, on_generation=callback,
+            restart=not no_restart, exact_hypervolume=exact_hypervolume, threads=threads, on_generation=callback,
         )
     except MissionError as error:
         stop()
