@@ -6,10 +6,11 @@ The reports are recorded once per (dataset, traces, generations, seed) by runnin
 engines in lockstep with ring migration (cached in the temp directory); island in slot s replays
 trace s mod `--traces` with its own id, assigned mix and sequence numbers, pre-encoded before
 the start, and each put waits for its recorded time (the engine's CPU time per generation: the
-pace of an island that has a core to itself). Past the recording an island reports as a
-converged one (heartbeats, its unchanged front every 20 reports). `--report-interval N`
-replays what islands send with RunSettings.report_interval N (islands honour it; no command
-sets it yet: it is 1, a report per generation). Migrants are not replayed: the coordinator does
+pace of an island that has a core to itself). Islands report as real ones do
+(`island.reporting`: only when their front changed, a heartbeat otherwise); past the recording
+an island reports as a converged one (heartbeats only). `--report-interval N` replays what
+islands send with RunSettings.report_interval N (`--report-interval` of `coordinator` and
+`solve --islands`; default 1, a report tick per generation). Migrants are not replayed: the coordinator does
 not receive them (islands send them to each other).
 
 Figures per island count, over `--duration-s` of search after a 2 s warm-up: the coordinator
@@ -302,6 +303,7 @@ def measure(islands: int, report_interval: int, args: argparse.Namespace, missio
         "messages_received": summary["messages_received"],
         "bytes_received": summary["bytes_received"],
         "sent_equals_received": sent == summary["messages_received"],
+        "lost_reports": summary.get("lost_reports"),  # gaps in the islands' seq, as the coordinator counted them
         "island_control_dropped": sum(sum(r.control_dropped.values()) for r in results),
         "rounds": summary.get("rounds"),
         "stopped_by": summary["stopped_by"],
@@ -363,7 +365,7 @@ def main_thread_profile(path: Path, top: int = 12) -> dict[str, object]:
 
 def print_table(rows: list[dict[str, object]]) -> None:
     header = (f"{'isl':>3} {'rep':>3} {'msg/s':>6} {'cpu%':>6} {'peak5s':>6} {'main%':>6} {'zenoh%':>6} {'backlog':>7} {'drops':>5} "
-              f"{'sent=rcvd':>9} {'boxes=':>6} {'sent⊇':>5} {'front':>5} {'load1':>5} {'busy%':>5} {'replay%':>7} {'lag ms':>6}")
+              f"{'lost':>5} {'sent=rcvd':>9} {'boxes=':>6} {'sent⊇':>5} {'front':>5} {'load1':>5} {'busy%':>5} {'replay%':>7} {'lag ms':>6}")
     print(header)
     for r in rows:
         drops = sum(r["dropped_messages"].values()) + int(r["island_control_dropped"])  # type: ignore[union-attr]
@@ -371,11 +373,12 @@ def print_table(rows: list[dict[str, object]]) -> None:
         print(f"{r['islands']:>3} {r['report_interval']:>3} {r['messages_per_s']:>6.0f} {100 * r['coordinator_cpu_share']:>6.1f} "
               f"{100 * peak if peak is not None else float('nan'):>6.1f} {100 * r['coordinator_main_thread_share']:>6.1f} "
               f"{100 * r['coordinator_other_threads_share']:>6.1f} {r['max_event_backlog']:>7} {drops:>5} "
-              f"{str(r['sent_equals_received']):>9} {str(r['boxes_equal']):>6} {str(r['archived_plans_were_sent']):>5} "
+              f"{r['lost_reports']!s:>5} {str(r['sent_equals_received']):>9} {str(r['boxes_equal']):>6} {str(r['archived_plans_were_sent']):>5} "
               f"{r['global_front']:>5} {r['load_average_1min']:>5.1f} {100 * (r['machine_busy_share'] or 0):>5.0f} "
               f"{100 * r['replay_cpu_share']:>7.1f} {1000 * r['replay_max_lag_s']:>6.0f}")
     print("cpu%: coordinator process CPU time / wall time (100 = one core); main%: its Python loop thread; "
-          "zenoh%: its other threads (Zenoh I/O and the subscription callbacks); busy%: both cores, everything running")
+          "zenoh%: its other threads (Zenoh I/O and the subscription callbacks); busy%: both cores, everything running; "
+          "lost: reports the coordinator counted lost (seq gaps)")
 
 
 def print_profile(path: Path, top: int = 18) -> None:

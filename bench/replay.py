@@ -6,9 +6,10 @@ as the run settings say (every `migration_interval` generations, `migrants` plan
 engine), and keeps per engine and generation the CPU time of the step (the pace of an island
 that has a core of its own), the progress, and the front (as indices into a pool that holds each
 plan once). `report_stream` derives from that what `island.worker.IslandWorker` sends, for any
-report interval: the progress every `report_interval` generations, the plans new to the front
-since plans were last sent (at most every `front_every` reports), the whole front every
-`resend_every` reports.
+report interval, by the islands' own `island.reporting.ReportSchedule`: at every report tick
+(every `report_interval` generations) the plans new to the front when it changed (at most every
+`front_every` ticks), the whole front every `resend_every` ticks if it changed since, a
+heartbeat after `heartbeat_every` silent ticks, or nothing.
 
 `ReplayIsland` joins as a real island does (subscribers first, the mission query with its id
 until an ok reply, then its liveliness token, then waits for a `started` topology), encodes its
@@ -56,6 +57,7 @@ from common.search.pareto import plan_keys
 from common.search.strategies import StrategyMix, all_mixes
 from coordinator.mixes import island_seed
 from island.engine import Engine, EngineSettings
+from island.reporting import ReportSchedule
 
 __all__ = ["TRACE_FORMAT", "Trace", "TraceFile", "record_traces", "Report", "report_stream", "ReplayOptions", "ReplayResult",
            "ReplayIsland", "sent_indices", "run_group", "group_main"]
@@ -217,26 +219,26 @@ class Report:
 
 
 def report_stream(trace: Trace, duration_s: float, speed: float = 1.0, report_interval: int = 1,
-                  resend_every: int = 20, front_every: int = 4) -> list[Report]:
+                  schedule: ReportSchedule | None = None) -> list[Report]:
     """The reports an island of this trace sends in its first `duration_s` (island/worker.py
-    `_loop` and `_report`: a report every `report_interval` generations; the plans new to the
-    front since plans were last sent when it changed, at most every `front_every` reports; the
-    whole front every `resend_every` reports). Past the recording the island is converged: its
-    front stays, its generations take the mean time of the last 50 recorded ones."""
+    `_loop` and `_report`, with `schedule`, default the islands' own). Past the recording the
+    island is converged: its front stays, its generations take the mean time of the last 50
+    recorded ones."""
+    schedule = schedule or ReportSchedule()
     empty = np.zeros(0, dtype=np.int32)
     tail_pace_s = float(np.mean(trace.step_cpu_s[-50:]))
     last = trace.progress[-1]
     offspring = (last.evaluations - trace.progress[0].evaluations) / max(1, trace.generations - 1)
     reports: list[Report] = []
     elapsed = 0.0
-    dirty, since_full, since_front = False, 0, 0
+    changed = False
     sent: set[int] = set()
     generation = 0
     while True:
         if generation < trace.generations:
             elapsed += float(trace.step_cpu_s[generation]) / speed
             progress, front = trace.progress[generation], trace.fronts[generation]
-            dirty = dirty or bool(trace.front_changed[generation])
+            changed = changed or bool(trace.front_changed[generation])
         else:
             elapsed += tail_pace_s / speed
             extra = generation - trace.generations + 1
@@ -247,19 +249,18 @@ def report_stream(trace: Trace, duration_s: float, speed: float = 1.0, report_in
         if elapsed > duration_s:
             return reports
         if generation % report_interval == 0:
-            since_full += 1
-            since_front += 1
+            choice = schedule.tick(changed)
+            changed = False
             kind, plans = NONE, empty
-            if since_full >= resend_every:
+            if choice == "all":
                 kind, plans = ALL, front
-                dirty, since_full, since_front = False, 0, 0
-            elif dirty and since_front >= front_every:
+            elif choice == "new":
                 kind = NEW
                 plans = np.asarray([i for i in front if int(i) not in sent], dtype=np.int32)
-                dirty, since_front = False, 0
             if kind != NONE:
                 sent = {int(i) for i in front}
-            reports.append(Report(elapsed, replace(progress, messages_sent=len(reports) + 1), kind, plans, front))
+            if choice != "skip":
+                reports.append(Report(elapsed, replace(progress, messages_sent=len(reports) + 1), kind, plans, front))
         generation += 1
 
 

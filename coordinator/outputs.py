@@ -1,5 +1,5 @@
 """The files a coordinated run writes (`front.json`, `front.csv`, `summary.json`, as `solve`
-does through `common.reports.outputs`), with `islands` and `dropped_messages` added."""
+does through `common.reports.outputs`), with `islands`, `dropped_messages` and `lost_reports` added."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -45,7 +45,8 @@ def run_summary(mission_name: str, mission_file: str | None, settings: RunSettin
 def summary_of_run(fitness: Fitness, mission_file: str | None, settings: RunSettings, seed: int, result: RunResult) -> dict[str, object]:
     """summary.json of a coordinated run (see `run_summary`), with the islands and dropped messages."""
     summary = run_summary(fitness.mission.name, mission_file, settings, seed, result)
-    extra: dict[str, object] = {"islands": result.islands, "dropped_messages": result.dropped, **result.extra}
+    extra: dict[str, object] = {"islands": result.islands, "dropped_messages": result.dropped,
+                                "lost_reports": result.lost_reports, **result.extra}
     return summary_document(front_of_run(fitness, result), summary, extra)
 
 

@@ -94,6 +94,8 @@ class RunResult:
     front: PlanBatch | None
     islands: list[dict[str, object]]
     dropped: dict[str, int]
+    #: Reports sent by islands that never reached the coordinator (gaps in their seq numbers).
+    lost_reports: int
     rounds: int
     wall_time_s: float
     messages_received: int
@@ -123,7 +125,8 @@ class Coordinator:
         sync = EpochSync(options.rule.stall_rounds, settings.sync_timeout_s, options.rule.last_report_grace_s,
                          "epsilon-progress" if spec.kind is ArchiveKind.EPSILON else "change") if settings.sync else None
         adapter = MixAdapter(options.seed, settings.adapt_every) if settings.mixes is MixMode.ADAPTIVE else None
-        self.state = RunState(options.rule, options.seed, options.mix, time.monotonic(), spec, sync, adapter)
+        self.state = RunState(options.rule, options.seed, options.mix, time.monotonic(), spec, sync, adapter,
+                              report_interval=settings.report_interval)
         self._sync_degraded_seen = False
         self.ready = threading.Event()
         self._mission_dict = mission_to_dict(mission)
@@ -324,6 +327,7 @@ class Coordinator:
             front = self._verify(self.state.entering(batch)) if batch is not None else None
         except ProtocolError as error:
             self.drops.record(error, key=key)
+            self.state.skip_report(message)
             return
         if self.state.accept_report(message, front, now):
             front_size = len(self.state.front) if self.state.front is not None else 0
@@ -492,14 +496,18 @@ class Coordinator:
         self._sync_tick(time.monotonic())
         self.checkpoint()
         front_size = len(state.front) if state.front is not None else 0
-        log.info("event=run_stopped run=%s reason=%r front=%d dropped=%s", self.keys.run, reason, front_size,
-                 state.dropped_totals(self.drops.as_dict()))
+        log.info("event=run_stopped run=%s reason=%r front=%d dropped=%s lost_reports=%d", self.keys.run, reason,
+                 front_size, state.dropped_totals(self.drops.as_dict()), state.lost_reports)
+        if state.lost_reports:
+            log.warning("event=reports_lost_total run=%s lost_reports=%d islands=%s", self.keys.run, state.lost_reports,
+                        ",".join(f"{r.id}:{r.lost_reports}" for r in state.islands.values() if r.lost_reports))
         return RunResult(
             run=self.keys.run,
             reason=reason,
             front=state.front,
             islands=state.islands_summary(),
             dropped=state.dropped_totals(self.drops.as_dict()),
+            lost_reports=state.lost_reports,
             rounds=state.rounds,
             wall_time_s=time.monotonic() - began,
             messages_received=self._messages_received,

@@ -2,7 +2,13 @@
 rule (docs/PROTOCOL.md, "The run", steps 5 and 6). Plain data, ready to be checkpointed.
 
 A *round* ends when every active island (token present, status running, reported within
-`stale_after_s`) has reported since the previous round ended. The global front is an archive
+`stale_after_s`) has reported since the previous round ended. Asynchronous islands report only
+when their archive changed, and a heartbeat otherwise (`island.reporting`), so one report may
+cover several report intervals (ticks); a round that stalls adds the ticks it covered (the
+fewest any island's reports in it covered, at least 1) to `stalled_rounds`, which so keeps
+counting report intervals as when every island reported at every one. A gap in an island's
+report `seq` numbers counts its reports as lost (`lost_reports`; drops of bad reports are
+counted apart, as drops). The global front is an archive
 of the run's kind (`common.search.plan_archive`: epsilon boxes by default, or the paper's full
 non-dominated set); a round without progress (epsilon: no plan entered a new box; full: no plan
 entered) is a stalled round, and the run stops when it has stalled for `stall_rounds`
@@ -94,6 +100,10 @@ class IslandRecord:
     plans_received: int = 0
     joined_at: float | None = None
     lost_at: float | None = None
+    #: Reports that never arrived: gaps in `seq`.
+    lost_reports: int = 0
+    #: Report ticks this island's reports covered since the round in progress began.
+    round_ticks: int = 0
     #: (first generation bred with the mix, mix), as the island's reports say; the start first.
     mix_history: list[tuple[int, StrategyMix]] = field(default_factory=list)
 
@@ -122,6 +132,7 @@ class IslandRecord:
             "status": self.state.value,
             "first_valid_generation": p.first_valid_generation,
             "reports": self.reports,
+            "lost_reports": self.lost_reports,
             "fronts_received": self.fronts,
             "messages_sent": p.messages_sent,
             "bytes_sent": p.bytes_sent,
@@ -202,8 +213,10 @@ class RunState:
 
     def __init__(self, rule: StopRule, run_seed: int, mix: StrategyMix | None, began_at: float,
                  archive: ArchiveSpec | None = None, sync: EpochSync | None = None,
-                 adapter: MixAdapter | None = None) -> None:
+                 adapter: MixAdapter | None = None, report_interval: int = 1) -> None:
         self.rule = rule
+        #: Generations between an island's report ticks (RunSettings.report_interval).
+        self.report_interval = report_interval
         self.archive_spec = archive or ArchiveSpec.full()
         #: The global archive of an epsilon run (None: the full archive, kept in `front`).
         self._archive = PlanArchive(self.archive_spec) if self.archive_spec.kind is ArchiveKind.EPSILON else None
@@ -244,6 +257,7 @@ class RunState:
             {
                 "id": r.id, "slot": r.slot, "mix": str(r.mix), "state": r.state.value, "progress": r.progress.to_wire(),
                 "last_seq": r.last_seq, "reports": r.reports, "fronts": r.fronts, "plans_received": r.plans_received,
+                "lost_reports": r.lost_reports,
                 "mix_history": [[g, str(m)] for g, m in r.mix_history],
             }
             for r in sorted(self.islands.values(), key=lambda r: r.slot)
@@ -275,6 +289,7 @@ class RunState:
                 IslandState.LOST if not state.terminal else state,
                 progress=unpack_progress(row["progress"]), last_seq=int(row["last_seq"]), reports=int(row["reports"]),
                 fronts=int(row["fronts"]), plans_received=int(row["plans_received"]),
+                lost_reports=int(row.get("lost_reports", 0)),  # absent from checkpoints of earlier versions
                 last_report_at=now, lost_at=now if not state.terminal else None,
                 mix_history=[(int(g), _Mix.parse(str(m))) for g, m in row.get("mix_history") or ()],
             )
@@ -411,12 +426,16 @@ class RunState:
         Returns whether the global front changed. A report of an unknown island registers it
         with the mix it reports (a coordinator that restarted, islands that kept running)."""
         record = self.islands.get(message.sender)
+        known = record is not None  # reports before this coordinator knew the island are not its losses
         if record is None:
             self.assign(message.sender, now)
             record = self.islands[message.sender]
             record.mix = message.mix
         if message.seq <= record.last_seq:
             return False
+        if known:
+            self._count_lost(record, message.seq)
+        record.round_ticks += self._ticks_covered(record, message.progress.generation)
         record.note_mix(message.mix, message.mix_since)
         record.last_seq = message.seq
         record.progress = message.progress
@@ -439,6 +458,37 @@ class RunState:
         self._update_start(now)
         self._check_round(now)
         return changed
+
+    def skip_report(self, message: FrontMessage) -> None:
+        """A report that arrived but was dropped (bad plans, a mismatch): counted as a drop by
+        the caller, so its `seq` must not count as lost when the next report comes."""
+        record = self.islands.get(message.sender)
+        if record is not None and message.seq > record.last_seq:
+            self._count_lost(record, message.seq)
+            record.last_seq = message.seq
+
+    def _count_lost(self, record: IslandRecord, seq: int) -> None:
+        lost = seq - record.last_seq - 1
+        if lost <= 0:
+            return
+        if record.lost_reports == 0:
+            log.warning("event=reports_lost island=%s after_seq=%d lost=%d", record.id, record.last_seq, lost)
+        else:
+            log.info("event=reports_lost island=%s after_seq=%d lost=%d", record.id, record.last_seq, lost)
+        record.lost_reports += lost
+
+    @property
+    def lost_reports(self) -> int:
+        """Reports the islands sent that never arrived (gaps in their `seq`), all islands."""
+        return sum(r.lost_reports for r in self.islands.values())
+
+    def _ticks_covered(self, record: IslandRecord, generation: int) -> int:
+        """Report ticks from the island's previous report to this one (1 for its first, and in
+        sync runs, whose rounds are epochs)."""
+        if not record.reports or self.sync is not None:
+            return 1
+        interval = self.report_interval
+        return max(1, generation // interval - record.progress.generation // interval)
 
     def entering(self, batch: PlanBatch) -> PlanBatch:
         """The plans of `batch` that would enter the global front by their (claimed) figures:
@@ -556,10 +606,13 @@ class RunState:
         self.rounds += 1
         self.history.round_ended(self.rounds, self.front, self.latest_generation, evaluations=self.total_evaluations,
                                  changed=self._round_changed or self._round_archive_changed)
+        covered = [r.round_ticks for r in self.islands.values() if r.round_ticks > 0]
+        for record in self.islands.values():
+            record.round_ticks = 0
         if self._round_changed or not self.front_is_valid:
             self.stalled_rounds = 0
         else:
-            self.stalled_rounds += 1
+            self.stalled_rounds += max(1, min(covered, default=1))
         self._round_changed = False
         self._round_archive_changed = False
         self._round_reports = 0

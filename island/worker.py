@@ -12,6 +12,9 @@ previous epoch, then (after sending its migrants and its report) for the migrant
 in-neighbour for this epoch, which it applies in slot order (`island.sync`). A wait that times
 out, or the coordinator saying the run is no longer reproducible, makes the island go on as an
 asynchronous one.
+
+An asynchronous island reports only when its archive changed, and a heartbeat otherwise
+(`island.reporting`); in an adaptive run it reports at every report tick.
 """
 from __future__ import annotations
 
@@ -45,6 +48,7 @@ from common.bus.wire import (
     IslandStatus,
     MigrantsMessage,
     MissionMessage,
+    MixMode,
     MixOrder,
     RunSettings,
     StopMessage,
@@ -54,6 +58,7 @@ from common.bus.wire import (
 from common.bus.zenoh_config import ZenohSettings, config_json5
 from island.engine import Engine, EngineSettings
 from island.neighbours import in_neighbours, neighbours, sync_targets
+from island.reporting import ReportSchedule
 from island.sync import IslandSync, is_epoch_end
 
 __all__ = ["IslandError", "IslandOverrides", "IslandOptions", "IslandResult", "IslandWorker", "run_island", "open_session"]
@@ -94,10 +99,15 @@ class IslandOptions:
     query_timeout_s: float = 2.0
     migrant_inbox: int = 64
     control_inbox: int = 256
+    #: Report ticks (every report_interval generations) between whole fronts, sent only if the
+    #: front changed since the last one (island.reporting).
     resend_every: int = 20
-    #: New front plans go out at most every this many reports (computing the delta costs about
+    #: New front plans go out at most every this many ticks (computing the delta costs about
     #: 1 ms per 1,000 plans); keep it well under the coordinator's stall_rounds.
     front_every: int = 4
+    #: Ticks without a report before a heartbeat (progress only) goes out; adaptive runs report
+    #: at every tick. Keep it well under the coordinator's stale_after_s in time.
+    heartbeat_every: int = 5
     overrides: IslandOverrides = IslandOverrides()
     #: Plans scored side by side (None: every core this process may use); the front does not depend on it.
     threads: int | None = None
@@ -375,14 +385,15 @@ class IslandWorker:
         rng: np.random.Generator,
     ) -> tuple[IslandStatus, str]:
         counters = self._counters
-        dirty = False
-        since_full = 0
-        since_front = 0
+        options = self.options
+        schedule = ReportSchedule(options.front_every, options.resend_every, options.heartbeat_every,
+                                  every_tick=settings.mixes is MixMode.ADAPTIVE)
+        changed = False  # since the last report tick
         while not self._stop.is_set():
             began, began_cpu = time.perf_counter(), time.thread_time()
             report = engine.step()
             stepped, stepped_cpu = time.perf_counter(), time.thread_time()
-            dirty = dirty or report.front_changed
+            changed = changed or report.front_changed
             self._handle_control(keys)
             self._handle_migrants(keys, engine, dims)
             generation = report.generation
@@ -390,17 +401,12 @@ class IslandWorker:
                 self._emigrate(session, keys, engine, settings, rng, generation)
             finished = generation >= settings.max_generations
             if generation % settings.report_interval == 0 and not finished:
-                since_full += 1
-                since_front += 1
-                if since_full >= self.options.resend_every or self._view.resend_front:
+                kind = schedule.tick(changed, resend=self._view.resend_front)
+                changed = False
+                if kind == "all":
                     self._view.resend_front = False
-                    self._report(session, keys, engine, IslandStatus.RUNNING, plans="all")
-                    dirty, since_full, since_front = False, 0, 0
-                elif dirty and since_front >= self.options.front_every:
-                    self._report(session, keys, engine, IslandStatus.RUNNING, plans="new")
-                    dirty, since_front = False, 0
-                else:
-                    self._report(session, keys, engine, IslandStatus.RUNNING, plans="none")
+                if kind != "skip":
+                    self._report(session, keys, engine, IslandStatus.RUNNING, plans=kind)
             ended, ended_cpu = time.perf_counter(), time.thread_time()
             counters.busy_s += ended - began
             counters.messaging_s += ended - stepped

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import logging
 
+import msgpack
 import numpy as np
 import pytest
 from samples import DIMS, random_plans
@@ -66,6 +67,70 @@ def test_stall_counts_rounds_in_which_every_island_reported() -> None:
         state.accept_report(report("i1", seq), None, 2.0)
     assert state.stalled_rounds == 3
     assert state.stop_reason(3.0) == "global archive without change for 3 rounds"
+
+
+def test_a_report_that_covers_several_intervals_counts_them_all_toward_the_stall() -> None:
+    """Islands that report every 5th interval (report_interval 2: generations 0, 10, 20): each
+    round after the first covers 5 ticks, so stall_rounds 10 fires after 2 stalled rounds, as
+    10 rounds of a report per interval would; the islands' generations decide, not their seq."""
+    state = RunState(StopRule(expected_islands=2, stall_rounds=10, grace_s=100.0), 1, None, began_at=0.0,
+                     report_interval=2)
+    for k in range(2):
+        state.assign(f"i{k}", 0.0)
+        state.island_up(f"i{k}", 0.0)
+    plans = valid_plans(4, 0)
+
+    def at(island: str, seq: int, generation: int, front: PlanBatch | None = None) -> None:
+        progress = IslandProgress(generation=generation, evaluations=10 * generation)
+        state.accept_report(FrontMessage("r", island, seq, IslandStatus.RUNNING, StrategyMix.paper_best(), progress,
+                                         front), front, 1.0)
+
+    at("i0", 1, 0, plans)
+    at("i1", 1, 0)
+    assert state.rounds == 1 and state.stalled_rounds == 0
+    at("i0", 2, 10)
+    at("i1", 2, 10)
+    assert state.rounds == 2 and state.stalled_rounds == 5
+    assert state.stop_reason(1.0) is None
+    at("i0", 3, 20)
+    at("i1", 3, 16)  # the slower island covered 3 ticks (generations 12, 14, 16): the round counts 3
+    assert state.stalled_rounds == 8 and state.stop_reason(1.0) is None
+    at("i0", 4, 30)
+    at("i1", 4, 26)
+    assert state.stalled_rounds == 13
+    assert state.stop_reason(1.0) == "global archive without change for 13 rounds"
+
+
+def test_gaps_in_seq_count_lost_reports_and_a_dropped_report_is_not_one(caplog: pytest.LogCaptureFixture) -> None:
+    """Reports 1, 2, 5 arrive: 3 and 4 were lost (one warning); report 6 arrives but is dropped
+    (a drop, counted elsewhere), then 7 comes: no loss. A report that arrives late (seq 4 after 5)
+    is stale, not a recovery. The counts survive a checkpoint."""
+    state = started_state()
+    with caplog.at_level(logging.INFO, logger="coordinator.state"):
+        for seq in (1, 2, 5):
+            state.accept_report(report("i0", seq), None, 1.0)
+        state.skip_report(report("i0", 6))
+        state.accept_report(report("i0", 7), None, 1.0)
+        assert not state.accept_report(report("i0", 4), None, 1.0)
+        state.accept_report(report("i1", 1), None, 1.0)
+        state.accept_report(report("i1", 3), None, 1.0)
+        state.accept_report(report("i1", 5), None, 1.0)
+    assert state.islands["i0"].lost_reports == 2 and state.islands["i1"].lost_reports == 2
+    assert state.lost_reports == 4
+    warned = [r for r in caplog.records if "reports_lost" in r.getMessage() and r.levelno == logging.WARNING]
+    assert len(warned) == 2  # the first gap of each island
+    assert {row["id"]: row["lost_reports"] for row in state.islands_summary()} == {"i0": 2, "i1": 2}
+    fresh = RunState(state.rule, 1, None, began_at=0.0)
+    fresh.restore(msgpack.unpackb(msgpack.packb(state.snapshot(2.0)), raw=False, strict_map_key=False), DIMS, 5.0)
+    assert fresh.lost_reports == 4
+
+
+def test_an_unknown_island_s_earlier_reports_are_not_this_coordinator_s_losses() -> None:
+    """An island this coordinator never assigned (it restarted without a checkpoint) reports
+    with seq 40: the 39 before went to the coordinator it joined, none is counted lost."""
+    state = started_state()
+    state.accept_report(report("elsewhere", 40), None, 1.0)
+    assert state.lost_reports == 0
 
 
 def test_a_lost_island_does_not_hold_rounds_and_all_finished_stops() -> None:

@@ -160,13 +160,19 @@ def test_islands_in_process_through_the_api(tmp_path: Path) -> None:
 
 @pytest.mark.slow
 def test_islands_report_every_report_interval_generations() -> None:
-    """report_interval=4: each island's rows in history.json are at generations 0, 4, 8 and its
-    last one (11); with the default every generation reports."""
+    """report_interval=4: each island's rows in history.json are at report ticks (generations 0,
+    4, 8) and its last one (11); with the default (a tick per generation) an island reports at
+    generation 0, then never more than 5 generations apart, and less often than every
+    generation: only when its front changed, a heartbeat otherwise (island/reporting.py)."""
     every_fourth = wrnsga.solve(TINY, islands=2, in_process=True, seed=3, max_generations=12, report_interval=4,
                                 stall_generations=1000)
     rows = [r for r in every_fourth.history["generations"] if r["island"] != "global"]
     assert rows and all(r["generation"] % 4 == 0 or r["generation"] == 11 for r in rows)
     assert every_fourth.summary["settings"]["report_interval"] == 4
     every = wrnsga.solve(TINY, islands=2, in_process=True, seed=3, max_generations=12, stall_generations=1000)
-    generations = {r["generation"] for r in every.history["generations"] if r["island"] != "global"}
-    assert {1, 2, 3, 5} <= generations
+    islands = {r["island"] for r in every.history["generations"] if r["island"] != "global"}
+    assert len(islands) == 2
+    for island in islands:
+        generations = sorted(r["generation"] for r in every.history["generations"] if r["island"] == island)
+        assert generations[0] == 0 and all(b - a <= 5 for a, b in zip(generations, generations[1:]))
+        assert len(generations) < 12, generations

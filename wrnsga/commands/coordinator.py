@@ -162,5 +162,6 @@ def coordinator(
         raise typer.Exit(EXIT_INVALID_INPUT) from None
     result = outcome.result
     valid = int((result.front.violations == 0).sum()) if result.front is not None else 0
+    lost = f"; lost reports {result.lost_reports}" if result.lost_reports else ""
     typer.echo(f"run {run}: {valid} non-dominated valid plans from {len(result.islands)} islands "
-               f"({result.wall_time_s:.1f} s, stopped by {result.reason}); written to {out}")
+               f"({result.wall_time_s:.1f} s, stopped by {result.reason}{lost}); written to {out}")

@@ -159,9 +159,10 @@ def _outcome(result: "SolveResult", out: Path) -> str:
     stopped = "converged" if summary["converged"] else f"stopped by {summary['stopped_by']}"
     if summary["n_islands"] != 1:
         dropped = summary.get("dropped_messages") or "none"
+        lost = f"; lost reports {summary['lost_reports']}" if summary.get("lost_reports") else ""
         return (f"{summary['valid_plans']} non-dominated valid plans from {summary['n_islands']} islands after up to "
                 f"{summary['generations']} generations ({summary['wall_time_s']:.1f} s, {stopped}); "
-                f"dropped messages {dropped}{_reproducibility(summary)}; written to {out}")
+                f"dropped messages {dropped}{lost}{_reproducibility(summary)}; written to {out}")
     if result.found_valid:
         return (f"{summary['valid_plans']} non-dominated valid plans after {summary['generations']} generations "
                 f"({summary['evaluations']} evaluations, {summary['wall_time_s']:.1f} s, {stopped}); "
