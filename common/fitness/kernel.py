@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from common.geometry.horizon import horizon_visible
-from common.jit import njit
+from common.jit import njit, njit_nogil
 from common.geometry.terrain import grid_elevation_ft
 
 # Constraint families, in `common.fitness.evaluator.FAMILIES` order.
@@ -964,7 +964,7 @@ def _mark_close(threshold_nm, dt, i, j, k_first, k_last, v_max, px, py, pz, kind
         k += 1
 
 
-@njit
+@njit_nogil
 def evaluate_batch(tb, assign, prof, sensor, order, gcs, ret, objectives, violations, amounts):
     """Evaluate N plans: genes with a leading N axis; outputs (N, 7), (N, 13) counts and (N, 13)
     amounts (no instance log)."""

@@ -36,6 +36,7 @@ def island(
     join_timeout: Annotated[float, typer.Option(min=0.1, help="Give up when no run answers within this many seconds.")] = 60.0,
     constraints: Annotated[ConstraintRule | None, typer.Option(help="Override the coordinator's ranking of invalid plans. " + CONSTRAINTS_HELP)] = None,
     restart_after: Annotated[int | None, typer.Option(min=0, help="Override the coordinator's restart setting. " + RESTART_AFTER_HELP)] = None,
+    threads: Annotated[int | None, typer.Option(min=1, help="Plans scored side by side (default: the cores this process may use); the front does not depend on it.")] = None,
 ) -> None:
     """Join a run, search until the coordinator says stop, stream the front."""
     from island.worker import IslandError, IslandOptions, IslandOverrides, IslandWorker
@@ -61,6 +62,7 @@ def island(
             join_timeout_s=join_timeout,
             overrides=IslandOverrides(migration_interval, migrants, topology, coordinator_timeout,
                                       None if constraints is None else constraints.value, restart_after),
+            threads=threads,
         )
     except (ValueError, OSError) as error:
         typer.echo(f"error: {error}", err=True)

@@ -94,6 +94,7 @@ def solve(
         bool,
         typer.Option(help=f"Exact hypervolume even for fronts over {EXACT_HV_MAX_POINTS} plans (can take minutes)."),
     ] = False,
+    threads: Annotated[int | None, typer.Option(min=1, help="Plans scored side by side by each island (default: the cores this process may use, divided among the islands); the front does not depend on it.")] = None,
     in_process: Annotated[bool, typer.Option(help="With --islands > 1: islands as threads of this process.")] = False,
     migration_interval: Annotated[int, typer.Option(min=1, help="With --islands > 1: generations between migrations.")] = 5,
     migrants: Annotated[int, typer.Option(min=0, help="With --islands > 1: plans sent to each neighbour.")] = 3,
@@ -129,7 +130,7 @@ def solve(
             constraints=constraints, restart_after=restart_after, migration_interval=migration_interval, migrants=migrants, report_interval=report_interval,
             topology=topology, time_limit_s=time_limit,
             sync=sync, sync_timeout_s=sync_timeout, mixes=mixes, adapt_every=adapt_every,
-            restart=not no_restart, exact_hypervolume=exact_hypervolume, on_generation=callback,
+            restart=not no_restart, exact_hypervolume=exact_hypervolume, threads=threads, on_generation=callback,
         )
     except MissionError as error:
         stop()
@@ -183,9 +184,10 @@ def _outcome(result: "SolveResult", out: Path, crossings: list[Problem] | None =
     stopped = "converged" if summary["converged"] else f"stopped by {summary['stopped_by']}"
     if summary["n_islands"] != 1:
         dropped = summary.get("dropped_messages") or "none"
+        lost = f"; lost reports {summary['lost_reports']}" if summary.get("lost_reports") else ""
         return (f"{summary['valid_plans']} non-dominated valid plans from {summary['n_islands']} islands after up to "
                 f"{summary['generations']} generations ({summary['wall_time_s']:.1f} s, {stopped}); "
-                f"dropped messages {dropped}{_reproducibility(summary)}; written to {out}"
+                f"dropped messages {dropped}{lost}{_reproducibility(summary)}; written to {out}"
                 f"{_breaks(result, crossings or []) if not result.found_valid and len(result.batch) else ''}")
     if result.found_valid:
         return (f"{summary['valid_plans']} non-dominated valid plans after {summary['generations']} generations "
