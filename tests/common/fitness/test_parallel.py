@@ -39,19 +39,20 @@ def test_default_threads_divides_the_cores_among_the_islands() -> None:
     assert default_threads(10 * cores) == 1
 
 
-def _serial(fitness: Fitness, genomes: Genomes) -> tuple[np.ndarray, np.ndarray]:
+def _serial(fitness: Fitness, genomes: Genomes) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The kernel over the whole batch in one call, as before threads."""
     objectives = np.zeros((len(genomes), kernel.N_OBJECTIVES))
     violations = np.zeros((len(genomes), kernel.N_FAMILIES), dtype=np.int32)
-    kernel.evaluate_batch(fitness.tables, *fitness._genes(genomes), objectives, violations)
-    return objectives, violations
+    amounts = np.zeros((len(genomes), kernel.N_FAMILIES))
+    kernel.evaluate_batch(fitness.tables, *fitness._genes(genomes), objectives, violations, amounts)
+    return objectives, violations, amounts
 
 
 @pytest.mark.parametrize("dataset", [1, 8, 16])
 def test_threads_score_a_batch_exactly_as_the_serial_kernel(dataset: int) -> None:
     """Uniform random plans, weighted random plans and the bundled valid plan (so that risk,
-    computed for valid plans only, is compared too), shuffled together: objectives and violations
-    on 2, 3 and 7 threads are the serial kernel's, byte for byte (NaN risks included)."""
+    computed for valid plans only, is compared too), shuffled together: objectives, violations and
+    amounts on 2, 3 and 7 threads are the serial kernel's, byte for byte (NaN risks included)."""
     path = MISSIONS / f"dataset-{dataset:02d}.json"
     mission = load_mission(path)
     fitness = Fitness.of(mission)
@@ -63,9 +64,10 @@ def test_threads_score_a_batch_exactly_as_the_serial_kernel(dataset: int) -> Non
         *[valid] * 20,
     ])
     batch = batch.take(rng.permutation(len(batch)))
-    objectives, violations = _serial(fitness, batch)
+    objectives, violations, amounts = _serial(fitness, batch)
     assert (violations.sum(axis=1) == 0).sum() >= 20  # risk is compared on real figures
     for threads in (2, 3, 7):
         scored = fitness.evaluate(batch, threads)
         assert scored.objectives.tobytes() == objectives.tobytes(), threads
         assert scored.violations.tobytes() == violations.tobytes(), threads
+        assert scored.amounts.tobytes() == amounts.tobytes(), threads
