@@ -3,7 +3,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["Problem", "SourcedProblem", "WrnsgaError", "MissionError", "MissionBuildError", "PlanError", "ProtocolError"]
+__all__ = ["Problem", "SourcedProblem", "WrnsgaError", "MissionError", "MissionBuildError", "PlanError", "ProtocolError",
+           "InfeasibleMissionError"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -70,3 +71,15 @@ class ProtocolError(WrnsgaError):
     def __init__(self, reason: str, detail: str = "") -> None:
         self.reason = reason
         super().__init__(f"{reason}: {detail}" if detail else reason)
+
+
+class InfeasibleMissionError(WrnsgaError):
+    """A well-formed mission that no plan can satisfy: CP-SAT proved the relaxed core of its
+    constraints infeasible (`common.feasibility`). `conflicts` names constraints that cannot
+    hold together."""
+
+    def __init__(self, source: str, conflicts: list[str]) -> None:
+        self.source = source
+        self.conflicts = list(conflicts)
+        lines = "\n".join(f"  {c}" for c in self.conflicts)
+        super().__init__(f"{source}: infeasible: no plan can be valid; these constraints cannot hold together:\n{lines}")

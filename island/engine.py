@@ -54,6 +54,7 @@ from common.search.survival import Survival, nsga2_survival
 from common.search.variation import random_population, vary
 
 if TYPE_CHECKING:
+    from common.feasibility.seed import SeedResult
     from common.fitness.evaluator import Fitness
 
 __all__ = [
@@ -66,6 +67,7 @@ __all__ = [
 ]
 
 SNAPSHOT_FORMAT = "wrnsga-engine/1"
+MAX_CP_SEED_S = 3600.0
 
 
 class EngineOrderError(WrnsgaError):
@@ -88,6 +90,9 @@ class EngineSettings:
     tournament_size: int = 2
     archive: ArchiveKind = ArchiveKind.EPSILON
     epsilon: tuple[float, ...] | None = None
+    #: Deterministic seconds of CP-SAT for generation 0's seed plans (`common.feasibility`);
+    #: 0 (the paper's engine) draws generation 0 at random only. The CLI and API default to 2.
+    cp_seed_s: float = 0.0
 
     def __post_init__(self) -> None:
         problems = []
@@ -96,6 +101,8 @@ class EngineSettings:
                 problems.append(f"{name} must be at least 1, got {getattr(self, name)}")
         if self.max_generations < 0:
             problems.append(f"max_generations must be at least 0, got {self.max_generations}")
+        if not (0.0 <= self.cp_seed_s <= MAX_CP_SEED_S):
+            problems.append(f"cp_seed_s must lie in [0, {MAX_CP_SEED_S:g}], got {self.cp_seed_s}")
         if not 0.0 <= self.mutation_rate <= 1.0:
             problems.append(f"mutation_rate must lie in [0, 1], got {self.mutation_rate}")
         try:
@@ -191,6 +198,7 @@ class Engine:
         self._population_keys: list[bytes] = []  # aligned with the population's rows
         self._immigrants: list[Genomes] = []
         self._stall = StallRule(settings.stall_generations)
+        self._seeding: SeedResult | None = None
 
     # -- properties ---------------------------------------------------------------------------
     @property
@@ -219,6 +227,11 @@ class Engine:
         return self._seed
 
     @property
+    def seeding(self) -> SeedResult | None:
+        """Generation 0's seed plans and their cost (None: seeding off or not run yet)."""
+        return self._seeding
+
+    @property
     def generation(self) -> int:
         """Index of the latest generation; -1 before the first `step()`."""
         return self._generation
@@ -240,6 +253,17 @@ class Engine:
             np.asarray(evaluation.total, dtype=np.int32),
         )
 
+    def _seed_plans(self) -> Genomes:
+        """Generation 0's CP-SAT and greedy seed plans (`common.feasibility.seed`), asked for only
+        when the random draw holds no valid plan: where it does, seeds that all share the
+        fastest legs crowd the population (dataset 4, seed 1: hypervolume 0.550 against 0.604
+        unseeded on shared bounds, stopped at generation 201 against 385). From a generator of
+        their own, after the draw, so the random part stays the unseeded run's."""
+        from common.feasibility.seed import seed_plans
+
+        self._seeding = seed_plans(self._fitness, self._settings.cp_seed_s, self._seed)
+        return self._seeding.genomes
+
     def _take_immigrants(self) -> list[Genomes]:
         immigrants, self._immigrants = self._immigrants, []
         return immigrants
@@ -251,6 +275,8 @@ class Engine:
             newcomers = [random_population(self._space, self._mix, settings.offspring_size, self._rng)]
             newcomers += self._take_immigrants()
             fresh = self._evaluate(Genomes.concat(newcomers) if len(newcomers) > 1 else newcomers[0])
+            if settings.cp_seed_s > 0 and not (fresh.violations == 0).any():
+                fresh = PlanBatch.concat([fresh, self._evaluate(self._seed_plans())])
             pool, pool_keys = fresh, plan_keys(fresh.genomes)
             fresh_keys = pool_keys
         else:

@@ -142,6 +142,8 @@ def run_single_island(
         "first_valid_generation": report.first_valid_generation,
         "hypervolume": hypervolume_summary(front, exact_max_points=exact_hv_max_points),
     }
+    if engine.seeding is not None:
+        summary["seeding"] = engine.seeding.as_dict()
     log.info(
         "solve done generations=%d evaluations=%d front=%d valid=%s wall_time_s=%.2f",
         report.generation, report.evaluations, len(front), summary["valid_plans"], wall_time_s,

@@ -20,9 +20,9 @@ from pathlib import Path
 import numpy as np
 
 from common.bus.keys import new_run_id
-from common.bus.wire import DEFAULT_ADAPT_EVERY, DEFAULT_SYNC_TIMEOUT_S, MixMode, RunSettings, TopologyKind
+from common.bus.wire import DEFAULT_ADAPT_EVERY, DEFAULT_CP_SEED_S, DEFAULT_SYNC_TIMEOUT_S, MixMode, RunSettings, TopologyKind
 from common.bus.zenoh_config import ZenohSettings
-from common.errors import PlanError, Problem
+from common.errors import InfeasibleMissionError, PlanError, Problem
 from common.fitness.evaluator import OBJECTIVES, Fitness
 from common.fitness.scales import archive_spec_with
 from common.files.mission_file import load_mission as _load_mission_file
@@ -47,7 +47,7 @@ from island.engine import Engine, EngineReport, EngineSettings
 from island.local import LOOPBACK_LISTEN, LocalIslands
 from island.single import run_single_island
 
-__all__ = ["Front", "SolveResult", "load_mission", "evaluate", "solve"]
+__all__ = ["Front", "SolveResult", "load_mission", "evaluate", "solve", "refuse_infeasible"]
 
 MissionLike = Mission | str | os.PathLike[str]
 PlanLike = Mapping[str, object] | str | os.PathLike[str] | Genomes
@@ -176,6 +176,16 @@ class SolveResult:
         return paths
 
 
+def refuse_infeasible(fitness: Fitness, budget_s: float, source: str) -> None:
+    """Raise `InfeasibleMissionError` if CP-SAT proves within `budget_s` deterministic seconds
+    that no plan of the mission can be valid; an undecided check lets the search run."""
+    from common.feasibility.check import Feasibility, check_feasibility
+
+    report = check_feasibility(fitness, budget_s)
+    if report.status is Feasibility.INFEASIBLE:
+        raise InfeasibleMissionError(source, list(report.conflicts))
+
+
 def _mix(strategies: StrategyMix | str | None) -> StrategyMix | None:
     if strategies is None or isinstance(strategies, StrategyMix):
         return strategies
@@ -206,6 +216,7 @@ def solve(
     adapt_every: int = DEFAULT_ADAPT_EVERY,
     stall_rounds: int | None = None,
     time_limit_s: float | None = None,
+    cp_seed_s: float = DEFAULT_CP_SEED_S,
     restart: bool = True,
     exact_hypervolume: bool = False,
     on_generation: Callable[[Engine, EngineReport], None] | None = None,
@@ -243,6 +254,10 @@ def solve(
     `adapt_every` rounds (sync: epochs) the island whose plans hold the least of the global
     archive switches to a mix drawn by credit (docs/MODEL.md, "Adaptive mixes");
     summary["islands"][k]["mix_history"] lists each island's mixes by generation.
+    cp_seed_s: deterministic seconds of CP-SAT (docs/MODEL.md, "The constraint-programming
+    seed"): first a check that some plan can be valid at all (if not, `InfeasibleMissionError`
+    names the constraints in conflict, before any search), then seed plans put into generation 0
+    (each island seeds itself, with its own seed). 0 turns both off: the paper's random start.
     Raises `MissionError` for a bad mission file, ValueError for bad settings.
     """
     began = time.perf_counter()
@@ -259,6 +274,7 @@ def solve(
         max_generations=max_generations,
         archive=spec.kind,
         epsilon=spec.epsilon if spec.kind is ArchiveKind.EPSILON else None,
+        cp_seed_s=cp_seed_s,
     )
     if islands < 1:
         raise ValueError(f"islands must be at least 1, got {islands}")
@@ -270,6 +286,8 @@ def solve(
         raise ValueError("mixes='adaptive' needs the island model (islands > 1): one island has no one to compare with")
     if adapt_every < 1:
         raise ValueError(f"adapt_every must be at least 1, got {adapt_every}")
+    if settings.cp_seed_s > 0:
+        refuse_infeasible(fitness, settings.cp_seed_s, loaded.source or loaded.name)
     if islands == 1:
         run = run_single_island(
             fitness, mix or StrategyMix.paper_best(), settings, seed,

@@ -32,6 +32,7 @@ from common.search.plan_archive import ArchiveKind
 from common.search.strategies import StrategyMix
 
 __all__ = [
+    "DEFAULT_CP_SEED_S",
     "FORMAT_VERSION",
     "ENCODING",
     "MAX_MESSAGE_BYTES",
@@ -83,6 +84,10 @@ _MAX_DIM = 1 << 20
 DEFAULT_SYNC_TIMEOUT_S = 30.0
 #: Adaptive runs: rounds (sync: epochs) between two mix switches.
 DEFAULT_ADAPT_EVERY = 10
+#: Deterministic CP-SAT seconds of the feasibility check and the seed plans that `wrnsga solve`,
+#: `wrnsga coordinator` and `wrnsga.solve` spend by default (RunSettings itself defaults to off,
+#: as EngineSettings: the paper's engine).
+DEFAULT_CP_SEED_S = 2.0
 
 JsonValue: TypeAlias = "None | bool | int | float | str | list[JsonValue] | dict[str, JsonValue]"
 
@@ -488,10 +493,15 @@ class RunSettings:
     #: rounds (sync: epochs) the least-credited island switches mix.
     mixes: MixMode = MixMode.FIXED
     adapt_every: int = DEFAULT_ADAPT_EVERY
+    #: Deterministic CP-SAT seconds each island spends on its own seed plans for generation 0
+    #: (EngineSettings.cp_seed_s; 0: off).
+    cp_seed_s: float = 0.0
 
     def to_wire(self) -> dict[str, object]:
-        # A fixed run's settings are written as before the adaptive mode (messages, summary.json).
+        # A fixed run's settings are written as before the adaptive mode (messages, summary.json),
+        # and an unseeded run's as before the CP seed.
         adaptive = {"mixes": self.mixes.value, "adapt_every": self.adapt_every} if self.mixes is MixMode.ADAPTIVE else {}
+        seeded = {"cp_seed_s": self.cp_seed_s} if self.cp_seed_s > 0 else {}
         return {
             "population_size": self.population_size,
             "offspring_size": self.offspring_size,
@@ -509,6 +519,7 @@ class RunSettings:
             "sync": self.sync,
             "sync_timeout_s": self.sync_timeout_s,
             **adaptive,
+            **seeded,
         }
 
     @classmethod
@@ -541,6 +552,8 @@ class RunSettings:
             # Absent from messages and checkpoints of versions before adaptive mixes: fixed.
             mixes=fields.enum("mixes", MixMode) if fields.has("mixes") else MixMode.FIXED,  # type: ignore[arg-type]
             adapt_every=fields.integer("adapt_every", 1, 1_000_000) if fields.has("adapt_every") else DEFAULT_ADAPT_EVERY,
+            # Absent from messages of unseeded runs and of versions before the CP seed: off.
+            cp_seed_s=fields.number("cp_seed_s", 0.0, 3600.0) if fields.has("cp_seed_s") else 0.0,
         )
 
 

@@ -12,7 +12,7 @@ from common.errors import MissionError, ProtocolError
 from common.bus.keys import check_id, new_run_id
 from common.search.plan_archive import ArchiveKind, parse_epsilon
 from common.search.strategies import StrategyMix
-from common.bus.wire import DEFAULT_ADAPT_EVERY, DEFAULT_SYNC_TIMEOUT_S, MixMode, RunSettings, TopologyKind
+from common.bus.wire import DEFAULT_ADAPT_EVERY, DEFAULT_CP_SEED_S, DEFAULT_SYNC_TIMEOUT_S, MixMode, RunSettings, TopologyKind
 from common.bus.zenoh_config import Mode, ZenohSettings
 from wrnsga.cli import app
 
@@ -79,6 +79,7 @@ def coordinator(
     resume: Annotated[Path | None, typer.Option(help="Continue the run checkpointed in this directory (same run id, settings, seed and stopping options unless given again; islands that kept running reconnect).")] = None,
     resume_if_present: Annotated[bool, typer.Option("--resume-if-present", help="Resume from --out if it holds a checkpoint, else start afresh (for service managers that restart on failure).")] = False,
     checkpoint_every: Annotated[int, typer.Option(min=1, help="Checkpoint every this many rounds (and whenever the global front changed, at most once a second).")] = 3,
+    cp_seed_s: Annotated[float, typer.Option(min=0.0, max=3600.0, help="Deterministic seconds of CP-SAT each island spends on seed plans for its generation 0, with its own seed (0: off, the paper's random start).")] = DEFAULT_CP_SEED_S,
 ) -> None:
     """Publish MISSION, hand out strategy mixes, merge the islands' fronts, stop by the rule, write --out.
 
@@ -130,6 +131,7 @@ def coordinator(
             sync_timeout_s=sync_timeout,
             mixes=mixes,
             adapt_every=adapt_every,
+            cp_seed_s=cp_seed_s,
         ) if checkpoint is None else RunSettings.from_plain(checkpoint.settings, "checkpoint.settings")
         options = CoordinatorOptions(
             run_id=run,

@@ -32,6 +32,7 @@ def island(
     topology: Annotated[TopologyKind | None, typer.Option(help="Override the coordinator's topology.")] = None,
     coordinator_timeout: Annotated[float | None, typer.Option(min=0.1, help="Stop when the coordinator is gone this many seconds.")] = None,
     join_timeout: Annotated[float, typer.Option(min=0.1, help="Give up when no run answers within this many seconds.")] = 60.0,
+    cp_seed_s: Annotated[float | None, typer.Option(min=0.0, max=3600.0, help="Override the coordinator's CP-SAT seeding budget (deterministic s; 0: off).")] = None,
 ) -> None:
     """Join a run, search until the coordinator says stop, stream the front."""
     from island.worker import IslandError, IslandOptions, IslandOverrides, IslandWorker
@@ -55,7 +56,7 @@ def island(
             run_id=check_id(run_id, "run id") if run_id else None,
             island_id=check_id(island_id, "island id") if island_id else None,
             join_timeout_s=join_timeout,
-            overrides=IslandOverrides(migration_interval, migrants, topology, coordinator_timeout),
+            overrides=IslandOverrides(migration_interval, migrants, topology, coordinator_timeout, cp_seed_s),
         )
     except (ValueError, OSError) as error:
         typer.echo(f"error: {error}", err=True)

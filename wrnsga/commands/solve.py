@@ -13,12 +13,12 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from common.errors import MissionError
+from common.errors import InfeasibleMissionError, MissionError
 from common.reports.outputs import EXACT_HV_MAX_POINTS
 from common.fitness.evaluator import OBJECTIVES
 from common.search.plan_archive import ArchiveKind, parse_epsilon
 from common.search.strategies import StrategyKind, StrategyMix
-from common.bus.wire import DEFAULT_ADAPT_EVERY, DEFAULT_SYNC_TIMEOUT_S, MixMode, TopologyKind
+from common.bus.wire import DEFAULT_ADAPT_EVERY, DEFAULT_CP_SEED_S, DEFAULT_SYNC_TIMEOUT_S, MixMode, TopologyKind
 from island.engine import Engine, EngineReport
 from wrnsga.cli import app
 
@@ -28,6 +28,7 @@ if TYPE_CHECKING:
 __all__ = ["solve"]
 
 EXIT_INVALID_INPUT = 2
+EXIT_INFEASIBLE = 3  # as `wrnsga validate --feasibility`
 
 
 def _progress_callback(max_generations: int, stall_generations: int) -> tuple[Callable[[Engine, EngineReport], None], Callable[[], None]]:
@@ -99,6 +100,7 @@ def solve(
     adapt_every: Annotated[int, typer.Option(min=1, help="With --mixes adaptive: rounds (--sync: epochs) between switches.")] = DEFAULT_ADAPT_EVERY,
     time_limit: Annotated[float | None, typer.Option(min=0.0, help="With --islands > 1: stop after this many seconds.")] = None,
     no_restart: Annotated[bool, typer.Option("--no-restart", help="With --islands > 1: do not replace island processes that die.")] = False,
+    cp_seed_s: Annotated[float, typer.Option(min=0.0, max=3600.0, help="Deterministic seconds of CP-SAT: a check that some plan can be valid (an impossible mission stops here, exit 3, naming the constraints in conflict), then seed plans for generation 0 (each island its own). 0: off, the paper's random start.")] = DEFAULT_CP_SEED_S,
 ) -> None:
     """Search MISSION for non-dominated plans with WRNSGA-II and write them to --out."""
     from wrnsga.api import solve as solve_mission
@@ -120,7 +122,12 @@ def solve(
             topology=topology, time_limit_s=time_limit,
             sync=sync, sync_timeout_s=sync_timeout, mixes=mixes, adapt_every=adapt_every,
             restart=not no_restart, exact_hypervolume=exact_hypervolume, on_generation=callback,
+            cp_seed_s=cp_seed_s,
         )
+    except InfeasibleMissionError as error:
+        stop()
+        typer.echo(str(error), err=True)
+        raise typer.Exit(EXIT_INFEASIBLE) from None
     except MissionError as error:
         stop()
         typer.echo(str(error), err=True)
