@@ -108,14 +108,16 @@ def test_same_seed_same_front_files(tmp_path: Path) -> None:
 
 
 def test_no_valid_plan_is_not_an_error(tmp_path: Path) -> None:
-    """A mission no plan can satisfy (a 600 s task with a 10 s window): exit 0, says so, writes
+    """A mission no plan can satisfy (a 600 s task with a 10 s window), searched unseeded: exit 0, says so, writes
     the least-violating plans with their violations; HV 0, not converged, no first valid."""
     mission = json.loads((DATA / "tiny.json").read_text())
     mission["tasks"][0]["window_s"] = [0, 10]
     path = tmp_path / "impossible.json"
     path.write_text(json.dumps(mission))
     out = tmp_path / "run"
-    result = _solve(str(path), "--out", str(out), "--max-generations", "3", "--offspring-size", "40")
+    # Unseeded: with the default seeding the feasibility check refuses it first (below).
+    result = _solve(str(path), "--out", str(out), "--max-generations", "3", "--offspring-size", "40",
+                    "--cp-seed-s", "0")
     assert result.exit_code == 0, result.output
     assert "no valid plan" in result.output
     summary = json.loads((out / "summary.json").read_text())
@@ -131,6 +133,35 @@ def test_no_valid_plan_is_not_an_error(tmp_path: Path) -> None:
         assert set(plan["objectives"].values()) == {None}
     rows = list(csv.reader((out / "front.csv").open()))
     assert all(cell == "" for row in rows[1:] for cell in row[1:])
+
+
+def test_a_provably_impossible_mission_exits_3_without_searching(tmp_path: Path) -> None:
+    """With the default seeding, CP-SAT proves the 10 s window of a 600 s task impossible:
+    exit 3, the window named, no search and nothing written."""
+    mission = json.loads((DATA / "tiny.json").read_text())
+    mission["tasks"][0]["window_s"] = [0, 10]
+    path = tmp_path / "impossible.json"
+    path.write_text(json.dumps(mission))
+    out = tmp_path / "run"
+    result = _solve(str(path), "--out", str(out), "--max-generations", "3")
+    assert result.exit_code == 3, result.output
+    assert f"window of {mission['tasks'][0]['id']} [0 s, 10 s]" in result.output
+    assert "generation" not in result.output and not out.exists()
+
+
+@pytest.mark.slow
+def test_without_seeding_the_front_is_the_paper_engines_byte_for_byte(tmp_path: Path) -> None:
+    """`--cp-seed-s 0` runs the engine as before the CP seed: dataset 4, seed 1, 60 generations
+    writes tests/data/golden/dataset-04-seed-1-g60.front.csv (written by the code before it)
+    byte for byte. So does the default seeding there: generation 0's random draw already holds
+    valid plans, and seeds are asked for only when it holds none."""
+    golden = (DATA / "golden" / "dataset-04-seed-1-g60.front.csv").read_bytes()
+    for name, extra in (("off", ["--cp-seed-s", "0"]), ("default", [])):
+        out = tmp_path / name
+        result = _solve(str(REPO / "missions" / "dataset-04.json"), "--seed", "1", "--max-generations", "60",
+                        "--out", str(out), *extra)
+        assert result.exit_code == 0, result.output
+        assert (out / "front.csv").read_bytes() == golden, name
 
 
 def test_bad_mission_exits_2_with_its_problems(tmp_path: Path) -> None:

@@ -141,3 +141,49 @@ def test_subprocess_exit_statuses() -> None:
     assert "tasks[0].duration_s: must be at least 0, got -60" in bad.stderr.splitlines()
     assert bad.stdout == ""
     assert _run(str(DATA / "no-such-mission.json")).returncode == 2
+
+
+def _impossible(tmp_path: Path) -> Path:
+    """tiny.json with a task window shorter than the task (600 s of work in 10 s)."""
+    mission = json.loads(TINY.read_text())
+    mission["tasks"][0]["window_s"] = [0, 10]
+    path = tmp_path / "impossible.json"
+    path.write_text(json.dumps(mission))
+    return path
+
+
+def test_feasibility_names_the_conflict_and_exits_3(tmp_path: Path) -> None:
+    """`validate --feasibility` on a mission no plan can satisfy: exit 3, the window named;
+    --json gives the same as data."""
+    path = _impossible(tmp_path)
+    task_id = json.loads(path.read_text())["tasks"][0]["id"]
+    result = runner.invoke(app, ["validate", str(path), "--feasibility"])
+    assert result.exit_code == 3, result.output
+    assert "infeasible" in result.stdout and f"window of {task_id} [0 s, 10 s]" in result.stdout
+    result = runner.invoke(app, ["validate", str(path), "--feasibility", "--json"])
+    assert result.exit_code == 3, result.output
+    data = json.loads(result.stdout)
+    assert data["status"] == "infeasible" and data["conflicts"] == [f"window of {task_id} [0 s, 10 s]"]
+
+
+def test_feasibility_of_a_possible_mission_exits_0() -> None:
+    """tiny.json is feasible: exit 0 and says so."""
+    result = runner.invoke(app, ["validate", str(TINY), "--feasibility"])
+    assert result.exit_code == 0, result.output
+    assert "feasible" in result.stdout and "infeasible" not in result.stdout
+
+
+def test_feasibility_out_of_budget_exits_4() -> None:
+    """Dataset 16 needs about 0.2 deterministic s to decide; with 0.01 s the answer is
+    unknown: exit 4 (deterministic time, so the same on any machine)."""
+    result = runner.invoke(app, ["validate", str(REPO / "missions" / "dataset-16.json"), "--feasibility",
+                                 "--cp-seed-s", "0.01"])
+    assert result.exit_code == 4, result.output
+    assert "unknown" in result.stdout
+
+
+def test_feasibility_subprocess_exit_code(tmp_path: Path) -> None:
+    """The exit status reaches the shell: 3 from a real `python -m wrnsga`."""
+    done = subprocess.run([sys.executable, "-m", "wrnsga", "validate", str(_impossible(tmp_path)), "--feasibility"],
+                          capture_output=True, text=True, cwd=REPO, timeout=120)
+    assert done.returncode == 3, done.stderr
