@@ -102,6 +102,21 @@ def test_settings_carry_the_archive_and_older_ones_read_as_the_full_archive() ->
         RunSettings.from_plain({**RunSettings().to_wire(), "epsilon": [1.0, -2.0]})
 
 
+def test_settings_carry_the_cp_seed_and_unseeded_ones_are_written_as_before() -> None:
+    """cp_seed_s travels when seeding is on and reaches the engine's settings; an unseeded run's
+    settings have no such key (as before the CP seed) and read back as off; a budget out of
+    [0, 3600] is refused."""
+    from island.worker import _engine_settings
+
+    seeded = RunSettings(cp_seed_s=2.0)
+    assert RunSettings.from_plain(seeded.to_wire()) == seeded
+    assert _engine_settings(seeded).cp_seed_s == 2.0
+    assert "cp_seed_s" not in RunSettings().to_wire()
+    assert RunSettings.from_plain(RunSettings().to_wire()).cp_seed_s == 0.0
+    with pytest.raises(ProtocolError, match="cp_seed_s"):
+        RunSettings.from_plain({**RunSettings().to_wire(), "cp_seed_s": -1.0})
+
+
 def test_settings_carry_sync_and_older_ones_read_as_asynchronous() -> None:
     """`sync` and its timeout travel in the settings; settings without them (a peer or a
     checkpoint from before sync mode) read as an asynchronous run with the default timeout."""
