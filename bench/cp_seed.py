@@ -17,11 +17,11 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from common.feasibility.check import check_feasibility  # noqa: E402
-from common.files.mission_file import load_mission  # noqa: E402
-from common.fitness.evaluator import Fitness  # noqa: E402
-from common.search.strategies import StrategyMix  # noqa: E402
-from island.engine import Engine, EngineSettings  # noqa: E402
+from common.feasibility.check import check_feasibility
+from common.files.mission_file import load_mission
+from common.fitness.evaluator import Fitness
+from common.search.strategies import StrategyMix
+from island.engine import Engine, EngineSettings
 
 REPO = Path(__file__).resolve().parents[1]
 

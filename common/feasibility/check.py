@@ -7,9 +7,15 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 from enum import Enum
+from typing import TYPE_CHECKING
 
 from common.feasibility.core import Core
 from common.fitness.evaluator import Fitness
+
+if TYPE_CHECKING:
+    from ortools.sat.python import cp_model
+
+    from common.feasibility.model import CoreModel
 
 __all__ = ["Feasibility", "FeasibilityReport", "check_feasibility", "solver_for"]
 
@@ -48,7 +54,7 @@ class FeasibilityReport:
                 "deterministic_s": self.deterministic_s}
 
 
-def solver_for(budget_s: float, seed: int) -> object:
+def solver_for(budget_s: float, seed: int) -> cp_model.CpSolver:
     """A CP-SAT solver bounded by deterministic time, one worker and a fixed seed: the same
     model gives the same search on any machine and under any load."""
     from ortools.sat.python import cp_model
@@ -84,13 +90,13 @@ def check_feasibility(fitness: Fitness, budget_s: float, *, minimize: bool = Tru
         return FeasibilityReport(Feasibility.INFEASIBLE, tuple(static), time.perf_counter() - began, 0.0)
     built = CoreModel.build(core, fitness.mission, named=True, earliest=False)
     solver = solver_for(budget_s, CHECK_SEED)
-    status = solver.solve(built.model)  # type: ignore[attr-defined]
-    spent = float(solver.deterministic_time)  # type: ignore[attr-defined]
+    status = solver.solve(built.model)
+    spent = float(solver.deterministic_time)
     if status in (cp_model.OPTIMAL, cp_model.FEASIBLE):
         return FeasibilityReport(Feasibility.FEASIBLE, (), time.perf_counter() - began, spent)
     if status != cp_model.INFEASIBLE:
         return FeasibilityReport(Feasibility.UNKNOWN, (), time.perf_counter() - began, spent)
-    core_indices = list(solver.sufficient_assumptions_for_infeasibility())  # type: ignore[attr-defined]
+    core_indices = list(solver.sufficient_assumptions_for_infeasibility())
     if minimize:
         core_indices, spent = _shrink(built, core_indices, budget_s, spent)
     names = tuple(built.assumptions[i] for i in core_indices if i in built.assumptions)
@@ -99,14 +105,11 @@ def check_feasibility(fitness: Fitness, budget_s: float, *, minimize: bool = Tru
     return FeasibilityReport(Feasibility.INFEASIBLE, names, time.perf_counter() - began, spent)
 
 
-def _shrink(built: object, indices: list[int], budget_s: float, spent: float) -> tuple[list[int], float]:
+def _shrink(built: CoreModel, indices: list[int], budget_s: float, spent: float) -> tuple[list[int], float]:
     """Drop each assumption in turn while the rest stays infeasible (deletion filter), within
     what is left of the budget: a smaller set names the conflict more precisely."""
     from ortools.sat.python import cp_model
 
-    from common.feasibility.model import CoreModel
-
-    assert isinstance(built, CoreModel)
     model = built.model
     kept = list(indices)
     for index in list(indices):
@@ -116,8 +119,8 @@ def _shrink(built: object, indices: list[int], budget_s: float, spent: float) ->
         model.clear_assumptions()
         model.add_assumptions([model.get_bool_var_from_proto_index(i) for i in trial])
         solver = solver_for(max(budget_s - spent, 0.01), CHECK_SEED)
-        status = solver.solve(model)  # type: ignore[attr-defined]
-        spent += float(solver.deterministic_time)  # type: ignore[attr-defined]
+        status = solver.solve(model)
+        spent += float(solver.deterministic_time)
         if status == cp_model.INFEASIBLE:
             kept = trial
     return kept, spent

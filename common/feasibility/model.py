@@ -21,7 +21,9 @@ from common.mission.model import Mission, Relation
 
 __all__ = ["CoreModel"]
 
-LinearExpr = cp_model.LinearExprT
+#: What the model's sums are made of (CP-SAT's own alias also admits numpy integers, which its
+#: operators' type stubs do not).
+LinearExpr = cp_model.LinearExpr | cp_model.IntVar | int
 #: The seed model keeps fuel, range and flight time this far inside their limits: its legs and
 #: burns are rounded, and a plan right at a limit would break it when flown exactly.
 _MARGIN = 0.995
@@ -86,7 +88,7 @@ class CoreModel:
             else:
                 model.add(sum(uavs) == 1)  # an empty sum (no UAV can do it) is refused earlier
                 self.duration.append(int(core.duration_ticks[t, 1]))
-        ends = [self.start[t] + self.duration[t] for t in range(n_t)]
+        ends: list[LinearExpr] = [self.start[t] + self.duration[t] for t in range(n_t)]
 
         for u in range(n_u):
             used = model.new_bool_var(f"used_{u}")
@@ -133,24 +135,24 @@ class CoreModel:
                 continue
             lo, hi = int(core.window_lo_ticks[t]), int(core.window_hi_ticks[t])
             shown_hi = "open" if hi < 0 else f"{hi / TICKS_PER_S:g} s"
-            literal = switch(f"window of {task_ids[t]} [{lo / TICKS_PER_S:g} s, {shown_hi}]")
-            enforce(model.add(self.start[t] >= lo), literal)
+            window = switch(f"window of {task_ids[t]} [{lo / TICKS_PER_S:g} s, {shown_hi}]")
+            enforce(model.add(self.start[t] >= lo), window)
             if hi >= 0:
-                enforce(model.add(ends[t] <= hi), literal)
+                enforce(model.add(ends[t] <= hi), window)
 
         bounds: list[list[LinearExpr]] = [[] for _ in range(n_t)]  # lower bounds on each start
         for a, code, b in core.deps:
             relation = RELATIONS[int(code)]
-            literal = switch(f"time dependency {task_ids[a]} {relation.value} {task_ids[b]}")
+            dependency = switch(f"time dependency {task_ids[a]} {relation.value} {task_ids[b]}")
             for constraint in _relation(relation, self.start[a], ends[a], self.start[b], ends[b]):
-                enforce(model.add(constraint), literal)
+                enforce(model.add(constraint), dependency)
             for target, bound in _relation_bounds(relation, self.start[a], ends[a], self.duration[a],
                                                   self.start[b], ends[b], self.duration[b], a, b):
                 bounds[target].append(bound)
 
         for a, code, b in core.vdeps:
             same = int(code) == 0
-            literal = switch(f"vehicle dependency {task_ids[a]} {'same' if same else 'different'} {task_ids[b]}")
+            vehicle = switch(f"vehicle dependency {task_ids[a]} {'same' if same else 'different'} {task_ids[b]}")
             both = [u for u in range(n_u) if (a, u) in self.assign and (b, u) in self.assign]
             if same:
                 shared = []
@@ -159,22 +161,22 @@ class CoreModel:
                     model.add_implication(together, self.assign[a, u])
                     model.add_implication(together, self.assign[b, u])
                     shared.append(together)
-                enforce(model.add_bool_or(shared) if shared else model.add_bool_or([]), literal)
+                enforce(model.add_bool_or(shared), vehicle)  # empty: no UAV can do both
             else:
                 for u in both:
-                    enforce(model.add_bool_or([~self.assign[a, u], ~self.assign[b, u]]), literal)
+                    enforce(model.add_bool_or([~self.assign[a, u], ~self.assign[b, u]]), vehicle)
 
         for u in range(n_u):
             accepting = [g for g in range(n_g) if core.gcs_accepts[u, g]]
             for g in accepting:
                 self.control[u, g] = model.new_bool_var(f"c_{u}_{g}")
-            literal = switch(f"GCS type of {uav_ids[u]}") if self.arcs[u] else None
-            enforce(model.add(sum(self.control[u, g] for g in accepting) == self.used[u]), literal)
+            gcs_type = switch(f"GCS type of {uav_ids[u]}") if self.arcs[u] else None
+            enforce(model.add(sum(self.control[u, g] for g in accepting) == self.used[u]), gcs_type)
         for g in range(n_g):
             controlled = [self.control[u, g] for u in range(n_u) if (u, g) in self.control]
             if len(controlled) > int(core.gcs_max_uavs[g]):
-                literal = switch(f"capacity of {mission.ground_stations[g].id} ({int(core.gcs_max_uavs[g])} UAVs)")
-                enforce(model.add(sum(controlled) <= int(core.gcs_max_uavs[g])), literal)
+                capacity = switch(f"capacity of {mission.ground_stations[g].id} ({int(core.gcs_max_uavs[g])} UAVs)")
+                enforce(model.add(sum(controlled) <= int(core.gcs_max_uavs[g])), capacity)
 
         if earliest:
             self._earliest_schedule(bounds, ends)
@@ -195,20 +197,21 @@ class CoreModel:
                 if (t, u) not in self.assign:
                     continue
                 x = self.assign[t, u]
-                if isinstance(self.duration[t], int):
-                    busy[t] = self.duration[t] * x
+                duration = self.duration[t]
+                if isinstance(duration, int):
+                    busy[t] = duration * x
                 else:
                     held = model.new_int_var(0, int(core.duration_ticks[t, 1]), f"busy_{t}_{u}")
                     model.add(held == self.duration[t]).only_enforce_if(x)
                     model.add(held == 0).only_enforce_if(~x)
                     busy[t] = held
             wait = int(core.wait_burn_mg_tick[u])
-            fuel = [wait * (self.landing[u] - self.takeoff[u])]
+            fuel: list[LinearExpr] = [wait * (self.landing[u] - self.takeoff[u])]
             fuel += [(int(core.leg_fuel_mg[u, a, b]) - wait * int(core.leg_ticks[u, a, b])) * arc
                      for (a, b), arc in arcs.items()]
             fuel += [int(core.sensor_burn_mg_tick[t, u]) * held for t, held in busy.items()]
             model.add(sum(fuel) <= int(core.fuel_mg[u] * _MARGIN))
-            distance = [int(core.leg_dist_e4nm[u, a, b]) * arc for (a, b), arc in arcs.items()]
+            distance: list[LinearExpr] = [int(core.leg_dist_e4nm[u, a, b]) * arc for (a, b), arc in arcs.items()]
             distance += [int(core.task_dist_e4nm_tick[u]) * held for held in busy.values()]
             model.add(sum(distance) <= int(core.range_e4nm[u] * _MARGIN))
             for g in range(core.n_gcs):
@@ -281,7 +284,8 @@ class CoreModel:
         sequences = []
         for arcs in self.arcs:
             successor = {a: b for (a, b), var in arcs.items() if value.boolean_value(var)}
-            sequence, node = [], successor.get(base, base)
+            sequence: list[int] = []
+            node = successor.get(base, base)
             while node != base and len(sequence) <= core.n_tasks:
                 sequence.append(node)
                 node = successor.get(node, base)
@@ -342,7 +346,7 @@ class CoreModel:
         return genomes
 
 
-def _relation(relation: Relation, sa: LinearExpr, ea: LinearExpr, sb: LinearExpr, eb: LinearExpr) -> list[cp_model.BoundedLinearExpression]:
+def _relation(relation: Relation, sa: LinearExpr, ea: LinearExpr, sb: LinearExpr, eb: LinearExpr) -> list[cp_model.BoundedLinearExpression | bool]:
     """`a relation b` as linear constraints (docs/MODEL.md, the table of relations)."""
     gap = GAP_TICKS
     if relation is Relation.BEFORE:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -21,6 +22,9 @@ from common.feasibility.separation import too_close_arcs
 from common.fitness.evaluator import FAMILIES, Fitness
 from common.mission.encoding import Genomes
 from common.search.pareto import plan_keys, unique_rows
+
+if TYPE_CHECKING:
+    from common.feasibility.model import CoreModel
 
 __all__ = ["N_GREEDY", "OBJECTIVE_KINDS", "SeedResult", "seed_plans"]
 
@@ -81,11 +85,11 @@ def seed_plans(fitness: Fitness, budget_s: float, seed: int) -> SeedResult:
                 break
             collector = _Collector(built)
             solver = solver_for(left, int(seed) * 7919 + i)
-            status = solver.solve(built.model, collector.callback)  # type: ignore[attr-defined]
-            used = float(solver.deterministic_time)  # type: ignore[attr-defined]
+            status = solver.solve(built.model, collector.callback)
+            used = float(solver.deterministic_time)
             spent += used
             left -= used
-            statuses.append(solver.status_name(status))  # type: ignore[attr-defined]
+            statuses.append(solver.status_name(status))
             if not collector.plans:
                 break
             found = Genomes.concat(collector.plans)
@@ -100,19 +104,16 @@ def seed_plans(fitness: Fitness, budget_s: float, seed: int) -> SeedResult:
                 if pairs and scores.total[k] == scores.violations[k, SEPARATION]:
                     built.forbid_pairs(pairs)  # only separation: those legs may not be flown together
                 else:
-                    built.forbid(arcs)  # type: ignore[arg-type]
+                    built.forbid(arcs)
     genomes = Genomes.concat(plans)
     genomes = genomes.take(unique_rows(plan_keys(genomes)))
     valid = int((fitness.evaluate(genomes).total == 0).sum())
     return SeedResult(genomes, valid, greedy_valid, tuple(statuses), time.perf_counter() - began, spent)
 
 
-def _objective(built: object, kind: str) -> None:
+def _objective(built: CoreModel, kind: str) -> None:
     from ortools.sat.python import cp_model
 
-    from common.feasibility.model import CoreModel
-
-    assert isinstance(built, CoreModel)
     model = built.model
     makespan = model.new_int_var(0, 2 * built.core.horizon_ticks, "makespan")
     model.add_max_equality(makespan, built.landing)
@@ -127,12 +128,9 @@ def _objective(built: object, kind: str) -> None:
 class _Collector:
     """Keeps each improving solution's plan and its routes (one worker: always in the same order)."""
 
-    def __init__(self, built: object) -> None:
+    def __init__(self, built: CoreModel) -> None:
         from ortools.sat.python import cp_model
 
-        from common.feasibility.model import CoreModel
-
-        assert isinstance(built, CoreModel)
         outer = self
 
         class Callback(cp_model.CpSolverSolutionCallback):
@@ -145,5 +143,5 @@ class _Collector:
 
         self.hint: Hint | None = None
         self.plans: list[Genomes] = []
-        self.arcs: list[list[object]] = []
+        self.arcs: list[list[cp_model.IntVar]] = []
         self.callback = Callback()

@@ -13,7 +13,7 @@ import numpy as np
 
 from common.fitness.evaluator import Fitness
 from common.fitness.tables import FEET_PER_NM
-from common.fitness.trajectory import plan_trajectories
+from common.fitness.trajectory import UavTrajectory, plan_trajectories
 from common.mission.encoding import Genomes
 
 __all__ = ["Arc", "too_close_arcs"]
@@ -22,7 +22,7 @@ Arc = tuple[int, int, int]  # (UAV, from node, to node), node T = the base
 _MAX_PAIRS = 16
 
 
-def _flight(fitness: Fitness, genomes: Genomes) -> list[tuple[int, float, float, np.ndarray, list[Arc], list[tuple[str, int]]]]:
+def _flight(fitness: Fitness, genomes: Genomes) -> list[tuple[int, float, float, UavTrajectory, list[Arc], list[tuple[str, int]]]]:
     """Per used UAV: index, take-off, landing, points (k, 4), and per segment its arc and state."""
     mission = fitness.mission
     n_t = fitness.space.n_tasks
@@ -53,7 +53,7 @@ def _flight(fitness: Fitness, genomes: Genomes) -> list[tuple[int, float, float,
                 arcs.append(arcs[-1])
                 states.append(("wait", task_index[str(segment.task)]))
         flights.append((u, flight.takeoff_s, flight.landing_s, flight, arcs, states))
-    return flights  # type: ignore[return-value]
+    return flights
 
 
 def too_close_arcs(fitness: Fitness, genomes: Genomes) -> list[tuple[Arc, Arc]]:

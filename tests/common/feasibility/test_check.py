@@ -5,8 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-
 from builders import build, mission_dict, task, uav
+
 from common.feasibility.check import Feasibility, check_feasibility
 from common.files.mission_file import load_mission
 from common.fitness.evaluator import Fitness
