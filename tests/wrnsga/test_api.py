@@ -15,7 +15,7 @@ import pytest
 from typer.testing import CliRunner
 
 import wrnsga
-from common.errors import MissionError, PlanError
+from common.errors import InfeasibleMissionError, MissionError, PlanError
 from common.fitness.evaluator import OBJECTIVES
 from wrnsga.cli import app
 
@@ -142,6 +142,23 @@ def test_bad_input_raises_the_project_errors(tmp_path: Path) -> None:
         wrnsga.solve(mission, mutation_rate=2.0)
     with pytest.raises(ValueError, match="islands"):
         wrnsga.solve(mission, islands=0)
+    with pytest.raises(ValueError, match="cp_seed_s"):
+        wrnsga.solve(mission, cp_seed_s=-1.0)
+
+
+def test_a_provably_impossible_mission_raises_before_any_search() -> None:
+    """A 600 s task in a 10 s window: with the default seeding `solve` raises
+    InfeasibleMissionError naming the window; with cp_seed_s=0 it searches (and finds nothing)."""
+    data = json.loads(TINY.read_text())
+    data["tasks"][0]["window_s"] = [0, 10]
+    from common.files.mission_file import mission_from_dict
+
+    mission = mission_from_dict(data, "impossible.json")
+    with pytest.raises(InfeasibleMissionError, match=rf"window of {data['tasks'][0]['id']} \[0 s, 10 s\]") as caught:
+        wrnsga.solve(mission, max_generations=2)
+    assert caught.value.conflicts == [f"window of {data['tasks'][0]['id']} [0 s, 10 s]"]
+    result = wrnsga.solve(mission, max_generations=2, offspring_size=20, cp_seed_s=0.0)
+    assert not result.found_valid
 
 
 @pytest.mark.slow
