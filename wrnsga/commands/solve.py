@@ -157,6 +157,15 @@ def _reproducibility(summary: dict[str, object]) -> str:
     return f"; NOT reproducible from epoch {record.get('broken_at_epoch')} ({record.get('reason')})"
 
 
+def _seeding(summary: dict[str, object]) -> str:
+    """"; generation 0 seeded: N plans, V valid, S s" when the CP-SAT seed ran, else nothing."""
+    seeding = summary.get("seeding")
+    if not isinstance(seeding, dict):
+        return ""
+    return (f"; generation 0 seeded: {seeding['plans']} plans, {seeding['valid']} valid, "
+            f"{seeding['wall_s']:.1f} s")
+
+
 def _outcome(result: "SolveResult", out: Path) -> str:
     """One line on what the run found and where it went."""
     summary = result.summary
@@ -170,9 +179,10 @@ def _outcome(result: "SolveResult", out: Path) -> str:
                 f"dropped messages {dropped}{_reproducibility(summary)}; written to {out}")
     if result.found_valid:
         return (f"{summary['valid_plans']} non-dominated valid plans after {summary['generations']} generations "
-                f"({summary['evaluations']} evaluations, {summary['wall_time_s']:.1f} s, {stopped}); "
+                f"({summary['evaluations']} evaluations, {summary['wall_time_s']:.1f} s, {stopped}{_seeding(summary)}); "
                 f"hypervolume {hv['value']:.4f}{'' if hv['exact'] else ' (estimate)'} on the front's own bounds, "
                 f"reference point {_reference_point(hv)}; written to {out}")
     fewest = int(result.batch.violations.min()) if len(result.batch) else 0
-    return (f"no valid plan found in {summary['generations']} generations; wrote the {len(result.batch)} "
+    seeded = f" ({_seeding(summary)[2:]})" if "seeding" in summary else ""
+    return (f"no valid plan found in {summary['generations']} generations{seeded}; wrote the {len(result.batch)} "
             f"least-violating plans ({fewest} violations each) with their violations to {out}")
