@@ -33,8 +33,8 @@ N_GREEDY = 16
 #: the number of UAVs used (then the latest landing): three corners of the front.
 OBJECTIVE_KINDS = ("makespan", "flight_time", "uavs")
 _MAX_RETRIES = 4  # re-solves after a refused plan, per objective
-_MAX_SOLUTIONS = 6
-SEPARATION = FAMILIES.index("separation")  # solutions kept per solve (the improving ones, last first)
+_MAX_SOLUTIONS = 6  # solutions kept per solve (the improving ones, last first)
+SEPARATION = FAMILIES.index("separation")
 
 
 @dataclass(frozen=True, slots=True)
