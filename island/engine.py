@@ -62,6 +62,7 @@ from common.search.survival import ConstraintRule, Survival, nsga2_survival
 from common.search.variation import OPERATORS, random_population, vary
 
 if TYPE_CHECKING:
+    from common.feasibility.seed import SeedResult
     from common.fitness.evaluator import Fitness
 
 __all__ = [
@@ -74,6 +75,7 @@ __all__ = [
 ]
 
 SNAPSHOT_FORMAT = "wrnsga-engine/1"
+MAX_CP_SEED_S = 3600.0
 
 
 class EngineOrderError(WrnsgaError):
@@ -99,6 +101,9 @@ class EngineSettings:
     constraints: ConstraintRule = ConstraintRule.COUNT
     restart_after: int = 0
     """Generations without a better invalid best before a restart; 0: never restart."""
+    #: Deterministic seconds of CP-SAT for generation 0's seed plans (`common.feasibility`);
+    #: 0 (the paper's engine) draws generation 0 at random only. The CLI and API default to 2.
+    cp_seed_s: float = 0.0
 
     def __post_init__(self) -> None:
         problems = []
@@ -113,6 +118,8 @@ class EngineSettings:
                 problems.append(f"{name} must be at least 1, got {getattr(self, name)}")
         if self.max_generations < 0:
             problems.append(f"max_generations must be at least 0, got {self.max_generations}")
+        if not (0.0 <= self.cp_seed_s <= MAX_CP_SEED_S):
+            problems.append(f"cp_seed_s must lie in [0, {MAX_CP_SEED_S:g}], got {self.cp_seed_s}")
         if not 0.0 <= self.mutation_rate <= 1.0:
             problems.append(f"mutation_rate must lie in [0, 1], got {self.mutation_rate}")
         try:
@@ -218,6 +225,7 @@ class Engine:
         self._best_invalid = np.inf  # the best ranking key while no valid plan exists
         self._since_better = 0  # generations since it improved
         self._restarts = 0
+        self._seeding: SeedResult | None = None
 
     # -- properties ---------------------------------------------------------------------------
     @property
@@ -244,6 +252,11 @@ class Engine:
     @property
     def seed(self) -> int:
         return self._seed
+
+    @property
+    def seeding(self) -> SeedResult | None:
+        """Generation 0's seed plans and their cost (None: seeding off or not run yet)."""
+        return self._seeding
 
     @property
     def generation(self) -> int:
@@ -297,6 +310,16 @@ class Engine:
             self._since_better = 0
         else:
             self._since_better += 1
+    def _seed_plans(self) -> Genomes:
+        """Generation 0's CP-SAT and greedy seed plans (`common.feasibility.seed`), asked for only
+        when the random draw holds no valid plan: where it does, seeds that all share the
+        fastest legs crowd the population (dataset 4, seed 1: hypervolume 0.550 against 0.604
+        unseeded on shared bounds, stopped at generation 201 against 385). From a generator of
+        their own, after the draw, so the random part stays the unseeded run's."""
+        from common.feasibility.seed import seed_plans
+
+        self._seeding = seed_plans(self._fitness, self._settings.cp_seed_s, self._seed)
+        return self._seeding.genomes
 
     def _take_immigrants(self) -> list[Genomes]:
         immigrants, self._immigrants = self._immigrants, []
@@ -309,6 +332,8 @@ class Engine:
             newcomers = [random_population(self._space, self._mix, settings.offspring_size, self._rng)]
             newcomers += self._take_immigrants()
             fresh = self._evaluate(Genomes.concat(newcomers) if len(newcomers) > 1 else newcomers[0])
+            if settings.cp_seed_s > 0 and not (fresh.violations == 0).any():
+                fresh = PlanBatch.concat([fresh, self._evaluate(self._seed_plans())])
             pool, pool_keys = fresh, plan_keys(fresh.genomes)
             fresh_keys = pool_keys
         elif self._restart_due():

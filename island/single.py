@@ -147,6 +147,8 @@ def run_single_island(
     }
     if settings.restart_after:
         summary["restarts"] = report.restarts  # only runs that may restart have the key
+    if engine.seeding is not None:
+        summary["seeding"] = engine.seeding.as_dict()
     log.info(
         "solve done generations=%d evaluations=%d front=%d valid=%s wall_time_s=%.2f",
         report.generation, report.evaluations, len(front), summary["valid_plans"], wall_time_s,

@@ -82,6 +82,7 @@ class IslandOverrides:
     coordinator_timeout_s: float | None = None
     constraints: str | None = None
     restart_after: int | None = None
+    cp_seed_s: float | None = None
 
     def apply(self, settings: RunSettings) -> RunSettings:
         changes = {f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None}

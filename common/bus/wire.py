@@ -33,6 +33,7 @@ from common.search.strategies import StrategyMix
 from common.search.survival import ConstraintRule
 
 __all__ = [
+    "DEFAULT_CP_SEED_S",
     "FORMAT_VERSION",
     "ENCODING",
     "MAX_MESSAGE_BYTES",
@@ -84,6 +85,10 @@ _MAX_DIM = 1 << 20
 DEFAULT_SYNC_TIMEOUT_S = 30.0
 #: Adaptive runs: rounds (sync: epochs) between two mix switches.
 DEFAULT_ADAPT_EVERY = 10
+#: Deterministic CP-SAT seconds of the feasibility check and the seed plans that `wrnsga solve`,
+#: `wrnsga coordinator` and `wrnsga.solve` spend by default (RunSettings itself defaults to off,
+#: as EngineSettings: the paper's engine).
+DEFAULT_CP_SEED_S = 2.0
 
 JsonValue: TypeAlias = "None | bool | int | float | str | list[JsonValue] | dict[str, JsonValue]"
 
@@ -500,13 +505,18 @@ class RunSettings:
     #: and generations without a better invalid best before a restart (0: never).
     constraints: str = "count"
     restart_after: int = 0
+    #: Deterministic CP-SAT seconds each island spends on its own seed plans for generation 0
+    #: (EngineSettings.cp_seed_s; 0: off).
+    cp_seed_s: float = 0.0
 
     def to_wire(self) -> dict[str, object]:
-        # A fixed run's settings are written as before the adaptive mode (messages, summary.json).
+        # A fixed run's settings are written as before the adaptive mode (messages, summary.json),
+        # and an unseeded run's as before the CP seed.
         adaptive = {"mixes": self.mixes.value, "adapt_every": self.adapt_every} if self.mixes is MixMode.ADAPTIVE else {}
         # So are a run's with the paper's ranking of invalid plans and no restarts.
         graded = {"constraints": self.constraints} if self.constraints != "count" else {}
         restarting = {"restart_after": self.restart_after} if self.restart_after else {}
+        seeded = {"cp_seed_s": self.cp_seed_s} if self.cp_seed_s > 0 else {}
         return {
             "population_size": self.population_size,
             "offspring_size": self.offspring_size,
@@ -526,6 +536,7 @@ class RunSettings:
             **adaptive,
             **graded,
             **restarting,
+            **seeded,
         }
 
     @classmethod
@@ -562,6 +573,8 @@ class RunSettings:
             # from those of runs that keep the paper's rule without restarts.
             constraints=fields.enum("constraints", ConstraintRule).value if fields.has("constraints") else "count",  # type: ignore[attr-defined]
             restart_after=fields.integer("restart_after", 0, 1_000_000) if fields.has("restart_after") else 0,
+            # Absent from messages of unseeded runs and of versions before the CP seed: off.
+            cp_seed_s=fields.number("cp_seed_s", 0.0, 3600.0) if fields.has("cp_seed_s") else 0.0,
         )
 
 

@@ -37,6 +37,7 @@ def island(
     constraints: Annotated[ConstraintRule | None, typer.Option(help="Override the coordinator's ranking of invalid plans. " + CONSTRAINTS_HELP)] = None,
     restart_after: Annotated[int | None, typer.Option(min=0, help="Override the coordinator's restart setting. " + RESTART_AFTER_HELP)] = None,
     threads: Annotated[int | None, typer.Option(min=1, help="Plans scored side by side (default: the cores this process may use); the front does not depend on it.")] = None,
+    cp_seed_s: Annotated[float | None, typer.Option(min=0.0, max=3600.0, help="Override the coordinator's CP-SAT seeding budget (deterministic s; 0: off).")] = None,
 ) -> None:
     """Join a run, search until the coordinator says stop, stream the front."""
     from island.worker import IslandError, IslandOptions, IslandOverrides, IslandWorker
@@ -61,7 +62,7 @@ def island(
             island_id=check_id(island_id, "island id") if island_id else None,
             join_timeout_s=join_timeout,
             overrides=IslandOverrides(migration_interval, migrants, topology, coordinator_timeout,
-                                      None if constraints is None else constraints.value, restart_after),
+                                      None if constraints is None else constraints.value, restart_after, cp_seed_s),
             threads=threads,
         )
     except (ValueError, OSError) as error:

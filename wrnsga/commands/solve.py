@@ -14,14 +14,14 @@ from typing import TYPE_CHECKING, Annotated
 import numpy as np
 import typer
 
-from common.errors import MissionError, Problem
+from common.errors import InfeasibleMissionError, MissionError, Problem
 from common.files.mission_file import crossing_problems, load_mission
 from common.reports.outputs import EXACT_HV_MAX_POINTS
 from common.fitness.evaluator import FAMILIES, OBJECTIVES
 from common.search.plan_archive import ArchiveKind, parse_epsilon
 from common.search.strategies import StrategyKind, StrategyMix
 from common.search.survival import ConstraintRule
-from common.bus.wire import DEFAULT_ADAPT_EVERY, DEFAULT_SYNC_TIMEOUT_S, MixMode, TopologyKind
+from common.bus.wire import DEFAULT_ADAPT_EVERY, DEFAULT_CP_SEED_S, DEFAULT_SYNC_TIMEOUT_S, MixMode, TopologyKind
 from island.engine import Engine, EngineReport
 from wrnsga.cli import app
 from wrnsga.commands.search_options import CONSTRAINTS_HELP, RESTART_AFTER_HELP
@@ -32,6 +32,7 @@ if TYPE_CHECKING:
 __all__ = ["solve"]
 
 EXIT_INVALID_INPUT = 2
+EXIT_INFEASIBLE = 3  # as `wrnsga validate --feasibility`
 
 
 def _progress_callback(max_generations: int, stall_generations: int) -> tuple[Callable[[Engine, EngineReport], None], Callable[[], None]]:
@@ -106,6 +107,7 @@ def solve(
     adapt_every: Annotated[int, typer.Option(min=1, help="With --mixes adaptive: rounds (--sync: epochs) between switches.")] = DEFAULT_ADAPT_EVERY,
     time_limit: Annotated[float | None, typer.Option(min=0.0, help="With --islands > 1: stop after this many seconds.")] = None,
     no_restart: Annotated[bool, typer.Option("--no-restart", help="With --islands > 1: do not replace island processes that die.")] = False,
+    cp_seed_s: Annotated[float, typer.Option(min=0.0, max=3600.0, help="Deterministic seconds of CP-SAT: a check that some plan can be valid (an impossible mission stops here, exit 3, naming the constraints in conflict), then seed plans for generation 0 (each island its own). 0: off, the paper's random start.")] = DEFAULT_CP_SEED_S,
 ) -> None:
     """Search MISSION for non-dominated plans with WRNSGA-II and write them to --out."""
     from wrnsga.api import solve as solve_mission
@@ -131,7 +133,12 @@ def solve(
             topology=topology, time_limit_s=time_limit,
             sync=sync, sync_timeout_s=sync_timeout, mixes=mixes, adapt_every=adapt_every,
             restart=not no_restart, exact_hypervolume=exact_hypervolume, threads=threads, on_generation=callback,
+            cp_seed_s=cp_seed_s,
         )
+    except InfeasibleMissionError as error:
+        stop()
+        typer.echo(str(error), err=True)
+        raise typer.Exit(EXIT_INFEASIBLE) from None
     except MissionError as error:
         stop()
         typer.echo(str(error), err=True)
@@ -176,6 +183,15 @@ def _breaks(result: SolveResult, crossings: list[Problem]) -> str:
     return f"; they break: {listed}" + (f"; cause: {'; '.join(causes)}" if causes else "")
 
 
+def _seeding(summary: dict[str, object]) -> str:
+    """"; generation 0 seeded: N plans, V valid, S s" when the CP-SAT seed ran, else nothing."""
+    seeding = summary.get("seeding")
+    if not isinstance(seeding, dict):
+        return ""
+    return (f"; generation 0 seeded: {seeding['plans']} plans, {seeding['valid']} valid, "
+            f"{seeding['wall_s']:.1f} s")
+
+
 def _outcome(result: "SolveResult", out: Path, crossings: list[Problem] | None = None) -> str:
     """One line on what the run found and where it went."""
     summary = result.summary
@@ -191,11 +207,12 @@ def _outcome(result: "SolveResult", out: Path, crossings: list[Problem] | None =
                 f"{_breaks(result, crossings or []) if not result.found_valid and len(result.batch) else ''}")
     if result.found_valid:
         return (f"{summary['valid_plans']} non-dominated valid plans after {summary['generations']} generations "
-                f"({summary['evaluations']} evaluations, {summary['wall_time_s']:.1f} s, {stopped}); "
+                f"({summary['evaluations']} evaluations, {summary['wall_time_s']:.1f} s, {stopped}{_seeding(summary)}); "
                 f"hypervolume {hv['value']:.4f}{'' if hv['exact'] else ' (estimate)'} on the front's own bounds, "
                 f"reference point {_reference_point(hv)}; written to {out}")
     fewest = int(result.batch.violations.min()) if len(result.batch) else 0
-    return (f"no valid plan found in {summary['generations']} generations; wrote the {len(result.batch)} "
+    seeded = f" ({_seeding(summary)[2:]})" if "seeding" in summary else ""
+    return (f"no valid plan found in {summary['generations']} generations{seeded}; wrote the {len(result.batch)} "
             f"least-violating plans ({fewest} violations each) with their violations to {out}"
             f"{_breaks(result, crossings or []) if len(result.batch) else ''}"
             + _least_violating(result))

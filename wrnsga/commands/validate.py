@@ -1,6 +1,8 @@
-"""`wrnsga validate MISSION [--json]`: check a mission file and summarise it (exit 0), or list
-every problem by JSON path (exit 2), a task that no plan can fly outside the no-fly zones
-included."""
+"""`wrnsga validate MISSION [--json] [--feasibility]`: check a mission file and summarise it
+(exit 0), or list every problem by JSON path (exit 2), a task that no plan can fly outside the
+no-fly zones included. `--feasibility` asks CP-SAT whether any plan can be valid
+(`common.feasibility.check`): exit 0 feasible, 3 infeasible (naming the constraints in
+conflict), 4 unknown within the budget."""
 from __future__ import annotations
 
 import json
@@ -9,14 +11,18 @@ from typing import Annotated
 
 import typer
 
+from common.bus.wire import DEFAULT_CP_SEED_S
 from common.errors import MissionError, Problem
 from common.files.mission_file import load_mission, refuse_crossings
 from common.files.mission_summary import ALLELES, MissionSummary, log10_int, summarize
+from common.mission.model import Mission
 from wrnsga.cli import app
 
 __all__ = ["validate", "format_summary"]
 
 EXIT_INVALID = 2
+EXIT_INFEASIBLE = 3
+EXIT_UNKNOWN = 4
 # Sizes up to this many digits are printed exactly in the text summary, longer ones as a mantissa.
 _EXACT_DIGITS = 18
 
@@ -64,8 +70,11 @@ def _problem_dict(problem: Problem) -> dict[str, str]:
 def validate(
     mission: Annotated[Path, typer.Argument(help="The mission file (wrnsga-mission/1 JSON).", show_default=False)],
     json_output: Annotated[bool, typer.Option("--json", help="Print the summary or the errors as JSON on stdout.")] = False,
+    feasibility: Annotated[bool, typer.Option("--feasibility", help="Only ask CP-SAT whether any plan can be valid: exit 0 feasible, 3 infeasible (naming the constraints in conflict), 4 unknown.")] = False,
+    cp_seed_s: Annotated[float, typer.Option(min=0.01, max=3600.0, help="With --feasibility: deterministic seconds the check may take.")] = DEFAULT_CP_SEED_S,
 ) -> None:
-    """Check a mission file: print its summary and warnings (exit 0) or every problem (exit 2)."""
+    """Check a mission file: print its summary and warnings (exit 0) or every problem (exit 2);
+    with --feasibility, whether any plan can be valid (exit 0, 3 or 4)."""
     source = str(mission)
     try:
         loaded = refuse_crossings(load_mission(mission), source)
@@ -77,8 +86,27 @@ def validate(
             for problem in error.problems:
                 typer.echo(str(problem) if problem.path else f"{source}: {problem.message}", err=True)
         raise typer.Exit(EXIT_INVALID) from None
+    if feasibility:
+        _feasibility(loaded, source, cp_seed_s, json_output)
+        return
     summary = summarize(loaded)
     if json_output:
         typer.echo(json.dumps({"valid": True, "source": source, **summary.as_dict()}, indent=2))
     else:
         typer.echo(format_summary(source, summary))
+
+
+def _feasibility(mission: Mission, source: str, budget_s: float, json_output: bool) -> None:
+    """The CP-SAT check alone, its answer as text or JSON and as the exit status."""
+    from common.feasibility.check import Feasibility, check_feasibility
+    from common.fitness.evaluator import Fitness
+
+    report = check_feasibility(Fitness.of(mission), budget_s)
+    if json_output:
+        typer.echo(json.dumps({"source": source, **report.as_dict()}, indent=2))
+    else:
+        typer.echo(report.message(source))
+    if report.status is Feasibility.INFEASIBLE:
+        raise typer.Exit(EXIT_INFEASIBLE)
+    if report.status is Feasibility.UNKNOWN:
+        raise typer.Exit(EXIT_UNKNOWN)
