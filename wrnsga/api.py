@@ -94,8 +94,8 @@ def _as_genomes(mission: Mission, plan: PlanLike) -> Genomes:
 
 def evaluate(mission: MissionLike, plan: PlanLike) -> dict[str, object]:
     """Check one plan against every constraint and score it: the report `wrnsga evaluate`
-    prints (`valid`, `violations` by family, the seven `objectives`, risk factors, per-UAV
-    timeline). `plan` is a `wrnsga-plan/1` document (dict), its file, or a one-plan Genomes."""
+    prints (`valid`, `violations` by family with their amounts, cv and every instance named,
+    the seven `objectives`, risk factors, per-UAV timeline; docs/FORMATS.md "Violations"). `plan` is a `wrnsga-plan/1` document (dict), its file, or a one-plan Genomes."""
     loaded = _as_mission(mission)
     genomes = _as_genomes(loaded, plan)
     if len(genomes) != 1:
