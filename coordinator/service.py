@@ -299,7 +299,8 @@ class Coordinator:
             objectives[valid], front.objectives[valid], rtol=1e-9, atol=1e-9, equal_nan=True
         ):
             raise ProtocolError(DropReason.MISMATCH.value, "the coordinator's evaluation disagrees with the sender's")
-        return PlanBatch(front.genomes, objectives, total)
+        # The coordinator's own cv too: a peer from before cv sends none, and its count is no cv.
+        return PlanBatch(front.genomes, objectives, total, np.asarray(evaluation.cv, dtype=np.float64))
 
     def _on_front(self, key: str, payload: bytes, now: float) -> None:
         self._messages_received += 1

@@ -395,8 +395,9 @@ def _unpack_plans(value: object, where: str, dims: Dims | None) -> PlanBatch:
         raise _fail(DropReason.PLAN, f"{where}.violations: counts must be non-negative")
     # Absent from messages and checkpoints of versions before graded violations: the count.
     cv = _unpack_array(fields.raw("cv"), f"{where}.cv", np.dtype(np.float64), (n,)) if fields.has("cv") else None
-    if cv is not None and not (np.isfinite(cv).all() and (cv >= 0).all() and ((cv == 0) == (violations == 0)).all()):
-        raise _fail(DropReason.PLAN, f"{where}.cv: must be finite, non-negative and 0 exactly for valid plans")
+    # Whether cv agrees with the plans is the receiver's re-evaluation's to judge (`mismatch`).
+    if cv is not None and not (np.isfinite(cv).all() and (cv >= 0).all()):
+        raise _fail(DropReason.PLAN, f"{where}.cv: must be finite and non-negative")
     if dims is not None:
         problems = genomes.shape_problems(dims.n_tasks, dims.n_uavs, dims.n_gcs, dims.n_sensor_types)
         if problems:

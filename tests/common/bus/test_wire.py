@@ -374,7 +374,7 @@ def test_adaptive_settings_orders_and_mix_since_travel_and_a_fixed_run_is_as_bef
 
 def test_plans_carry_their_cv_and_older_ones_read_as_the_count() -> None:
     """cv travels with the plans; plans from before graded violations (no `cv`) read with
-    their count as cv; a cv that is negative, or 0 for an invalid plan, is `plan`."""
+    their count as cv; a negative or non-finite cv is `plan`."""
     plans = random_plans(5, seed=3)
     assert (plans.cv[plans.violations > 0] != plans.violations[plans.violations > 0]).any()
     got = MigrantsMessage.decode(MigrantsMessage(RUN, "a", "b", 1, plans).encode(), run=RUN, dims=DIMS)
@@ -384,7 +384,7 @@ def test_plans_carry_their_cv_and_older_ones_read_as_the_count() -> None:
     old = MigrantsMessage.decode(msgpack.packb(data), run=RUN, dims=DIMS).plans
     assert old.cv.dtype == np.float64 and np.array_equal(old.cv, plans.violations.astype(np.float64))
     invalid = int(np.flatnonzero(plans.violations > 0)[0])
-    for bad in (-1.0, 0.0):
+    for bad in (-1.0, float("nan"), float("inf")):
         cv = plans.cv.copy()
         cv[invalid] = bad
         payload = MigrantsMessage(RUN, "a", "b", 1, PlanBatch(plans.genomes, plans.objectives, plans.violations,
