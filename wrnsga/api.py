@@ -221,9 +221,10 @@ def solve(
     model on this machine: a coordinator and `islands` island processes over loopback Zenoh
     (`in_process`: threads instead), migrating every `migration_interval` generations;
     `stop_event` set, SIGINT or SIGTERM stop it cleanly and `restart` replaces island processes
-    that die. Islands report their fronts every `report_interval` generations (larger: fewer
-    messages for the coordinator of many islands, and its rounds, and so `stall_rounds`, span
-    that many generations; sync runs report at epochs). `time_limit_s` bounds either (seconds
+    that die. Every `report_interval` generations is an island's report tick: it reports then
+    only when its front changed, else a heartbeat every 5th tick (docs/PROTOCOL.md; larger:
+    fewer messages for the coordinator of many islands, and `stall_rounds` counts ticks of that
+    many generations; sync runs report at epochs). `time_limit_s` bounds either (seconds
     of wall time, mission precomputation included). `threads`: plans scored side by side by
     each island (None: the cores this process may use divided among the local islands, at
     least 1); the front does not depend on it.

@@ -60,7 +60,7 @@ def coordinator(
     mix: Annotated[str | None, typer.Option(help="One mix nus,dus,dgs for every island (default: distinct mixes; on --resume: as checkpointed).")] = None,
     migration_interval: Annotated[int, typer.Option(min=1, help="Generations between migrations.")] = 5,
     migrants: Annotated[int, typer.Option(min=0, help="Best plans sent to each neighbour per migration.")] = 3,
-    report_interval: Annotated[int, typer.Option(min=1, help="Generations between an island's front reports: larger means fewer messages for the coordinator of many islands, and rounds (so --stall-rounds) that span as many generations; ignored with --sync.")] = 1,
+    report_interval: Annotated[int, typer.Option(min=1, help="Generations between an island's report ticks (at a tick it reports only if its front changed, else a heartbeat every 5th): larger means fewer messages for the coordinator of many islands, and --stall-rounds counts ticks of as many generations; ignored with --sync.")] = 1,
     topology: Annotated[TopologyKind, typer.Option(help="Migration topology.")] = TopologyKind.RING,
     sync: Annotated[bool, typer.Option("--sync", help="Reproducible mode: islands migrate and report at fixed epochs, migrants and fronts are used in slot order (same seed and islands, same front; --stall-rounds counts epochs). Islands learn it from the run settings.")] = False,
     sync_timeout: Annotated[float, typer.Option(min=0.1, help="With --sync: seconds an epoch waits for a lost or slow island before the run goes on, no longer reproducible.")] = DEFAULT_SYNC_TIMEOUT_S,

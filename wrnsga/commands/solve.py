@@ -92,7 +92,7 @@ def solve(
     in_process: Annotated[bool, typer.Option(help="With --islands > 1: islands as threads of this process.")] = False,
     migration_interval: Annotated[int, typer.Option(min=1, help="With --islands > 1: generations between migrations.")] = 5,
     migrants: Annotated[int, typer.Option(min=0, help="With --islands > 1: plans sent to each neighbour.")] = 3,
-    report_interval: Annotated[int, typer.Option(min=1, help="With --islands > 1: generations between an island's front reports (a round, and so --stall-generations, spans as many; ignored with --sync).")] = 1,
+    report_interval: Annotated[int, typer.Option(min=1, help="With --islands > 1: generations between an island's report ticks (it reports at a tick only if its front changed, else a heartbeat every 5th; --stall-generations counts ticks; ignored with --sync).")] = 1,
     topology: Annotated[TopologyKind, typer.Option(help="With --islands > 1: who sends migrants to whom.")] = TopologyKind.RING,
     sync: Annotated[bool, typer.Option("--sync", help="With --islands > 1: reproducible mode: migrants and fronts at fixed epochs, used in slot order (same seed, same front; --stall-generations counts epochs).")] = False,
     sync_timeout: Annotated[float, typer.Option(min=0.1, help="With --sync: seconds an epoch waits for a lost or slow island before the run goes on, no longer reproducible.")] = DEFAULT_SYNC_TIMEOUT_S,
