@@ -12,14 +12,17 @@ from itertools import pairwise
 
 import numpy as np
 
-__all__ = ["MIN_PLANS_PER_THREAD", "available_cores", "default_threads", "plan_slices", "run_sliced"]
+__all__ = ["MIN_PLANS_PER_THREAD", "POOL_MAX_WORKERS", "available_cores", "default_threads", "plan_slices", "run_sliced"]
 
 MIN_PLANS_PER_THREAD = 8
 """A slice smaller than this costs more to hand to a thread (the kernel's arguments are
 unboxed on every call: tens of microseconds) than it saves."""
 
-_pools: dict[int, ThreadPoolExecutor] = {}
-_pools_lock = threading.Lock()
+POOL_MAX_WORKERS = 64
+"""The process's evaluation threads at most, all islands together (started only as needed)."""
+
+_pool: ThreadPoolExecutor | None = None
+_pool_lock = threading.Lock()
 
 
 def available_cores() -> int:
@@ -43,14 +46,15 @@ def plan_slices(n_plans: int, threads: int) -> list[slice]:
     return [slice(int(a), int(b)) for a, b in pairwise(bounds)]
 
 
-def _pool(workers: int) -> ThreadPoolExecutor:
-    """One pool per worker count, shared by every island of the process (threads idle between
-    batches cost nothing; a pool per call would start threads 300 times a second)."""
-    with _pools_lock:
-        pool = _pools.get(workers)
-        if pool is None:
-            pool = _pools[workers] = ThreadPoolExecutor(workers, thread_name_prefix="fitness")
-        return pool
+def _shared_pool() -> ThreadPoolExecutor:
+    """One pool for the whole process: the in-process islands of a run call it at once, each
+    with its own thread count, and it starts a thread only when no idle one is left (threads
+    idle between batches cost nothing; a pool per call would start threads 300 times a second)."""
+    global _pool
+    with _pool_lock:
+        if _pool is None:
+            _pool = ThreadPoolExecutor(POOL_MAX_WORKERS, thread_name_prefix="fitness")
+        return _pool
 
 
 def run_sliced(kernel: Callable[..., None], tables: object, per_plan: Sequence[np.ndarray], threads: int) -> None:
@@ -63,7 +67,7 @@ def run_sliced(kernel: Callable[..., None], tables: object, per_plan: Sequence[n
     if len(slices) == 1:
         kernel(tables, *per_plan)
         return
-    pool = _pool(len(slices) - 1)
+    pool = _shared_pool()
     pending = [pool.submit(kernel, tables, *(a[s] for a in per_plan)) for s in slices[1:]]
     kernel(tables, *(a[slices[0]] for a in per_plan))
     for future in pending:

@@ -1,6 +1,7 @@
 """A batch scored on several threads equals the serial kernel's scores bit for bit."""
 from __future__ import annotations
 
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -69,3 +70,26 @@ def test_threads_score_a_batch_exactly_as_the_serial_kernel(dataset: int) -> Non
         scored = fitness.evaluate(batch, threads)
         assert scored.objectives.tobytes() == objectives.tobytes(), threads
         assert scored.violations.tobytes() == violations.tobytes(), threads
+
+
+def test_islands_of_one_process_share_the_pool_and_keep_their_own_scores() -> None:
+    """Three threads (as in-process islands) score their own batches on 2 threads each at the
+    same time, 5 times over: each gets the serial kernel's scores for its own batch."""
+    path = MISSIONS / "dataset-01.json"
+    fitness = Fitness.of(load_mission(path))
+    batches = [uniform_genomes(fitness.space, 90, np.random.default_rng(seed)) for seed in range(3)]
+    expected = [_serial(fitness, batch) for batch in batches]
+    got: dict[int, list[bool]] = {k: [] for k in range(3)}
+
+    def island(k: int) -> None:
+        for _ in range(5):
+            scored = fitness.evaluate(batches[k], 2)
+            got[k].append(scored.objectives.tobytes() == expected[k][0].tobytes()
+                          and scored.violations.tobytes() == expected[k][1].tobytes())
+
+    threads = [threading.Thread(target=island, args=(k,)) for k in range(3)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join(120.0)
+    assert got == {k: [True] * 5 for k in range(3)}
