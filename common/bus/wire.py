@@ -754,9 +754,10 @@ class SyncBreak:
 @dataclass(frozen=True, slots=True)
 class FrontMessage:
     """An island's report: its status and progress, and plans of its non-dominated set: the
-    whole set when `complete` (every `resend_every` reports and in the last report), else the
-    plans that entered it since the previous report; `front` None when nothing entered (a
-    heartbeat). `seq` counts reports.
+    whole set when `complete` (`island.reporting`: at most every `resend_every` report ticks
+    once it changed, and in the last report), else the plans that entered it since plans were
+    last sent; `front` None when nothing entered (a heartbeat). `seq` counts the reports sent
+    (1, 2, ...; a gap at the receiver is a lost report).
 
     Sync mode only (absent otherwise): `epoch`, the epoch this report closes (epoch k ends at
     generation k x migration_interval, the last one at max_generations), and `broken`, the
