@@ -8,6 +8,7 @@ import re
 import stat
 import subprocess
 import sys
+from itertools import pairwise
 from pathlib import Path
 
 import numpy as np
@@ -174,5 +175,5 @@ def test_islands_report_every_report_interval_generations() -> None:
     assert len(islands) == 2
     for island in islands:
         generations = sorted(r["generation"] for r in every.history["generations"] if r["island"] == island)
-        assert generations[0] == 0 and all(b - a <= 5 for a, b in zip(generations, generations[1:]))
+        assert generations[0] == 0 and all(b - a <= 5 for a, b in pairwise(generations))
         assert len(generations) < 12, generations
