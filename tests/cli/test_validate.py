@@ -185,5 +185,5 @@ def test_feasibility_out_of_budget_exits_4() -> None:
 def test_feasibility_subprocess_exit_code(tmp_path: Path) -> None:
     """The exit status reaches the shell: 3 from a real `python -m wrnsga`."""
     done = subprocess.run([sys.executable, "-m", "wrnsga", "validate", str(_impossible(tmp_path)), "--feasibility"],
-                          capture_output=True, text=True, cwd=REPO, timeout=120)
+                          capture_output=True, text=True, cwd=REPO, timeout=120, check=False)
     assert done.returncode == 3, done.stderr
