@@ -28,6 +28,11 @@ Archive and stopping rule (docs/MODEL.md, "Archives and stopping"):
   * `archive_log()` lists every plan that ever entered the archive with the generations it
     entered and left: the archive at any generation, for hypervolume over time on any bounds.
 
+Seeding (`settings.cp_seed_s` > 0): when generation 0's random draw holds no valid plan, the
+greedy and CP-SAT seed plans of `common.feasibility.seed` join it before survival (docs/MODEL.md
+section 12); they come from their own generator and CP-SAT's deterministic time, so a seeded
+run is as reproducible as an unseeded one, and an unseeded run is unchanged.
+
 Randomness comes only from the engine's `numpy.random.default_rng(seed)`; `snapshot()` and
 `restore()` carry its state so a restored engine continues bit-identically.
 
@@ -90,8 +95,9 @@ class EngineSettings:
     tournament_size: int = 2
     archive: ArchiveKind = ArchiveKind.EPSILON
     epsilon: tuple[float, ...] | None = None
-    #: Deterministic seconds of CP-SAT for generation 0's seed plans (`common.feasibility`);
-    #: 0 (the paper's engine) draws generation 0 at random only. The CLI and API default to 2.
+    #: Deterministic seconds of CP-SAT for seed plans added to generation 0 when its random draw
+    #: holds no valid plan (`common.feasibility`, docs/MODEL.md section 12); 0 (the paper's
+    #: engine) draws generation 0 at random only. The CLI and API default to 2.
     cp_seed_s: float = 0.0
 
     def __post_init__(self) -> None:
