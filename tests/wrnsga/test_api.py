@@ -185,3 +185,19 @@ def test_islands_report_every_report_interval_generations() -> None:
     every = wrnsga.solve(TINY, islands=2, in_process=True, seed=3, max_generations=12, stall_generations=1000)
     generations = {r["generation"] for r in every.history["generations"] if r["island"] != "global"}
     assert {1, 2, 3, 5} <= generations
+
+
+@pytest.mark.slow
+def test_islands_seed_themselves() -> None:
+    """The island model on dataset 16 (2 in-process islands, 2 generations, before any
+    migration): the coordinator publishes cp_seed_s, each island seeds its own generation 0,
+    and the run holds a valid plan that one island had from generation 0; with cp_seed_s=0
+    the settings say nothing of seeding (as before the seed)."""
+    mission = wrnsga.load_mission(REPO / "missions" / "dataset-16.json")
+    seeded = wrnsga.solve(mission, islands=2, in_process=True, seed=1, max_generations=2, stall_generations=50)
+    assert seeded.summary["settings"]["cp_seed_s"] == 2.0
+    assert seeded.found_valid
+    assert 0 in [island.get("first_valid_generation") for island in seeded.summary["islands"]]
+    plain = wrnsga.solve(mission, islands=2, in_process=True, seed=1, max_generations=2, stall_generations=50,
+                         cp_seed_s=0.0)
+    assert "cp_seed_s" not in plain.summary["settings"]
