@@ -35,6 +35,10 @@ constraint violation (Deb's rule); valid plans beat invalid ones either way. Res
 best (by that rule) has not improved for N generations, the next generation keeps the best
 max(1, mu // 10) survivors and redraws the rest: lambda // 3 mutants of those and
 lambda - lambda // 3 weighted random plans (Borg's restart); `restarts` counts them.
+Seeding (`settings.cp_seed_s` > 0): when generation 0's random draw holds no valid plan, the
+greedy and CP-SAT seed plans of `common.feasibility.seed` join it before survival (docs/MODEL.md
+section 12); they come from their own generator and CP-SAT's deterministic time, so a seeded
+run is as reproducible as an unseeded one, and an unseeded run is unchanged.
 
 Randomness comes only from the engine's `numpy.random.default_rng(seed)`; `snapshot()` and
 `restore()` carry its state so a restored engine continues bit-identically.
@@ -101,8 +105,9 @@ class EngineSettings:
     constraints: ConstraintRule = ConstraintRule.COUNT
     restart_after: int = 0
     """Generations without a better invalid best before a restart; 0: never restart."""
-    #: Deterministic seconds of CP-SAT for generation 0's seed plans (`common.feasibility`);
-    #: 0 (the paper's engine) draws generation 0 at random only. The CLI and API default to 2.
+    #: Deterministic seconds of CP-SAT for seed plans added to generation 0 when its random draw
+    #: holds no valid plan (`common.feasibility`, docs/MODEL.md section 12); 0 (the paper's
+    #: engine) draws generation 0 at random only. The CLI and API default to 2.
     cp_seed_s: float = 0.0
 
     def __post_init__(self) -> None:
