@@ -70,6 +70,7 @@ from common.reports.statistics import kruskal_p as statistics_kruskal_p  # noqa:
 from common.reports.statistics import mann_whitney_p as statistics_mann_whitney_p  # noqa: E402
 from common.reports.time_to_target import TARGETS, TTT_SAMPLES, ArchiveHistory, target_key  # noqa: E402
 from common.search.hypervolume import Normalisation, hv_approx, hypervolume, shared_bounds  # noqa: E402
+from common.search.bounds import BOUNDS  # noqa: E402
 from common.search.nsga2 import survival_order  # noqa: E402
 from common.search.strategies import StrategyMix  # noqa: E402
 from common.search.survival import Survival, Survivors, nsga2_survival  # noqa: E402
@@ -80,7 +81,7 @@ ALGORITHMS = ("wrnsga2", "nsga3", "agemoea2")
 BASELINE = "wrnsga2"
 RefDirsKind = Literal["energy", "das-dennis"]
 ReferenceKind = Literal["best-run", "union"]
-NO_STALL = 10**9
+NO_STALL = int(BOUNDS["stall_generations"].high)  # the most the engine takes
 """stall_generations that never fires: every run spends its whole budget."""
 HV_APPROX_SAMPLES = 1 << 15
 SIGNIFICANCE = 0.05

@@ -24,6 +24,7 @@ import numpy as np
 
 from common.mission.encoding import PlanBatch
 from common.reports.outputs import RunningHypervolume, history_document
+from common.search.bounds import field_problems
 from common.search.pareto import dominance_update, merge_fronts, plan_keys
 from common.search.plan_archive import ArchiveKind, ArchiveLog, ArchiveSpec, PlanArchive
 from common.search.strategies import StrategyMix
@@ -62,6 +63,11 @@ class StopRule:
 
     #: What the operator sets on the command line (the rest is derived or internal).
     OPERATOR_OPTIONS = ("expected_islands", "stall_rounds", "time_limit_s", "grace_s")
+
+    def __post_init__(self) -> None:
+        problems = field_problems(self)  # common/search/bounds.py, as the command line checks
+        if problems:
+            raise ValueError("; ".join(problems))
 
     def operator_options(self) -> dict[str, object]:
         return {name: getattr(self, name) for name in self.OPERATOR_OPTIONS}
@@ -268,7 +274,7 @@ class RunState:
         running are `lost` until their tokens show again (they kept running, or they did not);
         the stopping rule gives them `resume_grace_s`. The front is checked as a received one."""
         self.islands = {}
-        for row in data["islands"]:  # type: ignore[union-attr]
+        for row in data["islands"]:  # type: ignore[union-attr,attr-defined]
             state = IslandState(row["state"])
             record = IslandRecord(
                 str(row["id"]), int(row["slot"]), _Mix.parse(str(row["mix"])),
@@ -295,7 +301,7 @@ class RunState:
         search_s = data["search_s"]
         self.started_at = None if search_s is None else now - float(search_s)  # type: ignore[arg-type]
         self.book.restore(data["book"])  # type: ignore[arg-type]
-        self.history.rows = [dict(row) for row in data.get("history") or ()]  # type: ignore[union-attr]
+        self.history.rows = [dict(row) for row in data.get("history") or ()]  # type: ignore[union-attr,attr-defined]
         if data.get("archive_log") is not None:  # absent from checkpoints of earlier versions
             self.history.archive_log = ArchiveLog.from_plain(data["archive_log"])  # type: ignore[arg-type]
         if self.sync is not None and isinstance(data.get("sync"), dict):

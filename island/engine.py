@@ -46,6 +46,7 @@ import numpy as np
 
 from common.mission.encoding import Genomes, PlanBatch
 from common.errors import WrnsgaError
+from common.search.bounds import field_problems
 from common.search.nsga2 import tournament
 from common.search.pareto import dominance_update, plan_keys, unique_rows
 from common.search.plan_archive import ArchiveKind, ArchiveLog, ArchiveSpec, PlanArchive
@@ -90,22 +91,15 @@ class EngineSettings:
     epsilon: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
-        problems = []
-        for name in ("population_size", "offspring_size", "stall_generations", "tournament_size"):
-            if getattr(self, name) < 1:
-                problems.append(f"{name} must be at least 1, got {getattr(self, name)}")
-        if self.max_generations < 0:
-            problems.append(f"max_generations must be at least 0, got {self.max_generations}")
-        if not 0.0 <= self.mutation_rate <= 1.0:
-            problems.append(f"mutation_rate must lie in [0, 1], got {self.mutation_rate}")
+        problems = field_problems(self)  # every bound, from common/search/bounds.py
         try:
             object.__setattr__(self, "archive", ArchiveKind(self.archive))
         except ValueError:
             problems.append(f"archive must be epsilon or full, got {self.archive!r}")
         if self.epsilon is not None:
             object.__setattr__(self, "epsilon", tuple(float(e) for e in self.epsilon))
-            if len(self.epsilon) != 7 or not all(e > 0 and np.isfinite(e) for e in self.epsilon):
-                problems.append(f"epsilon must be 7 positive numbers, got {list(self.epsilon)}")
+            if len(self.epsilon) != 7:
+                problems.append(f"epsilon must be 7 resolutions, got {list(self.epsilon)}")
         if problems:
             raise ValueError("; ".join(problems))
 
@@ -384,6 +378,7 @@ class Engine:
                 f"Engine.snapshot() needs the default NSGA-II survival, this engine runs {self._survival!r}"
             )
         pending = Genomes.concat(self._immigrants) if self._immigrants else None
+        archived = self._archive_front()
         return {
             "format": SNAPSHOT_FORMAT,
             "settings": self._settings.as_dict(),
@@ -400,7 +395,7 @@ class Engine:
             "population": None if self._population is None else _batch_to_plain(self._population),
             "rank": _array_to_plain(self._rank),
             "crowding": _array_to_plain(self._crowding),
-            "archive": None if self._archive_front() is None else _batch_to_plain(self._archive_front()),
+            "archive": None if archived is None else _batch_to_plain(archived),
             "archive_log": self._log.to_plain(),
             "immigrants": None if pending is None else _genomes_to_plain(pending),
         }
@@ -416,11 +411,11 @@ class Engine:
         if snapshot.get("format") != SNAPSHOT_FORMAT:
             raise EngineOrderError(f"expected an engine snapshot {SNAPSHOT_FORMAT!r}, got {snapshot.get('format')!r}")
         settings = EngineSettings(**snapshot["settings"])  # type: ignore[arg-type]
-        mix = StrategyMix(*(StrategyKind(k) for k in snapshot["mix"]))  # type: ignore[union-attr]
-        engine = cls(fitness, mix, settings, int(snapshot["seed"]))  # type: ignore[arg-type]
+        mix = StrategyMix(*(StrategyKind(k) for k in snapshot["mix"]))  # type: ignore[union-attr,attr-defined]
+        engine = cls(fitness, mix, settings, int(snapshot["seed"]))  # type: ignore[arg-type,call-overload]
         engine._rng.bit_generator.state = json.loads(str(snapshot["rng"]))
-        engine._generation = int(snapshot["generation"])  # type: ignore[arg-type]
-        engine._evaluations = int(snapshot["evaluations"])  # type: ignore[arg-type]
+        engine._generation = int(snapshot["generation"])  # type: ignore[arg-type,call-overload]
+        engine._evaluations = int(snapshot["evaluations"])  # type: ignore[arg-type,call-overload]
         stall = snapshot["stall"]
         assert isinstance(stall, dict)
         engine._stall.stalled = int(stall["stalled"])
@@ -459,8 +454,8 @@ def _array_to_plain(a: np.ndarray) -> dict[str, object]:
 
 
 def _array_from_plain(d: dict[str, object]) -> np.ndarray:
-    shape = tuple(int(s) for s in d["shape"])  # type: ignore[union-attr]
-    return np.frombuffer(bytes(d["data"]), dtype=np.dtype(str(d["dtype"]))).reshape(shape).copy()  # type: ignore[arg-type]
+    shape = tuple(int(s) for s in d["shape"])  # type: ignore[union-attr,attr-defined]
+    return np.frombuffer(bytes(d["data"]), dtype=np.dtype(str(d["dtype"]))).reshape(shape).copy()  # type: ignore[arg-type,call-overload]
 
 
 def _genomes_to_plain(g: Genomes) -> dict[str, object]:

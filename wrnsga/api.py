@@ -37,6 +37,7 @@ from common.reports.outputs import (
     write_history,
     write_run_files,
 )
+from common.search.bounds import check_bounds
 from common.search.plan_archive import ArchiveKind
 from common.search.strategies import StrategyMix
 from coordinator.outputs import front_of_run, summary_of_run
@@ -245,6 +246,15 @@ def solve(
     summary["islands"][k]["mix_history"] lists each island's mixes by generation.
     Raises `MissionError` for a bad mission file, ValueError for bad settings.
     """
+    # Every bound first (common/search/bounds.py): a bad setting fails at once, naming its
+    # keyword, not after the mission's precompute (seconds on a large mission).
+    check_bounds({
+        "islands": islands, "max_generations": max_generations, "stall_generations": stall_generations,
+        "population_size": population_size, "offspring_size": offspring_size, "mutation_rate": mutation_rate,
+        "migration_interval": migration_interval, "migrants": migrants, "report_interval": report_interval,
+        "sync_timeout_s": sync_timeout_s, "adapt_every": adapt_every, "stall_rounds": stall_rounds,
+        "time_limit_s": time_limit_s, "epsilon": epsilon,
+    })
     began = time.perf_counter()
     loaded = _as_mission(mission)
     fitness = _fitness(loaded)
@@ -260,16 +270,12 @@ def solve(
         archive=spec.kind,
         epsilon=spec.epsilon if spec.kind is ArchiveKind.EPSILON else None,
     )
-    if islands < 1:
-        raise ValueError(f"islands must be at least 1, got {islands}")
     try:
         mix_mode = MixMode(mixes)
     except ValueError:
         raise ValueError(f"mixes must be fixed or adaptive, got {mixes!r}") from None
     if mix_mode is MixMode.ADAPTIVE and islands == 1:
         raise ValueError("mixes='adaptive' needs the island model (islands > 1): one island has no one to compare with")
-    if adapt_every < 1:
-        raise ValueError(f"adapt_every must be at least 1, got {adapt_every}")
     if islands == 1:
         run = run_single_island(
             fitness, mix or StrategyMix.paper_best(), settings, seed,
@@ -280,7 +286,7 @@ def solve(
         summary = summary_document(run.front, run.summary)
         return SolveResult(fitness, run.front, summary, run.history_document())
     run_settings = RunSettings(
-        **settings.as_dict(),
+        **settings.as_dict(),  # type: ignore[arg-type]  # EngineSettings' fields, by name
         migration_interval=migration_interval,
         migrants=migrants,
         report_interval=report_interval,

@@ -2,16 +2,13 @@
 configurations (docs/PROTOCOL.md). Nothing here opens a session.
 """
 
-# Each module's __all__ is its public part; the package re-exports them all.
-from . import keys as _keys
-from . import wire as _wire
-from . import zenoh_config as _zenoh_config
-from .keys import *  # noqa: F403
-from .wire import *  # noqa: F403
-from .zenoh_config import *  # noqa: F403
+# Each module's __all__ is its public part; the package re-exports them all, each on first use
+# (common/lazy.py), so importing one submodule does not import the others.
+from common.lazy import reexport
 
-__all__ = [
-    *_keys.__all__,
-    *_wire.__all__,
-    *_zenoh_config.__all__,
-]
+__getattr__, __dir__ = reexport(__name__, (
+    "keys",
+    "wire",
+    "zenoh_config",
+    "session",
+))

@@ -28,6 +28,7 @@ from common.mission.encoding import Genomes, PlanBatch
 from common.errors import ProtocolError
 from common.bus.keys import is_valid_id
 from common.mission.model import Mission
+from common.search.bounds import BOUNDS, field_problems
 from common.search.plan_archive import ArchiveKind
 from common.search.strategies import StrategyMix
 
@@ -196,17 +197,34 @@ class _Fields:
 
     def number(self, key: str, low: float = 0.0, high: float = math.inf) -> float:
         value = self._get(key)
-        if type(value) not in (int, float) or not math.isfinite(value) or not low <= value <= high:  # type: ignore[arg-type]
+        if (not isinstance(value, int | float) or isinstance(value, bool) or not math.isfinite(value)
+                or not low <= value <= high):
             raise self._bad(key, f"a finite number in [{low}, {high}]", value)
-        return float(value)  # type: ignore[arg-type]
+        return float(value)
+
+    def count_setting(self, key: str) -> int:
+        """An integer run setting within its bound (common/search/bounds.py: the one the
+        command line, the API and the settings objects check too)."""
+        bound = BOUNDS[key]
+        assert bound.integer, key
+        return self.integer(key, int(bound.low), int(bound.high))
+
+    def real_setting(self, key: str) -> float:
+        """A real run setting within its bound (as `count_setting`)."""
+        bound = BOUNDS[key]
+        value = self._get(key)
+        if not isinstance(value, int | float) or isinstance(value, bool) or not bound.holds(value):
+            raise self._bad(key, bound.describe(), value)
+        return float(value)
 
     def resolutions(self, key: str, count: int) -> tuple[float, ...] | None:
-        """None, or a list of `count` positive finite numbers."""
+        """None, or a list of `count` resolutions, each within the epsilon bound (positive)."""
         value = self._get(key)
         if value is None:
             return None
+        bound = BOUNDS["epsilon"]
         if (not isinstance(value, list) or len(value) != count
-                or not all(type(v) in (int, float) and math.isfinite(v) and v > 0 for v in value)):
+                or not all(type(v) in (int, float) and bound.holds(v) for v in value)):
             raise self._bad(key, f"null or a list of {count} positive numbers", value)
         return tuple(float(v) for v in value)
 
@@ -489,6 +507,11 @@ class RunSettings:
     mixes: MixMode = MixMode.FIXED
     adapt_every: int = DEFAULT_ADAPT_EVERY
 
+    def __post_init__(self) -> None:
+        problems = field_problems(self)  # the bounds the decoder checks, common/search/bounds.py
+        if problems:
+            raise ValueError("; ".join(problems))
+
     def to_wire(self) -> dict[str, object]:
         # A fixed run's settings are written as before the adaptive mode (messages, summary.json).
         adaptive = {"mixes": self.mixes.value, "adapt_every": self.adapt_every} if self.mixes is MixMode.ADAPTIVE else {}
@@ -519,28 +542,28 @@ class RunSettings:
     @classmethod
     def from_wire(cls, fields: _Fields) -> "RunSettings":
         return cls(
-            population_size=fields.integer("population_size", 2, 100_000),
-            offspring_size=fields.integer("offspring_size", 1, 1_000_000),
-            mutation_rate=fields.number("mutation_rate", 0.0, 1.0),
-            stall_generations=fields.integer("stall_generations", 1, 1_000_000),
-            max_generations=fields.integer("max_generations", 1, 100_000_000),
-            tournament_size=fields.integer("tournament_size", 1, 1000),
+            population_size=fields.count_setting("population_size"),
+            offspring_size=fields.count_setting("offspring_size"),
+            mutation_rate=fields.real_setting("mutation_rate"),
+            stall_generations=fields.count_setting("stall_generations"),
+            max_generations=fields.count_setting("max_generations"),
+            tournament_size=fields.count_setting("tournament_size"),
             # Absent from messages and checkpoints of versions before the epsilon archive: those
             # ran the paper's archive (their `stall_tolerance`, if any, is no longer read).
             archive=fields.enum("archive", ArchiveKind).value if fields.has("archive") else "full",  # type: ignore[attr-defined]
             epsilon=fields.resolutions("epsilon", N_OBJECTIVES) if fields.has("epsilon") else None,
-            migration_interval=fields.integer("migration_interval", 1, 1_000_000),
-            migrants=fields.integer("migrants", 0, MAX_PLANS),
+            migration_interval=fields.count_setting("migration_interval"),
+            migrants=fields.count_setting("migrants"),
             topology=fields.enum("topology", TopologyKind),  # type: ignore[arg-type]
-            report_interval=fields.integer("report_interval", 1, 1_000_000),
-            coordinator_timeout_s=fields.number("coordinator_timeout_s", 0.1, 86_400.0),
+            report_interval=fields.count_setting("report_interval"),
+            coordinator_timeout_s=fields.real_setting("coordinator_timeout_s"),
             # Absent from messages and checkpoints of versions before sync mode: asynchronous.
             sync=fields.flag("sync") if fields.has("sync") else False,
-            sync_timeout_s=(fields.number("sync_timeout_s", 0.1, 86_400.0) if fields.has("sync_timeout_s")
+            sync_timeout_s=(fields.real_setting("sync_timeout_s") if fields.has("sync_timeout_s")
                             else DEFAULT_SYNC_TIMEOUT_S),
             # Absent from messages and checkpoints of versions before adaptive mixes: fixed.
             mixes=fields.enum("mixes", MixMode) if fields.has("mixes") else MixMode.FIXED,  # type: ignore[arg-type]
-            adapt_every=fields.integer("adapt_every", 1, 1_000_000) if fields.has("adapt_every") else DEFAULT_ADAPT_EVERY,
+            adapt_every=fields.count_setting("adapt_every") if fields.has("adapt_every") else DEFAULT_ADAPT_EVERY,
         )
 
 

@@ -3,19 +3,13 @@ flight as timed trajectories, and the mission's default archive resolutions (doc
 "Constraints", "The seven objectives", "Archives and stopping").
 """
 
-# Each module's __all__ is its public part; the package re-exports them all.
-from . import tables as _tables
-from . import evaluator as _evaluator
-from . import trajectory as _trajectory
-from . import scales as _scales
-from .tables import *  # noqa: F403
-from .evaluator import *  # noqa: F403
-from .trajectory import *  # noqa: F403
-from .scales import *  # noqa: F403
+# Each module's __all__ is its public part; the package re-exports them all, each on first use
+# (common/lazy.py), so importing one submodule does not import the others.
+from common.lazy import reexport
 
-__all__ = [
-    *_tables.__all__,
-    *_evaluator.__all__,
-    *_trajectory.__all__,
-    *_scales.__all__,
-]
+__getattr__, __dir__ = reexport(__name__, (
+    "tables",
+    "evaluator",
+    "trajectory",
+    "scales",
+))

@@ -2,13 +2,11 @@
 six-allele plan encoding of a whole population (docs/MODEL.md, "The mission file", "The plan").
 """
 
-# Each module's __all__ is its public part; the package re-exports them all.
-from . import model as _model
-from . import encoding as _encoding
-from .model import *  # noqa: F403
-from .encoding import *  # noqa: F403
+# Each module's __all__ is its public part; the package re-exports them all, each on first use
+# (common/lazy.py), so importing one submodule does not import the others.
+from common.lazy import reexport
 
-__all__ = [
-    *_model.__all__,
-    *_encoding.__all__,
-]
+__getattr__, __dir__ = reexport(__name__, (
+    "model",
+    "encoding",
+))

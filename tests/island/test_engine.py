@@ -173,13 +173,17 @@ def test_immigrants_are_evaluated_and_join_survival(fitness) -> None:  # type: i
         target.immigrate(Genomes.empty(1, 9, 9))  # shapes of another mission
 
 
-def test_max_generations_zero_finishes_after_initial_population(fitness) -> None:  # type: ignore[no-untyped-def]
-    """max_generations = 0: generation 0 only; offspring_size plans evaluated, mu kept."""
-    settings = EngineSettings(population_size=7, offspring_size=25, max_generations=0)
+def test_max_generations_one_finishes_after_one_generation_of_children(fitness) -> None:  # type: ignore[no-untyped-def]
+    """max_generations = 1 (the least, common/search/bounds.py): generation 0 and one
+    generation of children; offspring_size plans evaluated each, mu kept. 0 is refused."""
+    with pytest.raises(ValueError, match=r"max_generations must be an integer in \[1, "):
+        EngineSettings(max_generations=0)
+    settings = EngineSettings(population_size=7, offspring_size=25, max_generations=1)
     engine = Engine(fitness, StrategyMix.paper_best(), settings, seed=0)
-    assert not engine.finished
     report = engine.step()
-    assert engine.finished and report.generation == 0 and report.evaluations == 25
+    assert not engine.finished and report.generation == 0 and report.evaluations == 25
+    report = engine.step()
+    assert engine.finished and report.generation == 1 and report.evaluations == 50
     assert len(engine.population()) == 7
 
 

@@ -8,6 +8,7 @@ from typing import Annotated
 
 import typer
 
+from wrnsga.options import bounded
 from common.errors import MissionError, ProtocolError
 from common.bus.keys import check_id, new_run_id
 from common.search.plan_archive import ArchiveKind, parse_epsilon
@@ -53,32 +54,32 @@ def coordinator(
     out: Annotated[Path | None, typer.Option("--out", help="Directory for front.json, front.csv, summary.json and checkpoint.msgpack (default: the --resume directory).")] = None,
     listen: Annotated[list[str] | None, typer.Option("--listen", help="Zenoh endpoint to listen on (repeatable).")] = None,
     connect: Annotated[list[str] | None, typer.Option("--connect", help="Zenoh endpoint to connect to, e.g. a router.")] = None,
-    islands: Annotated[int | None, typer.Option(min=1, help="Islands to wait for before the stopping rule starts [2; on --resume: as checkpointed].")] = None,
+    islands: Annotated[int | None, typer.Option(**bounded("islands"), help="Islands to wait for before the stopping rule starts [2; on --resume: as checkpointed].")] = None,
     seed: Annotated[int, typer.Option(help="Run seed: island seeds derive from it and their slot.")] = 0,
-    max_generations: Annotated[int, typer.Option(min=1, help="Each island stops after this many generations.")] = 1000,
+    max_generations: Annotated[int, typer.Option(**bounded("max_generations"), help="Each island stops after this many generations.")] = 1000,
     run_id: Annotated[str | None, typer.Option(help="Run id (namespace wrnsga/<run>/); random if not given.")] = None,
     mix: Annotated[str | None, typer.Option(help="One mix nus,dus,dgs for every island (default: distinct mixes; on --resume: as checkpointed).")] = None,
-    migration_interval: Annotated[int, typer.Option(min=1, help="Generations between migrations.")] = 5,
-    migrants: Annotated[int, typer.Option(min=0, help="Best plans sent to each neighbour per migration.")] = 3,
-    report_interval: Annotated[int, typer.Option(min=1, help="Generations between an island's front reports: larger means fewer messages for the coordinator of many islands, and rounds (so --stall-rounds) that span as many generations; ignored with --sync.")] = 1,
+    migration_interval: Annotated[int, typer.Option(**bounded("migration_interval"), help="Generations between migrations.")] = 5,
+    migrants: Annotated[int, typer.Option(**bounded("migrants"), help="Best plans sent to each neighbour per migration.")] = 3,
+    report_interval: Annotated[int, typer.Option(**bounded("report_interval"), help="Generations between an island's front reports: larger means fewer messages for the coordinator of many islands, and rounds (so --stall-rounds) that span as many generations; ignored with --sync.")] = 1,
     topology: Annotated[TopologyKind, typer.Option(help="Migration topology.")] = TopologyKind.RING,
     sync: Annotated[bool, typer.Option("--sync", help="Reproducible mode: islands migrate and report at fixed epochs, migrants and fronts are used in slot order (same seed and islands, same front; --stall-rounds counts epochs). Islands learn it from the run settings.")] = False,
-    sync_timeout: Annotated[float, typer.Option(min=0.1, help="With --sync: seconds an epoch waits for a lost or slow island before the run goes on, no longer reproducible.")] = DEFAULT_SYNC_TIMEOUT_S,
+    sync_timeout: Annotated[float, typer.Option(**bounded("sync_timeout_s"), help="With --sync: seconds an epoch waits for a lost or slow island before the run goes on, no longer reproducible.")] = DEFAULT_SYNC_TIMEOUT_S,
     mixes: Annotated[MixMode, typer.Option(help="fixed: each island keeps its slot's mix; adaptive: every --adapt-every rounds (--sync: epochs) the least-credited island switches to a mix drawn by credit.")] = MixMode.FIXED,
-    adapt_every: Annotated[int, typer.Option(min=1, help="With --mixes adaptive: rounds (--sync: epochs) between switches.")] = DEFAULT_ADAPT_EVERY,
-    stall_rounds: Annotated[int | None, typer.Option(min=1, help="Stop after this many rounds without progress of the global archive [10].")] = None,
+    adapt_every: Annotated[int, typer.Option(**bounded("adapt_every"), help="With --mixes adaptive: rounds (--sync: epochs) between switches.")] = DEFAULT_ADAPT_EVERY,
+    stall_rounds: Annotated[int | None, typer.Option(**bounded("stall_rounds"), help="Stop after this many rounds without progress of the global archive [10].")] = None,
     archive: Annotated[ArchiveKind, typer.Option(help="epsilon: at most one plan per box of --epsilon, progress = a new box (default); full: every non-dominated plan, the paper's rule. Islands use the same.")] = ArchiveKind.EPSILON,
     epsilon: Annotated[str | None, typer.Option(help="Box sizes of the epsilon archive, e.g. makespan_s=300,fuel_kg=20 (names as in front.csv; others: the mission's defaults).")] = None,
-    time_limit: Annotated[float | None, typer.Option(min=0.1, help="Stop after this many seconds of search (a resumed run counts the time before the crash).")] = None,
-    grace: Annotated[float | None, typer.Option(min=0.0, help="Start with the islands present after this many seconds [60].")] = None,
-    population_size: Annotated[int, typer.Option(min=2, help="mu: plans kept per generation.")] = 30,
-    offspring_size: Annotated[int, typer.Option(min=1, help="lambda: children per generation.")] = 300,
-    mutation_rate: Annotated[float, typer.Option(min=0.0, max=1.0, help="Per-gene mutation probability.")] = 0.1,
+    time_limit: Annotated[float | None, typer.Option(**bounded("time_limit_s"), help="Stop after this many seconds of search (a resumed run counts the time before the crash).")] = None,
+    grace: Annotated[float | None, typer.Option(**bounded("grace_s"), help="Start with the islands present after this many seconds [60].")] = None,
+    population_size: Annotated[int, typer.Option(**bounded("population_size"), help="mu: plans kept per generation.")] = 30,
+    offspring_size: Annotated[int, typer.Option(**bounded("offspring_size"), help="lambda: children per generation.")] = 300,
+    mutation_rate: Annotated[float, typer.Option(**bounded("mutation_rate"), help="Per-gene mutation probability.")] = 0.1,
     mode: Annotated[Mode, typer.Option(help="Zenoh mode of the coordinator.")] = Mode.PEER,
     zenoh_config: Annotated[Path | None, typer.Option(help="A whole Zenoh JSON5 config (deploy/); --listen/--connect override its endpoints.")] = None,
     resume: Annotated[Path | None, typer.Option(help="Continue the run checkpointed in this directory (same run id, settings, seed and stopping options unless given again; islands that kept running reconnect).")] = None,
     resume_if_present: Annotated[bool, typer.Option("--resume-if-present", help="Resume from --out if it holds a checkpoint, else start afresh (for service managers that restart on failure).")] = False,
-    checkpoint_every: Annotated[int, typer.Option(min=1, help="Checkpoint every this many rounds (and whenever the global front changed, at most once a second).")] = 3,
+    checkpoint_every: Annotated[int, typer.Option(**bounded("checkpoint_every"), help="Checkpoint every this many rounds (and whenever the global front changed, at most once a second).")] = 3,
 ) -> None:
     """Publish MISSION, hand out strategy mixes, merge the islands' fronts, stop by the rule, write --out.
 

@@ -7,6 +7,7 @@ from typing import Annotated
 
 import typer
 
+from wrnsga.options import bounded
 from common.fitness.evaluator import OBJECTIVES
 from common.search.plan_archive import ArchiveKind, parse_epsilon
 from wrnsga.cli import app
@@ -25,13 +26,13 @@ def experiment(
     datasets: Annotated[str | None, typer.Option(help="Dataset ids (missions/dataset-NN.json; ranges like 1-12) or mission files, comma-separated [1-16].")] = None,
     runs: Annotated[int | None, typer.Option(min=1, help="Runs per dataset and configuration [10].")] = None,
     quick: Annotated[bool, typer.Option("--quick", help=f"Datasets {QUICK_DATASETS}, {QUICK_RUNS} runs, {QUICK_GENERATIONS} generations at most.")] = False,
-    max_generations: Annotated[int | None, typer.Option(min=0, help="Generation limit [1000; quick: 30].")] = None,
-    stall_generations: Annotated[int, typer.Option(min=1, help="Stop after this many generations without progress of the archive.")] = 10,
+    max_generations: Annotated[int | None, typer.Option(**bounded("max_generations"), help="Generation limit [1000; quick: 30].")] = None,
+    stall_generations: Annotated[int, typer.Option(**bounded("stall_generations"), help="Stop after this many generations without progress of the archive.")] = 10,
     archive: Annotated[ArchiveKind, typer.Option(help="epsilon (default; progress = a new box) or full (the paper's archive and rule).")] = ArchiveKind.EPSILON,
     epsilon: Annotated[str | None, typer.Option(help="Box sizes of the epsilon archive by name, e.g. makespan_s=300 (others: each mission's defaults).")] = None,
-    population_size: Annotated[int, typer.Option(min=1, help="mu.")] = 30,
-    offspring_size: Annotated[int, typer.Option(min=1, help="lambda.")] = 300,
-    mutation_rate: Annotated[float, typer.Option(min=0.0, max=1.0)] = 0.1,
+    population_size: Annotated[int, typer.Option(**bounded("population_size"), help="mu.")] = 30,
+    offspring_size: Annotated[int, typer.Option(**bounded("offspring_size"), help="lambda.")] = 300,
+    mutation_rate: Annotated[float, typer.Option(**bounded("mutation_rate"))] = 0.1,
     reference: Annotated[float, typer.Option(help="Hypervolume reference point (normalised units; the value is the dominated fraction of [0, reference]^7).")] = 1.1,
     workers: Annotated[int, typer.Option(min=0, help="Worker processes (0: one per core).")] = 0,
 ) -> None:

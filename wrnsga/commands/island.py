@@ -8,6 +8,7 @@ from typing import Annotated
 
 import typer
 
+from wrnsga.options import bounded
 from common.bus.keys import check_id
 from common.bus.wire import TopologyKind
 from common.bus.zenoh_config import Mode, ZenohSettings, is_loopback_endpoint
@@ -27,11 +28,11 @@ def island(
     listen: Annotated[list[str] | None, typer.Option("--listen", help="Endpoint for other islands to reach this one (default: tcp/<loopback or 0.0.0.0>:0).")] = None,
     mode: Annotated[Mode, typer.Option(help="Zenoh mode: peer (mesh with other islands) or client (through a router).")] = Mode.PEER,
     zenoh_config: Annotated[Path | None, typer.Option(help="A whole Zenoh JSON5 config (deploy/); --connect/--listen override its endpoints.")] = None,
-    migration_interval: Annotated[int | None, typer.Option(min=1, help="Override the coordinator's migration interval.")] = None,
-    migrants: Annotated[int | None, typer.Option(min=0, help="Override the coordinator's number of migrants.")] = None,
+    migration_interval: Annotated[int | None, typer.Option(**bounded("migration_interval"), help="Override the coordinator's migration interval.")] = None,
+    migrants: Annotated[int | None, typer.Option(**bounded("migrants"), help="Override the coordinator's number of migrants.")] = None,
     topology: Annotated[TopologyKind | None, typer.Option(help="Override the coordinator's topology.")] = None,
-    coordinator_timeout: Annotated[float | None, typer.Option(min=0.1, help="Stop when the coordinator is gone this many seconds.")] = None,
-    join_timeout: Annotated[float, typer.Option(min=0.1, help="Give up when no run answers within this many seconds.")] = 60.0,
+    coordinator_timeout: Annotated[float | None, typer.Option(**bounded("coordinator_timeout_s"), help="Stop when the coordinator is gone this many seconds.")] = None,
+    join_timeout: Annotated[float, typer.Option(**bounded("join_timeout_s"), help="Give up when no run answers within this many seconds.")] = 60.0,
 ) -> None:
     """Join a run, search until the coordinator says stop, stream the front."""
     from island.worker import IslandError, IslandOptions, IslandOverrides, IslandWorker

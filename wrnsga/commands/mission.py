@@ -9,7 +9,9 @@ from typing import Annotated, Optional
 import typer
 
 from common.errors import MissionBuildError, MissionError
-from common.files import TERRAIN_FILE, VerticalUnit, build_mission, export_mission, load_mission, mission_to_dict
+from common.files.dem import VerticalUnit
+from common.files.gis_mission import TERRAIN_FILE, build_mission, export_mission
+from common.files.mission_file import load_mission, mission_to_dict
 from common.atomic import write_text_atomic
 from missions.catalog import site_names, uav_specs
 from missions.documents import to_json

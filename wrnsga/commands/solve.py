@@ -13,16 +13,16 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
+from wrnsga.options import bounded
 from common.errors import MissionError
 from common.reports.outputs import EXACT_HV_MAX_POINTS
-from common.fitness.evaluator import OBJECTIVES
 from common.search.plan_archive import ArchiveKind, parse_epsilon
 from common.search.strategies import StrategyKind, StrategyMix
 from common.bus.wire import DEFAULT_ADAPT_EVERY, DEFAULT_SYNC_TIMEOUT_S, MixMode, TopologyKind
-from island.engine import Engine, EngineReport
 from wrnsga.cli import app
 
 if TYPE_CHECKING:
+    from island.engine import Engine, EngineReport
     from wrnsga.api import SolveResult
 
 __all__ = ["solve"]
@@ -72,35 +72,37 @@ def _progress_callback(max_generations: int, stall_generations: int) -> tuple[Ca
 def solve(
     mission: Annotated[Path, typer.Argument(help="Mission file (wrnsga-mission/1).")],
     out: Annotated[Path, typer.Option("--out", help="Directory for front.json, front.csv, summary.json, history.json.")],
-    islands: Annotated[int, typer.Option(min=1, help="Number of islands (1: this process only).")] = 1,
+    islands: Annotated[int, typer.Option(**bounded("islands"), help="Number of islands (1: this process only).")] = 1,
     nus: Annotated[StrategyKind | None, typer.Option(help="NUS strategy (number of UAVs per task); default geometric. With --islands > 1 and no strategy given, each island takes a distinct mix, the paper's best first.")] = None,
     dus: Annotated[StrategyKind | None, typer.Option(help="DUS strategy (which UAVs, by distance); default harmonic.")] = None,
     dgs: Annotated[StrategyKind | None, typer.Option(help="DGS strategy (which GCS, by distance); default harmonic.")] = None,
     seed: Annotated[int, typer.Option(help="Random seed: same seed, same front.")] = 0,
-    max_generations: Annotated[int, typer.Option(min=0, help="Stop after this many generations.")] = 1000,
-    stall_generations: Annotated[int, typer.Option(min=1, help="Stop after this many generations without progress of the archive (island model: rounds of the global archive).")] = 10,
+    max_generations: Annotated[int, typer.Option(**bounded("max_generations"), help="Stop after this many generations.")] = 1000,
+    stall_generations: Annotated[int, typer.Option(**bounded("stall_generations"), help="Stop after this many generations without progress of the archive (island model: rounds of the global archive).")] = 10,
     archive: Annotated[ArchiveKind, typer.Option(help="epsilon: at most one plan per box of --epsilon, progress = a new box (default); full: every non-dominated plan, the paper's rule.")] = ArchiveKind.EPSILON,
     epsilon: Annotated[str | None, typer.Option(help="Box sizes of the epsilon archive, e.g. makespan_s=300,fuel_kg=20 (names as in front.csv; others keep the mission's defaults, written to summary.json).")] = None,
-    population_size: Annotated[int, typer.Option(min=1, help="mu: plans kept per generation.")] = 30,
-    offspring_size: Annotated[int, typer.Option(min=1, help="lambda: children per generation.")] = 300,
-    mutation_rate: Annotated[float, typer.Option(min=0.0, max=1.0, help="Per-gene mutation probability.")] = 0.1,
+    population_size: Annotated[int, typer.Option(**bounded("population_size"), help="mu: plans kept per generation.")] = 30,
+    offspring_size: Annotated[int, typer.Option(**bounded("offspring_size"), help="lambda: children per generation.")] = 300,
+    mutation_rate: Annotated[float, typer.Option(**bounded("mutation_rate"), help="Per-gene mutation probability.")] = 0.1,
     exact_hypervolume: Annotated[
         bool,
         typer.Option(help=f"Exact hypervolume even for fronts over {EXACT_HV_MAX_POINTS} plans (can take minutes)."),
     ] = False,
     in_process: Annotated[bool, typer.Option(help="With --islands > 1: islands as threads of this process.")] = False,
-    migration_interval: Annotated[int, typer.Option(min=1, help="With --islands > 1: generations between migrations.")] = 5,
-    migrants: Annotated[int, typer.Option(min=0, help="With --islands > 1: plans sent to each neighbour.")] = 3,
-    report_interval: Annotated[int, typer.Option(min=1, help="With --islands > 1: generations between an island's front reports (a round, and so --stall-generations, spans as many; ignored with --sync).")] = 1,
+    migration_interval: Annotated[int, typer.Option(**bounded("migration_interval"), help="With --islands > 1: generations between migrations.")] = 5,
+    migrants: Annotated[int, typer.Option(**bounded("migrants"), help="With --islands > 1: plans sent to each neighbour.")] = 3,
+    report_interval: Annotated[int, typer.Option(**bounded("report_interval"), help="With --islands > 1: generations between an island's front reports (a round, and so --stall-generations, spans as many; ignored with --sync).")] = 1,
     topology: Annotated[TopologyKind, typer.Option(help="With --islands > 1: who sends migrants to whom.")] = TopologyKind.RING,
     sync: Annotated[bool, typer.Option("--sync", help="With --islands > 1: reproducible mode: migrants and fronts at fixed epochs, used in slot order (same seed, same front; --stall-generations counts epochs).")] = False,
-    sync_timeout: Annotated[float, typer.Option(min=0.1, help="With --sync: seconds an epoch waits for a lost or slow island before the run goes on, no longer reproducible.")] = DEFAULT_SYNC_TIMEOUT_S,
+    sync_timeout: Annotated[float, typer.Option(**bounded("sync_timeout_s"), help="With --sync: seconds an epoch waits for a lost or slow island before the run goes on, no longer reproducible.")] = DEFAULT_SYNC_TIMEOUT_S,
     mixes: Annotated[MixMode, typer.Option(help="With --islands > 1: fixed (each island keeps its mix) or adaptive (every --adapt-every rounds the least-credited island switches to a mix drawn by credit; summary.json's mix_history).")] = MixMode.FIXED,
-    adapt_every: Annotated[int, typer.Option(min=1, help="With --mixes adaptive: rounds (--sync: epochs) between switches.")] = DEFAULT_ADAPT_EVERY,
-    time_limit: Annotated[float | None, typer.Option(min=0.0, help="With --islands > 1: stop after this many seconds.")] = None,
+    adapt_every: Annotated[int, typer.Option(**bounded("adapt_every"), help="With --mixes adaptive: rounds (--sync: epochs) between switches.")] = DEFAULT_ADAPT_EVERY,
+    time_limit: Annotated[float | None, typer.Option(**bounded("time_limit_s"), help="With --islands > 1: stop after this many seconds.")] = None,
     no_restart: Annotated[bool, typer.Option("--no-restart", help="With --islands > 1: do not replace island processes that die.")] = False,
 ) -> None:
     """Search MISSION for non-dominated plans with WRNSGA-II and write them to --out."""
+    # Imported here, not at the top: a refused option (exit 2) must not wait for numba.
+    from common.fitness.evaluator import OBJECTIVES
     from wrnsga.api import solve as solve_mission
 
     default = StrategyMix.paper_best()
@@ -136,7 +138,7 @@ def solve(
 
 def _reference_point(hv: dict[str, object]) -> str:
     reference = hv.get("reference_point")
-    values = list(reference.values()) if isinstance(reference, dict) else list(reference or [])
+    values = list(reference.values()) if isinstance(reference, dict) else list(reference) if isinstance(reference, list) else []
     return f"{values[0]:g}" if values else "none"
 
 
