@@ -15,10 +15,13 @@ import hashlib
 import os
 import shutil
 import time
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from pathlib import Path
+from typing import Protocol, TypeVar, cast
 
 import numba
+
+_Result = TypeVar("_Result")
 
 __all__ = ["njit", "compiled_sources", "source_digest", "prune_stale_caches", "CACHE_DIR"]
 
@@ -80,5 +83,13 @@ def _open_cache(path: Path) -> None:
 CACHE_DIR = _cache_dir()
 _open_cache(CACHE_DIR)
 # Read by numba when each function is decorated, so it must be set before the first `@njit`.
-numba.config.CACHE_DIR = str(CACHE_DIR)
-njit = numba.njit(cache=True)
+numba.config.CACHE_DIR = str(CACHE_DIR)  # type: ignore[attr-defined]
+
+
+class _Decorator(Protocol):
+    def __call__(self, function: Callable[..., _Result], /) -> Callable[..., _Result]: ...
+
+
+#: Typed as keeping the decorated function's result (numba's own types lose it, and mypy
+#: cannot count the arguments of the kernels' starred calls).
+njit = cast(_Decorator, numba.njit(cache=True))

@@ -197,7 +197,7 @@ class MixAdapter:
         self._rng.bit_generator.state = json.loads(str(data["rng"]))
         self.seq = int(data["seq"])  # type: ignore[call-overload]
         self.orders = {}
-        for island, seq, epoch, mix in data["orders"]:  # type: ignore[union-attr, misc]
+        for island, seq, epoch, mix in data["orders"]:  # type: ignore[union-attr,misc,attr-defined]
             self.orders[str(island)] = MixOrder(str(island), int(seq), int(epoch), StrategyMix.parse(str(mix)))
-        self.switches = [dict(row) for row in data["switches"]]  # type: ignore[union-attr]
+        self.switches = [dict(row) for row in data["switches"]]  # type: ignore[union-attr,attr-defined]
         self.contributions.restore(data["contributions"])  # type: ignore[arg-type]

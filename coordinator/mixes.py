@@ -104,13 +104,13 @@ class MixBook:
         """Undo `snapshot` (into a fresh book of the same run seed and mix)."""
         def table(rows: object) -> dict[str, Assignment]:
             out: dict[str, Assignment] = {}
-            for island, slot, mix, seed in rows:  # type: ignore[union-attr, misc]
+            for island, slot, mix, seed in rows:  # type: ignore[union-attr,misc,attr-defined]
                 out[str(island)] = Assignment(str(island), int(slot), StrategyMix.parse(str(mix)), int(seed))
             return out
 
         self._by_island = table(data["held"])
         self._former = table(data["former"])
-        self._free = {int(s) for s in data["free"]}  # type: ignore[union-attr]
+        self._free = {int(s) for s in data["free"]}  # type: ignore[union-attr,attr-defined]
 
     def get(self, island: str) -> Assignment | None:
         return self._by_island.get(island)

@@ -13,6 +13,8 @@ figures settles that claim only, never the truthful one.
 """
 from __future__ import annotations
 
+from typing import cast
+
 import numpy as np
 
 from common.mission.encoding import PlanBatch
@@ -47,7 +49,7 @@ class SettledPlans:
         objectives = np.ascontiguousarray(batch.objectives, dtype="<f8").view(np.uint8).reshape(n, -1)
         violations = np.ascontiguousarray(batch.violations, dtype="<i4").view(np.uint8).reshape(n, -1)
         rows = np.ascontiguousarray(np.concatenate([genes, objectives, violations], axis=1))
-        return rows.view(np.dtype((np.void, rows.shape[1]))).reshape(n).tolist()
+        return cast(list[bytes], rows.view(np.dtype((np.void, rows.shape[1]))).reshape(n).tolist())
 
     def unsettled(self, batch: PlanBatch, keys: list[bytes]) -> PlanBatch:
         """The plans of `batch` (with `keys` from `keys_of(batch)`) not settled yet."""

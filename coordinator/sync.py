@@ -17,6 +17,7 @@ on arrival, as in an asynchronous run, which the run then is.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 from common.bus.wire import SyncBreak
 from common.mission.encoding import PlanBatch
@@ -247,5 +248,5 @@ class EpochSync:
         self.stop_reason = None if reason is None else str(reason)
         broken = data.get("broken")
         if broken is not None:
-            epoch, text = broken  # type: ignore[misc]
+            epoch, text = cast("tuple[int, str]", broken)  # the checkpoint's own [epoch, reason]
             self.broken = SyncBreak(int(epoch), str(text))

@@ -231,7 +231,7 @@ _MONTES_DE_TOLEDO = (
 _KM_PER_DEG_LAT = 111.2
 
 
-def _km_xy(lon: np.ndarray, lat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _km_xy(lon: np.ndarray | np.floating, lat: np.ndarray | np.floating) -> tuple[np.ndarray, np.ndarray]:
     """Equirectangular km about the region's middle latitude (good enough for terrain shapes)."""
     k = _KM_PER_DEG_LAT * np.cos(np.radians(40.6))
     return lon * k, lat * _KM_PER_DEG_LAT

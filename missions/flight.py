@@ -164,10 +164,10 @@ def schedule(tasks: list[PlannedTask], uavs: list[PlannedUav],
     for _ in range(n + 2):
         before = start.copy()
         for uav in uavs:
-            previous_end = 0.0
+            end_before = 0.0
             for t, leg in zip(uav.sequence, uav.legs):
-                start[t] = max(start[t], previous_end + leg.time_s)
-                previous_end = start[t] + dur[t]
+                start[t] = max(start[t], end_before + leg.time_s)
+                end_before = start[t] + dur[t]
         for a, relation, b in dependencies:
             ea, eb = start[a] + dur[a], start[b] + dur[b]
             if relation is Relation.BEFORE:

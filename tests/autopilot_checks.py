@@ -81,7 +81,7 @@ def assert_mission_follows_plan(fitness: Fitness, genomes: Genomes, i: int, miss
             ends_ft = [leg.points[0, 3], leg.points[-1, 3], cruise_ft]
             assert min(ends_ft) * FT_TO_M - ALT_TOL_M <= item.altitude_m <= max(ends_ft) * FT_TO_M + ALT_TOL_M
         # A leg flown level between two waypoints is flown at its profile's altitude.
-        for (a, (pa, leg_a, cruise_ft)), (b, (pb, leg_b, _)) in zip(
+        for (a, (_, leg_a, cruise_ft)), (b, (_, leg_b, _)) in zip(
                 zip(leg_items, expected_unique), zip(leg_items[1:], expected_unique[1:])):
             if leg_a is leg_b and abs(a.altitude_m - b.altitude_m) < 1e-9:
                 assert abs(a.altitude_m - cruise_ft * FT_TO_M) < ALT_TOL_M, f"{where}: level flight off the profile"

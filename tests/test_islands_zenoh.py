@@ -4,16 +4,34 @@ Every wait is on an event or a queue with a timeout; no fixed sleeps.
 """
 from __future__ import annotations
 
+import json
 import queue
+import subprocess
+import sys
+import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
 
+import numpy as np
 import pytest
 
 from common.bus.keys import RunKeys, new_run_id
+from common.bus.wire import ENCODING, Dims, FrontMessage, MigrantsMessage, RunSettings, StopMessage
+from common.bus.zenoh_config import ZenohSettings
+from common.files.mission_file import load_mission
+from common.fitness.evaluator import Fitness
+from common.mission.encoding import PlanBatch
+from common.mission.model import Mission
+from common.search.plan_archive import ArchiveKind, ArchiveSpec, PlanArchive
 from coordinator.mixes import fixed_order
-from common.bus.wire import ENCODING, MigrantsMessage
+from coordinator.service import Coordinator, CoordinatorOptions, RunResult
+from coordinator.state import StopRule
+from island.worker import IslandError, IslandOptions, IslandWorker
 from samples import DIMS, assert_same_plans, random_plans
+from waiting import wait_for
 
 zenoh = pytest.importorskip("zenoh")
 
@@ -54,26 +72,6 @@ def test_two_sessions_move_a_migrants_message(zenoh_session: Callable[..., objec
 
 
 # --- the island model end to end ---------------------------------------------------------------
-
-import threading
-from collections.abc import Iterator
-from contextlib import contextmanager
-from dataclasses import dataclass, field
-from pathlib import Path
-
-import numpy as np
-
-from common.mission.encoding import PlanBatch
-from common.fitness.evaluator import Fitness
-from common.files.mission_file import load_mission
-from common.mission.model import Mission
-from common.search.plan_archive import ArchiveKind, ArchiveSpec, PlanArchive
-from common.search.plan_archive import ArchiveKind, ArchiveSpec, PlanArchive
-from common.bus.wire import Dims, FrontMessage, RunSettings, StopMessage
-from common.bus.zenoh_config import ZenohSettings
-from coordinator.service import Coordinator, CoordinatorOptions, RunResult
-from coordinator.state import StopRule
-from island.worker import IslandError, IslandOptions, IslandWorker
 
 ROOT = Path(__file__).resolve().parents[1]
 TINY = ROOT / "tests" / "data" / "tiny.json"
@@ -321,11 +319,6 @@ def test_two_runs_on_one_network_do_not_see_each_other(tiny: tuple[Mission, Fitn
 
 
 # --- the commands, as real processes -------------------------------------------------------------
-
-import json
-import subprocess
-import sys
-from waiting import wait_for
 
 
 def test_coordinator_and_island_commands_in_separate_processes(tmp_path: Path, free_port: int, run_id: str) -> None:

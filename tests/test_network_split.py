@@ -228,7 +228,7 @@ def test_every_island_cut_off_at_once_ends_the_run_with_the_front_it_had(
     cut_at = time.monotonic()
     assert coordinator.popen.wait(30) == 0, coordinator.tail()
     stopped_s = time.monotonic() - cut_at
-    for name, island in islands.items():
+    for island in islands.values():
         assert island.popen.wait(30) == 0, island.tail()
         assert island.count(r"event=island_left .*reason='coordinator gone'") == 1, island.tail()
     summary = json.loads((out / "summary.json").read_text())

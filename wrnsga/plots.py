@@ -90,7 +90,7 @@ def parallel_coordinates_figure(objectives: np.ndarray, labels: np.ndarray, titl
     for row, label in zip(z, labels):
         ax.plot(x, row, color=_colour(label), alpha=alpha, lw=1.0)
     for xi in x:
-        ax.axvline(xi, color="0.75", lw=0.8, zorder=0)
+        ax.axvline(float(xi), color="0.75", lw=0.8, zorder=0)
     ax.set_xticks(x, OBJECTIVE_LABELS)
     ax.set_ylabel("z-score (lower is better)")
     ax.set_xlim(-0.2, z.shape[1] - 0.8)
@@ -146,19 +146,19 @@ def map_figure(fitness: Fitness, flights: Sequence[UavTrajectory], title: str) -
         ax.add_patch(PolygonPatch(grown, closed=True, fc="none", ec="red", ls="--", lw=0.8))
         ax.add_patch(PolygonPatch(ring, closed=True, fc=(1, 0, 0, 0.3), ec="red", lw=1.2))
     for station_id, xy, range_nm in layers.stations:
-        ax.add_patch(Circle(xy, range_nm, fill=False, ec="purple", ls=":", lw=1))
+        ax.add_patch(Circle((float(xy[0]), float(xy[1])), range_nm, fill=False, ec="purple", ls=":", lw=1))
         ax.plot(*xy, "^", color="purple", ms=9)
-        ax.annotate(station_id, xy, xytext=(4, 4), textcoords="offset points", color="purple", fontsize=8)
+        ax.annotate(station_id, tuple(xy), xytext=(4, 4), textcoords="offset points", color="purple", fontsize=8)
     for task in layers.tasks:
         if task.ring is not None:
             ax.add_patch(PolygonPatch(task.ring, closed=True, fc=(0, 0.6, 0, 0.25), ec="green"))
         elif len(task.path) > 1:
             ax.plot(task.path[:, 0], task.path[:, 1], color="green", lw=3, alpha=0.6)
         ax.plot(*task.entry, "s", color="green", ms=7)
-        ax.annotate(task.id, task.entry, xytext=(4, -10), textcoords="offset points", color="darkgreen", fontsize=8)
+        ax.annotate(task.id, tuple(task.entry), xytext=(4, -10), textcoords="offset points", color="darkgreen", fontsize=8)
     for uav_id, xy in layers.bases:
         ax.plot(*xy, "o", color="black", ms=7)
-        ax.annotate(uav_id, xy, xytext=(-12, 6), textcoords="offset points", fontsize=8)
+        ax.annotate(uav_id, tuple(xy), xytext=(-12, 6), textcoords="offset points", fontsize=8)
     for k, flight in enumerate(flights):
         points = flight.points
         ax.plot(points[:, 1], points[:, 2], color=_colour(k), lw=1.8, label=f"{flight.uav} (GCS {flight.gcs})")

@@ -103,13 +103,14 @@ def tables_markdown(result: Mapping[str, object]) -> str:
                   "|" + "---|" * (3 + 2 * len(others))]
         posthoc_lines = []
         for dataset in datasets:
-            hvs = {c.label: run_values(rows, dataset, str(c.mix), "hypervolume") for c in columns}
-            gens = {c.label: run_values(rows, dataset, str(c.mix), "generations") for c in columns}
-            cells = [_p(kruskal_p(*hvs.values())), _p(kruskal_p(*gens.values()))]
+            hvs_by = {c.label: run_values(rows, dataset, str(c.mix), "hypervolume") for c in columns}
+            gens_by = {c.label: run_values(rows, dataset, str(c.mix), "generations") for c in columns}
+            cells = [_p(kruskal_p(*hvs_by.values())), _p(kruskal_p(*gens_by.values()))]
             for c in others:
-                cells += [_p(kruskal_p(hvs["constant"], hvs[c.label])), _p(kruskal_p(gens["constant"], gens[c.label]))]
+                cells += [_p(kruskal_p(hvs_by["constant"], hvs_by[c.label])),
+                          _p(kruskal_p(gens_by["constant"], gens_by[c.label]))]
             lines.append(f"| {dataset} | " + " | ".join(cells) + " |")
-            for metric, groups in (("HV", hvs), ("gen.", gens)):
+            for metric, groups in (("HV", hvs_by), ("gen.", gens_by)):
                 significant = [f"{a}–{b} {_number(p)}" for (a, b), p in pairwise_holm(groups).items() if p < ALPHA]
                 if significant:
                     posthoc_lines.append(f"- dataset {dataset}, {metric}: " + ", ".join(significant))
@@ -172,8 +173,8 @@ def _time_to_target(result: Mapping[str, object], rows: Sequence[Mapping[str, ob
     if not isinstance(ttt, Mapping):
         return []
     lines: list[str] = []
-    for name, field, title, reference in REFERENCES:
-        if isinstance(ttt.get(field), Mapping) and any(row.get(f"{name}_90_generation") is not None for row in rows):
+    for name, ttt_key, title, reference in REFERENCES:
+        if isinstance(ttt.get(ttt_key), Mapping) and any(row.get(f"{name}_90_generation") is not None for row in rows):
             lines += _targets_table(rows, datasets, constant_mix, name, title, reference, str(ttt.get("method", "")))
     return lines
 
@@ -256,7 +257,8 @@ def _any_mix(rows: Sequence[Mapping[str, object]], datasets: Sequence[str], cons
         measures.append(("generations to 95 % of the reachable target", "ttt_median_95_generation", True))
     lines = []
     for title, key, censored in measures:
-        sooner, later = [], []
+        sooner: list[str] = []
+        later: list[str] = []
         tests = 0
         for dataset in datasets:
             def values(mix: str) -> list[float]:

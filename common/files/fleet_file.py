@@ -192,9 +192,9 @@ def fleet_from_dict(data: object, catalog: Mapping[str, UavSpec]) -> tuple[Fleet
     drafts: list[tuple[int, str | None, Json]] = []
     for e, group in enumerate(groups if isinstance(groups, list) else []):
         if isinstance(group, dict):
-            uavs, group_problems = _group_uavs(e, group, catalog)
+            group_uavs, group_problems = _group_uavs(e, group, catalog)
             problems += group_problems
-            drafts += [(e, name, doc) for name, doc in uavs]
+            drafts += [(e, name, doc) for name, doc in group_uavs]
     first_group: dict[str, int] = {}
     for e, name, _ in drafts:
         if name is None:

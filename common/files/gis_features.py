@@ -400,7 +400,9 @@ def _role_value_problems(role: Role, values: Mapping[str, object], where: Where)
 
 
 def _links(values: Mapping[str, object]) -> Iterator[Link]:
-    for prop, relation in (*TIME_RELATION_PROPERTIES.items(), (_AFTER, Relation.BEFORE), *VEHICLE_RELATION_PROPERTIES.items()):
+    relations: tuple[tuple[str, Relation | VehicleRelation], ...] = (
+        *TIME_RELATION_PROPERTIES.items(), (_AFTER, Relation.BEFORE), *VEHICLE_RELATION_PROPERTIES.items())
+    for prop, relation in relations:
         targets = values.get(prop)
         if isinstance(targets, list):
             for j, target in enumerate(targets):

@@ -152,9 +152,9 @@ def _fleet_uavs(fleet: Fleet, fleet_source: str, bases: list[_Placed], locator: 
     answers to, in every group), and the ids of the bases named."""
     by_id: dict[str, _Placed] = {b.id: b for b in bases}
     by_name: dict[str, list[_Placed]] = {}
-    for base in bases:
-        if base.feature.name is not None:
-            by_name.setdefault(base.feature.name, []).append(base)
+    for placed in bases:
+        if placed.feature.name is not None:
+            by_name.setdefault(placed.feature.name, []).append(placed)
     known = ", ".join(b.id + (f" ({b.feature.name})" if b.feature.name else "") for b in bases) or "none"
     problems: list[SourcedProblem] = []
     resolved: dict[int, _Placed] = {}

@@ -192,7 +192,7 @@ def pick_plans(
     weights: np.ndarray,
     k: int = 3,
     method: ChoiceMethod = ChoiceMethod.ASF,
-    indices: Sequence[int] | None = None,
+    indices: Sequence[int] | np.ndarray | None = None,
 ) -> list[Pick]:
     """The k best non-dominated plans of `objectives` (N, 7) under `weights` (7,), best first,
     one per distinct objective vector. `indices` (N,) are the plans' indices to report

@@ -47,7 +47,7 @@ class ArchiveHistory:
     @classmethod
     def of(cls, log: Mapping[str, object]) -> "ArchiveHistory":
         """From an archive log as history.json and study run files keep it."""
-        counts = {int(step): int(n) for step, n in log["evaluations"].items()}  # type: ignore[union-attr]
+        counts = {int(step): int(n) for step, n in log["evaluations"].items()}  # type: ignore[union-attr,attr-defined]
         steps = np.asarray(sorted(counts), dtype=np.int64)
         clock = log.get("seconds")
         seconds = None

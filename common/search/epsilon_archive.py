@@ -171,11 +171,11 @@ def _compact_columns(*box_arrays: np.ndarray) -> list[np.ndarray]:
     stacked = np.concatenate(box_arrays)
     lowest = stacked.min(axis=0)
     span = int((stacked.max(axis=0) - lowest).max())
-    for dtype in (np.uint8, np.uint16, np.uint32):
-        if span <= np.iinfo(dtype).max:
+    dtype: type[np.integer] = np.int64
+    for narrow in (np.uint8, np.uint16, np.uint32):
+        if span <= np.iinfo(narrow).max:
+            dtype = narrow
             break
-    else:
-        dtype = np.int64
     return [np.ascontiguousarray((boxes - lowest).T.astype(dtype)) for boxes in box_arrays]
 
 
@@ -456,7 +456,7 @@ class EpsilonArchive:
         newcomer_le_archived = _all_columns(np.less_equal, candidate_columns, archived_columns)
         incumbent_rows = np.flatnonzero(has_incumbent[candidate_boxes])
         newcomer_le_archived[incumbent_rows, only_dominator[candidate_boxes[incumbent_rows]]] = False
-        archived_dominated = newcomer_le_archived.any(axis=0)
+        archived_dominated = np.asarray(newcomer_le_archived.any(axis=0))
         within = _all_columns(np.less_equal, candidate_columns, candidate_columns)
         np.fill_diagonal(within, False)  # distinct rows: weak dominance off-diagonal is strict
         box_survives[candidate_boxes[within.any(axis=0)]] = False

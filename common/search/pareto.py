@@ -7,6 +7,7 @@ batch holds no valid plan at all, its front is the set of plans with the fewest 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import cast
 
 import moocore
 import numpy as np
@@ -45,7 +46,7 @@ def plan_keys(genomes: Genomes) -> list[bytes]:
     }
     columns = [np.ascontiguousarray(parts[name]).reshape(n, -1).view(np.uint8) for name in genomes.as_arrays()]
     rows = np.ascontiguousarray(np.concatenate(columns, axis=1))
-    return rows.view(np.dtype((np.void, rows.shape[1]))).reshape(n).tolist()
+    return cast(list[bytes], rows.view(np.dtype((np.void, rows.shape[1]))).reshape(n).tolist())
 
 
 def unique_rows(keys: Sequence[bytes]) -> np.ndarray:
@@ -91,7 +92,7 @@ def dominance_update(front: np.ndarray, newcomers: np.ndarray) -> tuple[np.ndarr
         for j in range(1, m):
             le &= incoming[:, None, j] <= front[None, :, j]
             lt |= incoming[:, None, j] < front[None, :, j]
-        leave = (le & lt).any(axis=0)
+        leave = np.asarray((le & lt).any(axis=0))
     return enter, leave
 
 

@@ -89,8 +89,8 @@ class ArchiveSpec:
     def from_plain(cls, data: Mapping[str, object]) -> "ArchiveSpec":
         return cls(
             ArchiveKind(str(data["kind"])),
-            tuple(float(v) for v in data["epsilon"]),  # type: ignore[union-attr]
-            tuple(float(v) for v in data["anchors"]),  # type: ignore[union-attr]
+            tuple(float(v) for v in data["epsilon"]),  # type: ignore[union-attr,attr-defined]
+            tuple(float(v) for v in data["anchors"]),  # type: ignore[union-attr,attr-defined]
         )
 
 
@@ -271,12 +271,12 @@ class ArchiveLog:
     @classmethod
     def from_plain(cls, data: dict[str, object], clock: Callable[[], float] = time.monotonic) -> "ArchiveLog":
         log = cls(clock)
-        log._objectives = list(np.frombuffer(bytes(data["objectives"]), dtype="<f8").reshape(-1, N_OBJECTIVES).copy())  # type: ignore[arg-type]
-        log._entered = [int(g) for g in data["entered"]]  # type: ignore[union-attr]
-        log._left = [int(g) for g in data["left"]]  # type: ignore[union-attr]
-        log._open = {bytes(key): int(row) for key, row in data["open"]}  # type: ignore[union-attr, misc]
-        log._evaluations = {int(g): int(e) for g, e in data["evaluations"]}  # type: ignore[union-attr, misc]
-        log._seconds = {int(g): float(t) for g, t in data.get("seconds", [])}  # type: ignore[union-attr, misc]
+        log._objectives = list(np.frombuffer(bytes(data["objectives"]), dtype="<f8").reshape(-1, N_OBJECTIVES).copy())  # type: ignore[arg-type,call-overload]
+        log._entered = [int(g) for g in data["entered"]]  # type: ignore[union-attr,attr-defined]
+        log._left = [int(g) for g in data["left"]]  # type: ignore[union-attr,attr-defined]
+        log._open = {bytes(key): int(row) for key, row in data["open"]}  # type: ignore[union-attr,misc,attr-defined]
+        log._evaluations = {int(g): int(e) for g, e in data["evaluations"]}  # type: ignore[union-attr,misc,attr-defined]
+        log._seconds = {int(g): float(t) for g, t in data.get("seconds", [])}  # type: ignore[union-attr,misc,attr-defined]
         # A resumed run's clock goes on from its last logged step, not from zero.
         log._began -= max(log._seconds.values(), default=0.0)
         return log

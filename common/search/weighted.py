@@ -103,7 +103,7 @@ def build_weight_tables(space: SearchSpace, mix: StrategyMix) -> WeightTables:
     among the GCSs accepting the UAV's type (any GCS if none does)."""
     n_t, n_u, n_g, n_s = space.n_tasks, space.n_uavs, space.n_gcs, space.n_sensor_types
     capable = np.asarray(space.capable, bool).reshape(n_t, n_u)
-    has_capable = capable.any(axis=1)
+    has_capable = np.asarray(capable.any(axis=1))
     multi = np.asarray(space.multi_uav, bool).reshape(n_t)
 
     nus_cdf = np.ones((n_t, n_u))
@@ -123,7 +123,7 @@ def build_weight_tables(space: SearchSpace, mix: StrategyMix) -> WeightTables:
             dus[t] = 1.0 / n_u  # nobody can do it: a UAV drawn uniformly (docs/MODEL.md)
 
     accepts = np.asarray(space.gcs_accepts, bool).reshape(n_u, n_g)
-    has_accepting = accepts.any(axis=1)
+    has_accepting = np.asarray(accepts.any(axis=1))
     dgs_candidate = np.where(has_accepting[:, None], accepts, True)
     dgs = np.zeros((n_u, n_g))
     for u in range(n_u):

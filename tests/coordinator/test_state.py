@@ -203,7 +203,7 @@ def test_a_better_plan_in_an_occupied_box_is_no_epsilon_progress() -> None:
     better = start.objectives[:1].copy()
     better[0] *= 0.5  # dominates start's first plan (and, in one box, whatever holds it)
     newcomer = PlanBatch(valid_plans(1, 99).genomes, better, np.zeros(1, np.int32))
-    for kind, state in states.items():
+    for state in states.values():
         state.accept_report(report("i0", 1, front=start), start, 1.0)
         assert state.rounds == 1 and state.stalled_rounds == 0
         assert state.accept_report(report("i0", 2, front=newcomer), newcomer, 2.0)

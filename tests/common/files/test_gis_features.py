@@ -196,7 +196,7 @@ def test_dependencies_are_links_named_by_the_relation() -> None:
                  "different_uav": "c"}, point()),
     ))
     assert problems == []
-    links = [(l.relation, l.target, l.prop, l.index, l.reverse) for l in found[0].links]
+    links = [(link.relation, link.target, link.prop, link.index, link.reverse) for link in found[0].links]
     assert links == [
         (Relation.BEFORE, "b", "before", 0, False),
         (Relation.BEFORE, "c", "before", 1, False),
@@ -246,7 +246,7 @@ def test_mission_features_read_back_as_the_mission() -> None:
         assert read.values.get("altitude_ft") == task.altitude_ft
     dependency = mission.time_dependencies[0]
     source = next(f for f in tasks if f.id == dependency.a)
-    assert [(l.relation, l.target) for l in source.links] == [(dependency.relation, dependency.b)]
+    assert [(link.relation, link.target) for link in source.links] == [(dependency.relation, dependency.b)]
     bases = [f for f in found if f.role is Role.BASE]
     assert [(b.id, b.name, tuple(b.geometry["coordinates"])) for b in bases] == [  # type: ignore[index]
         ("b1", "Getafe", mission.uavs[0].base), ("b2", None, mission.uavs[1].base)
