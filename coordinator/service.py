@@ -1,7 +1,7 @@
 """The coordinator over Zenoh (issue 4; docs/PROTOCOL.md): serve the mission and assignments,
 track islands by liveliness, merge their fronts, apply the stopping rule, broadcast stop.
 
-All Zenoh callbacks only enqueue (ZENOH.md pitfall 5); one loop drains the queue, answers
+All Zenoh callbacks only enqueue (docs/ZENOH.md pitfall 5); one loop drains the queue, answers
 queries, checks every message, and owns `RunState`. Every wait is bounded.
 
 In a sync run (`RunSettings.sync`) fronts are held by epoch (`coordinator.sync.EpochSync`) and
@@ -16,10 +16,10 @@ import queue
 import threading
 import time
 from dataclasses import dataclass, field, replace
+from typing import cast
 from pathlib import Path
 
 import numpy as np
-import zenoh
 
 from common.mission.encoding import PlanBatch
 from common.errors import ProtocolError
@@ -31,7 +31,7 @@ from common.mission.model import Mission
 from common.search.plan_archive import ArchiveKind
 from common.search.strategies import StrategyMix
 from common.bus.wire import (
-    ENCODING,
+    JsonValue,
     Dims,
     DropCounter,
     DropReason,
@@ -44,7 +44,8 @@ from common.bus.wire import (
     StopMessage,
     TopologyMessage,
 )
-from common.bus.zenoh_config import ZenohSettings, config_json5
+from common.bus.session import BLOCK, LivelinessToken, Query, SampleKind, Session, message_encoding, open_session
+from common.bus.zenoh_config import ZenohSettings
 
 from coordinator.adaptive import MixAdapter
 from coordinator.checkpoint import Checkpoint, CheckpointError, mission_fingerprint, write_checkpoint
@@ -57,7 +58,6 @@ __all__ = ["COORDINATOR_ID", "CoordinatorOptions", "RunResult", "Coordinator"]
 log = logging.getLogger(__name__)
 
 COORDINATOR_ID = "coordinator"
-_BLOCK = zenoh.CongestionControl.BLOCK
 
 
 @dataclass(frozen=True, slots=True)
@@ -128,8 +128,8 @@ class Coordinator:
         self.ready = threading.Event()
         self._mission_dict = mission_to_dict(mission)
         self._events: queue.Queue[tuple[str, object]] = queue.Queue()
-        self._session: zenoh.Session | None = None
-        self._token: zenoh.LivelinessToken | None = None
+        self._session: Session | None = None
+        self._token: LivelinessToken | None = None
         self._messages_received = 0
         self._max_backlog = 0  # most events ever waiting: shows whether the coordinator keeps up
         self._bytes_received = 0
@@ -188,15 +188,7 @@ class Coordinator:
     # -- session -------------------------------------------------------------------------------
     def __enter__(self) -> "Coordinator":
         options = self.options
-        if options.zenoh_config is None:
-            config = zenoh.Config.from_json5(config_json5(options.zenoh))
-        else:
-            config = zenoh.Config.from_json5(options.zenoh_config)
-            if options.zenoh.listen:
-                config.insert_json5("listen/endpoints", json.dumps(list(options.zenoh.listen)))
-            if options.zenoh.connect:
-                config.insert_json5("connect/endpoints", json.dumps(list(options.zenoh.connect)))
-        session = zenoh.open(config)
+        session = open_session(options.zenoh, options.zenoh_config)
         self._session = session
         try:
             keys = self.keys
@@ -207,11 +199,11 @@ class Coordinator:
             )
             session.liveliness().declare_subscriber(
                 keys.alive_islands,
-                lambda s: events.put(("alive", (str(s.key_expr), s.kind == zenoh.SampleKind.PUT))),
+                lambda s: events.put(("alive", (str(s.key_expr), s.kind == SampleKind.PUT))),
                 history=True,
             )
-            session.put(keys.mission, self._mission_message(None).encode(), encoding=zenoh.Encoding(ENCODING),
-                        congestion_control=_BLOCK)
+            session.put(keys.mission, self._mission_message(None).encode(), encoding=message_encoding(),
+                        congestion_control=BLOCK)
             self._token = session.liveliness().declare_token(keys.alive_coordinator)
         except BaseException:
             session.close()
@@ -246,7 +238,7 @@ class Coordinator:
                 return [str(loc) for loc in info["locators"]]
         return []
 
-    def _require_session(self) -> zenoh.Session:
+    def _require_session(self) -> Session:
         if self._session is None:
             raise RuntimeError("the coordinator's session is not open: use `with Coordinator(...) as c`")
         return self._session
@@ -254,10 +246,11 @@ class Coordinator:
     # -- messages ------------------------------------------------------------------------------
     def _mission_message(self, island: str | None) -> MissionMessage:
         assignment = self.state.assign(island, time.monotonic()) if island is not None else None
-        return MissionMessage(self.keys.run, COORDINATOR_ID, self._mission_dict, self.dims, self.options.settings, assignment)
+        mission = cast("dict[str, JsonValue]", self._mission_dict)  # mission_to_dict's JSON data
+        return MissionMessage(self.keys.run, COORDINATOR_ID, mission, self.dims, self.options.settings, assignment)
 
     def _put(self, key: str, payload: bytes) -> None:
-        self._require_session().put(key, payload, encoding=zenoh.Encoding(ENCODING), congestion_control=_BLOCK)
+        self._require_session().put(key, payload, encoding=message_encoding(), congestion_control=BLOCK)
 
     def _publish_topology(self) -> None:
         message = TopologyMessage(self.keys.run, COORDINATOR_ID, self.state.topology_epoch,
@@ -275,7 +268,7 @@ class Coordinator:
         self._put(self.keys.ctl_epoch, EpochMessage(self.keys.run, COORDINATOR_ID, closed, stop_epoch, reason,
                                                     reproducible, self.state.mix_orders()).encode())
 
-    def _answer(self, query: zenoh.Query) -> None:
+    def _answer(self, query: Query) -> None:
         with query:
             island = query.parameters.get("island")
             log.debug("event=join_query island=%s", island)
@@ -284,7 +277,7 @@ class Coordinator:
                                   key=self.keys.mission)
                 query.reply_err(b"island: expected 1-64 characters of [A-Za-z0-9_.-]")
                 return
-            query.reply(self.keys.mission, self._mission_message(island).encode(), encoding=zenoh.Encoding(ENCODING))
+            query.reply(self.keys.mission, self._mission_message(island).encode(), encoding=message_encoding())
 
     def _verify(self, front: PlanBatch) -> PlanBatch:
         """The plans with the coordinator's own objectives and violations; ProtocolError
@@ -409,10 +402,10 @@ class Coordinator:
         if tag == "query":
             self._answer(data)  # type: ignore[arg-type]
         elif tag == "front":
-            key, payload = data  # type: ignore[misc]
+            key, payload = cast("tuple[str, bytes]", data)
             self._on_front(key, payload, now)
         elif tag == "alive":
-            key, present = data  # type: ignore[misc]
+            key, present = cast("tuple[str, bool]", data)
             island = self.keys.island_of_alive(key)
             if island is None:
                 self.drops.record(ProtocolError(DropReason.KEY.value, f"a token on {key}"), key=key)

@@ -2,7 +2,7 @@
 run WRNSGA-II with the strategy mix handed out, migrate elites, stream the front.
 
 The engine never waits on the network: Zenoh callbacks only put bytes into bounded queues
-(ZENOH.md pitfalls 3 and 5), and the loop drains them between generations. The loop is bounded
+(docs/ZENOH.md pitfalls 3 and 5), and the loop drains them between generations. The loop is bounded
 by the generation limit and by a stop Event (set by a signal, the coordinator's word, or the
 coordinator's absence past a timeout).
 
@@ -15,7 +15,6 @@ asynchronous one.
 """
 from __future__ import annotations
 
-import json
 import logging
 import queue
 import threading
@@ -25,7 +24,6 @@ from dataclasses import dataclass, field, fields, replace
 from typing import Literal
 
 import numpy as np
-import zenoh
 
 from common.mission.encoding import Genomes, PlanBatch
 from common.errors import MissionError, ProtocolError, WrnsgaError
@@ -34,7 +32,6 @@ from common.search.pareto import plan_keys
 from common.bus.keys import ANY_RUN_COORDINATORS, RunKeys, check_id, new_island_id, run_of_key
 from common.search.strategies import StrategyMix
 from common.bus.wire import (
-    ENCODING,
     Dims,
     DropCounter,
     DropReason,
@@ -50,16 +47,16 @@ from common.bus.wire import (
     TopologyKind,
     TopologyMessage,
 )
-from common.bus.zenoh_config import ZenohSettings, config_json5
+from common.bus.session import BLOCK, Publisher, Sample, SampleKind, Session, message_encoding, open_session
+from common.bus.zenoh_config import ZenohSettings
 from island.engine import Engine, EngineSettings
 from island.neighbours import in_neighbours, neighbours, sync_targets
 from island.sync import IslandSync, is_epoch_end
 
-__all__ = ["IslandError", "IslandOverrides", "IslandOptions", "IslandResult", "IslandWorker", "run_island", "open_session"]
+__all__ = ["IslandError", "IslandOverrides", "IslandOptions", "IslandResult", "IslandWorker"]
 
 log = logging.getLogger(__name__)
 
-_BLOCK = zenoh.CongestionControl.BLOCK
 
 
 class IslandError(WrnsgaError):
@@ -110,22 +107,6 @@ class IslandResult:
     progress: IslandProgress
 
 
-def open_session(settings: ZenohSettings, config_text: str | None = None) -> zenoh.Session:
-    """A Zenoh session from our settings, or from a config file's text with our endpoints set."""
-    if config_text is None:
-        return zenoh.open(zenoh.Config.from_json5(config_json5(settings)))
-    config = zenoh.Config.from_json5(config_text)
-    if settings.connect:
-        config.insert_json5("connect/endpoints", _json_list(settings.connect))
-    if settings.listen:
-        config.insert_json5("listen/endpoints", _json_list(settings.listen))
-    return zenoh.open(config)
-
-
-def _json_list(items: tuple[str, ...]) -> str:
-    return json.dumps(list(items))
-
-
 class _Inbox:
     """A bounded queue fed by Zenoh callbacks: (key, payload bytes); a full inbox drops the
     newest message and counts it (`overflow`)."""
@@ -143,8 +124,8 @@ class _Inbox:
         if self._wake is not None:  # a sync island waiting at an epoch wakes at once
             self._wake.set()
 
-    def sample_callback(self, tag: str) -> Callable[[zenoh.Sample], None]:
-        def on_sample(sample: zenoh.Sample) -> None:
+    def sample_callback(self, tag: str) -> Callable[[Sample], None]:
+        def on_sample(sample: Sample) -> None:
             self.put(tag, str(sample.key_expr), sample.payload.to_bytes())
 
         return on_sample
@@ -229,7 +210,7 @@ class IslandWorker:
         self._wake = threading.Event()
         self._migrants = _Inbox(options.migrant_inbox, self.drops, self._wake)
         self._control = _Inbox(options.control_inbox, self.drops, self._wake)
-        self._publishers: dict[str, zenoh.Publisher] = {}
+        self._publishers: dict[str, Publisher] = {}
         self._sent_keys: frozenset[bytes] = frozenset()
         self._last_progress = IslandProgress()
         self._sync: IslandSync | None = None
@@ -256,7 +237,7 @@ class IslandWorker:
             self.run_id = run
             keys = RunKeys(run)
             me = self.island_id
-            # Subscribers first, the token last (ZENOH.md): the token means ready.
+            # Subscribers first, the token last (docs/ZENOH.md): the token means ready.
             session.declare_subscriber(keys.migrants_inbox(me), self._migrants.sample_callback("migrants"))
             session.declare_subscriber(keys.ctl_all, self._control.sample_callback("ctl"))
             session.declare_subscriber(keys.mission, self._control.sample_callback("mission"))
@@ -295,7 +276,7 @@ class IslandWorker:
             return IslandResult(run, me, status, reason, self.mix, self._last_progress)
 
     # -- joining -------------------------------------------------------------------------------
-    def _discover_run(self, session: zenoh.Session, deadline: float) -> str:
+    def _discover_run(self, session: Session, deadline: float) -> str:
         """The run id of the one coordinator on the network (retrying until `deadline`). One
         answer counts only when the next query, 0.3 s later, gives the same: peers met through
         gossip take a moment to appear, and a second run must not go unseen."""
@@ -315,7 +296,7 @@ class IslandWorker:
             self._stop.wait(0.3)
         raise IslandError(f"no coordinator found within {self.options.join_timeout_s:g} s (is it running, is --connect right?)")
 
-    def _join(self, session: zenoh.Session, keys: RunKeys, deadline: float) -> tuple[MissionMessage, Mission]:
+    def _join(self, session: Session, keys: RunKeys, deadline: float) -> tuple[MissionMessage, Mission]:
         """Ask the coordinator for the mission and this island's assignment, until an ok reply."""
         selector = f"{keys.mission}?island={self.island_id}"
         wait_s = 0.1
@@ -340,8 +321,8 @@ class IslandWorker:
             raise IslandError("stopped before joining")
         raise IslandError(f"no mission from run {keys.run} within {self.options.join_timeout_s:g} s")
 
-    def _on_coordinator(self, sample: zenoh.Sample) -> None:
-        self._control.put("coordinator", str(sample.key_expr), b"1" if sample.kind == zenoh.SampleKind.PUT else b"0")
+    def _on_coordinator(self, sample: Sample) -> None:
+        self._control.put("coordinator", str(sample.key_expr), b"1" if sample.kind == SampleKind.PUT else b"0")
 
     def _wait_for_start(self, keys: RunKeys, settings: RunSettings) -> tuple[IslandStatus, str] | None:
         """Wait until the coordinator says the run has started (its expected islands joined, or
@@ -362,7 +343,7 @@ class IslandWorker:
     # -- the loop ------------------------------------------------------------------------------
     def _loop(
         self,
-        session: zenoh.Session,
+        session: Session,
         keys: RunKeys,
         engine: Engine,
         settings: RunSettings,
@@ -415,7 +396,7 @@ class IslandWorker:
     # -- the loop of a sync run ---------------------------------------------------------------
     def _loop_sync(
         self,
-        session: zenoh.Session,
+        session: Session,
         keys: RunKeys,
         engine: Engine,
         settings: RunSettings,
@@ -472,7 +453,7 @@ class IslandWorker:
 
     def _end_epoch(
         self,
-        session: zenoh.Session,
+        session: Session,
         keys: RunKeys,
         engine: Engine,
         settings: RunSettings,
@@ -622,7 +603,7 @@ class IslandWorker:
 
     def _emigrate_sync(
         self,
-        session: zenoh.Session,
+        session: Session,
         keys: RunKeys,
         engine: Engine,
         settings: RunSettings,
@@ -692,16 +673,16 @@ class IslandWorker:
         if arrived:
             engine.immigrate(Genomes.concat(arrived) if len(arrived) > 1 else arrived[0])
 
-    def _publisher(self, session: zenoh.Session, key: str) -> zenoh.Publisher:
+    def _publisher(self, session: Session, key: str) -> Publisher:
         publisher = self._publishers.get(key)
         if publisher is None:
-            publisher = session.declare_publisher(key, congestion_control=_BLOCK, encoding=zenoh.Encoding(ENCODING))
+            publisher = session.declare_publisher(key, congestion_control=BLOCK, encoding=message_encoding())
             self._publishers[key] = publisher
         return publisher
 
     def _emigrate(
         self,
-        session: zenoh.Session,
+        session: Session,
         keys: RunKeys,
         engine: Engine,
         settings: RunSettings,
@@ -721,7 +702,7 @@ class IslandWorker:
             self._counters.bytes_sent += len(payload)
 
     def _report(
-        self, session: zenoh.Session, keys: RunKeys, engine: Engine, status: IslandStatus, *, plans: Literal["none", "new", "all"]
+        self, session: Session, keys: RunKeys, engine: Engine, status: IslandStatus, *, plans: Literal["none", "new", "all"]
     ) -> None:
         """Send progress and, per `plans`, no plans, the plans new to the front since the last
         report, or the whole front (`complete`)."""
@@ -795,8 +776,3 @@ def _mission_of(message: MissionMessage) -> Mission:
     if Dims.of_mission(mission) != message.dims:
         raise ProtocolError(DropReason.SHAPE.value, f"mission sizes {Dims.of_mission(mission)} differ from {message.dims}")
     return mission
-
-
-def run_island(options: IslandOptions, stop_event: threading.Event | None = None) -> IslandResult:
-    """Join a run and search until stopped (see `IslandWorker`)."""
-    return IslandWorker(options, stop_event).run()
