@@ -193,7 +193,7 @@ def measure(islands: int, report_interval: int, args: argparse.Namespace, missio
                 "--migrants", str(settings.migrants)]
     stderr = (out / "coordinator.log").open("wb")
     coordinator = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=stderr, cwd=ROOT)
-    context = multiprocessing.get_context("spawn")  # ZENOH.md pitfall 2: never fork
+    context = multiprocessing.get_context("spawn")  # docs/ZENOH.md pitfall 2: never fork
     events: multiprocessing.Queue = context.Queue()
     ids = [f"replay-{i:03d}" for i in range(islands)]
     groups = [ids[p::args.processes] for p in range(min(args.processes, islands))]

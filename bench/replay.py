@@ -416,7 +416,7 @@ class ReplayIsland:
         listen = ("tcp/127.0.0.1:0",) if options.mesh else ()
         began = time.monotonic()
         with zenoh.open(zenoh.Config.from_json5(peer(listen=listen, connect=(options.endpoint,)))) as session:
-            # Subscribers first, the token last (ZENOH.md), as island/worker.py does.
+            # Subscribers first, the token last (docs/ZENOH.md), as island/worker.py does.
             session.declare_subscriber(keys.ctl_all, lambda s: self._enqueue("ctl", str(s.key_expr), s.payload.to_bytes()))
             session.declare_subscriber(keys.mission, lambda s: None)  # published once at the start
             session.liveliness().declare_subscriber(

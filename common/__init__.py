@@ -10,5 +10,5 @@
 
 At the root: `errors` (the project's exceptions), `arrays` (read-only arrays) and `jit` (numba's
 `njit` with a cache keyed on every compiled module). Nothing here imports zenoh or typer
-(CONVENTIONS.md, Architecture).
+(CONTRIBUTING.md, "Architecture").
 """

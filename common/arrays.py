@@ -1,4 +1,4 @@
-"""Read-only numpy arrays: mission data is built once and never written again (CONVENTIONS.md)."""
+"""Read-only numpy arrays: mission data is built once and never written again (CONTRIBUTING.md, "Architecture")."""
 from __future__ import annotations
 
 import numpy as np

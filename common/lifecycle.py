@@ -1,7 +1,7 @@
 """Process lifecycle shared by every long-running part: signals turn into a stop Event.
 
 Not transport and not search, but island and coordinator processes both need it, and neither
-may import the other (CONVENTIONS.md, Architecture).
+may import the other (CONTRIBUTING.md, "Architecture").
 """
 from __future__ import annotations
 

@@ -1,7 +1,7 @@
 """Shared fixtures: a free TCP port on 127.0.0.1, a fresh run id, Zenoh sessions closed at teardown.
 
-Zenoh tests use loopback only, multicast scouting off, explicit endpoints (ZENOH.md, "Tests on
-one machine"); sessions must be closed or the interpreter hangs at exit (ZENOH.md pitfall 1).
+Zenoh tests use loopback only, multicast scouting off, explicit endpoints (docs/ZENOH.md, "Tests on
+one machine"); sessions must be closed or the interpreter hangs at exit (docs/ZENOH.md pitfall 1).
 """
 from __future__ import annotations
 

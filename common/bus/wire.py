@@ -2,7 +2,7 @@
 
 Every message is a msgpack map `{"v": FORMAT_VERSION, "run": <run id>, "from": <sender id>,
 "kind": <Kind>, "body": {...}}`. Plans travel as their compact arrays (`common.mission.encoding`), each
-array as `{"dtype": <numpy dtype str>, "shape": [...], "data": <bytes>}` (ZENOH.md: arrays as
+array as `{"dtype": <numpy dtype str>, "shape": [...], "data": <bytes>}` (docs/ZENOH.md: arrays as
 bytes decode about 25x faster than float lists).
 
 Each message is a frozen dataclass with `encode() -> bytes` and `decode(payload, run=..., ...)`.

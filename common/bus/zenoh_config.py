@@ -1,7 +1,7 @@
-"""Zenoh configurations of the island model as JSON5 text, built in one place (ZENOH.md).
+"""Zenoh configurations of the island model as JSON5 text, built in one place (docs/ZENOH.md).
 
 Pure text: nothing here imports zenoh. A process turns the text into a session with
-`zenoh.Config.from_json5(text)`. The defaults follow ZENOH.md: multicast scouting off (explicit
+`zenoh.Config.from_json5(text)`. The defaults follow docs/ZENOH.md: multicast scouting off (explicit
 endpoints only), gossip on (so peers that listen form a mesh), a 2 s link lease so a frozen
 island is noticed in about 2 s, implicit shared memory off (it once dropped queries under load),
 and the admin space readable (to read back the port of a `tcp/...:0` listener).
@@ -26,7 +26,7 @@ class ZenohSettings:
     """What varies between the configs of the coordinator, the islands and a router.
 
     listen / connect: Zenoh endpoints (`tcp/127.0.0.1:0`, `tls/host:7447`, `unixsock-stream/...`).
-    lease_ms: link lease; a peer that stops answering is declared gone after it (ZENOH.md: set it
+    lease_ms: link lease; a peer that stops answering is declared gone after it (docs/ZENOH.md: set it
     on the island, since the holder's lease is what counts).
     """
 
@@ -39,7 +39,7 @@ class ZenohSettings:
     keep_alive: int = 4
     shared_memory: bool = False
     adminspace: bool = True
-    #: A client gives up at once when its endpoint is down, a peer keeps retrying (ZENOH.md).
+    #: A client gives up at once when its endpoint is down, a peer keeps retrying (docs/ZENOH.md).
     exit_on_connect_failure: bool = False
 
     def with_endpoints(self, listen: tuple[str, ...] | None = None, connect: tuple[str, ...] | None = None) -> "ZenohSettings":
