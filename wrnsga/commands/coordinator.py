@@ -63,7 +63,7 @@ def coordinator(
     migrants: Annotated[int, typer.Option(**bounded("migrants"), help="Best plans sent to each neighbour per migration.")] = 3,
     report_interval: Annotated[int, typer.Option(**bounded("report_interval"), help="Generations between an island's front reports: larger means fewer messages for the coordinator of many islands, and rounds (so --stall-rounds) that span as many generations; ignored with --sync.")] = 1,
     topology: Annotated[TopologyKind, typer.Option(help="Migration topology.")] = TopologyKind.RING,
-    sync: Annotated[bool, typer.Option("--sync", help="Reproducible mode: islands migrate and report at fixed epochs, migrants and fronts are used in slot order (same seed and islands, same front; --stall-rounds counts epochs). Islands learn it from the run settings.")] = False,
+    sync: Annotated[bool, typer.Option("--sync/--no-sync", help="Reproducible mode: islands migrate and report at fixed epochs, migrants and fronts are used in slot order (same seed and islands, same front; --stall-rounds counts epochs). Islands learn it from the run settings.")] = False,
     sync_timeout: Annotated[float, typer.Option(**bounded("sync_timeout_s"), help="With --sync: seconds an epoch waits for a lost or slow island before the run goes on, no longer reproducible.")] = DEFAULT_SYNC_TIMEOUT_S,
     mixes: Annotated[MixMode, typer.Option(help="fixed: each island keeps its slot's mix; adaptive: every --adapt-every rounds (--sync: epochs) the least-credited island switches to a mix drawn by credit.")] = MixMode.FIXED,
     adapt_every: Annotated[int, typer.Option(**bounded("adapt_every"), help="With --mixes adaptive: rounds (--sync: epochs) between switches.")] = DEFAULT_ADAPT_EVERY,
