@@ -179,7 +179,6 @@ class _View:
     reproducible: bool = True
     #: Adaptive runs: the coordinator's latest mix order per island (the highest seq seen).
     orders: dict[str, MixOrder] = field(default_factory=dict)
-    extra: dict[str, int] = field(default_factory=dict)
 
     def take_orders(self, orders: tuple[MixOrder, ...]) -> None:
         """Orders only move forward: a late copy of an older message changes nothing."""

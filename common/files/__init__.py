@@ -8,6 +8,7 @@ built from and exported to GIS files (GeoJSON features, a fleet file, a GeoTIFF 
 from common.lazy import reexport
 
 __getattr__, __dir__ = reexport(__name__, (
+    "json_checks",
     "mission_file",
     "plan_file",
     "mission_summary",

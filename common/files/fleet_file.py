@@ -14,7 +14,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from common.errors import Problem
-from common.files.mission_file import json_path, non_finite_problems, read_json, schema_problems, settings_to_dict
+from common.files.json_checks import json_path, non_finite_problems, read_json, schema_problems
+from common.files.mission_file import settings_to_dict
 from common.mission.model import ClimbProfile, CruiseProfile, LonLat, Mission, Profiles, Sensor, Uav
 
 __all__ = [

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field, replace
 from enum import Enum
 
 from common.errors import Problem
-from common.files.mission_file import json_path
+from common.files.json_checks import json_path
 from common.mission.model import LonLat, Mission, Relation, VehicleRelation
 
 __all__ = [

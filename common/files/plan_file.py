@@ -15,7 +15,7 @@ import numpy as np
 
 from common.mission.encoding import PROFILE_NAMES, Genomes
 from common.errors import PlanError, Problem
-from common.files.mission_file import json_path, non_finite_problems, read_json, schema_problems
+from common.files.json_checks import json_path, non_finite_problems, read_json, schema_problems
 from common.mission.model import Mission
 
 __all__ = ["PLAN_FORMAT", "plan_from_dict", "load_plan", "plan_to_dict", "write_plan"]

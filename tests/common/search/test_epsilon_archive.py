@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from common.search.epsilon_archive import ArchiveUpdate, EpsilonArchive, epsilon_nondominated
+from common.search.epsilon_archive import ArchiveUpdate, EpsilonArchive
+from epsilon_oracle import epsilon_nondominated
 
 UNIT_2D = (np.ones(2), np.zeros(2))
 

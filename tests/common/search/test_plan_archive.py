@@ -8,7 +8,7 @@ import pytest
 from samples import DIMS, random_plans
 
 from common.mission.encoding import PlanBatch
-from common.search.epsilon_archive import epsilon_nondominated
+from epsilon_oracle import epsilon_nondominated
 from common.search.pareto import non_dominated, plan_keys
 from common.search.plan_archive import (
     ArchiveKind,
