@@ -40,6 +40,10 @@ class _Evaluation:
     def total(self) -> np.ndarray:
         return self.violations.sum(axis=1, dtype=np.int32)
 
+    @property
+    def cv(self) -> np.ndarray:
+        return self.total.astype(np.float64)
+
 
 class SyntheticFitness:
     """Stand-in fitness over a synthetic space: seven cheap objectives of the genes and one
@@ -48,7 +52,7 @@ class SyntheticFitness:
     def __init__(self, space: SearchSpace) -> None:
         self.space = space
 
-    def evaluate(self, genomes: Genomes) -> _Evaluation:
+    def evaluate(self, genomes: Genomes, threads: int = 1) -> _Evaluation:
         s = self.space
         assign = genomes.assign
         used = assign.any(axis=1)  # (N, U)
@@ -106,9 +110,9 @@ class _Timed:
         self.space = inner.space  # type: ignore[attr-defined]
         self.seconds = 0.0
 
-    def evaluate(self, genomes: Genomes) -> object:
+    def evaluate(self, genomes: Genomes, threads: int = 1) -> object:
         began = time.perf_counter()
-        result = self.inner.evaluate(genomes)  # type: ignore[attr-defined]
+        result = self.inner.evaluate(genomes, threads)  # type: ignore[attr-defined]
         self.seconds += time.perf_counter() - began
         return result
 

@@ -23,7 +23,7 @@ import numba
 
 _Result = TypeVar("_Result")
 
-__all__ = ["njit", "compiled_sources", "source_digest", "prune_stale_caches", "CACHE_DIR"]
+__all__ = ["njit", "njit_nogil", "compiled_sources", "source_digest", "prune_stale_caches", "CACHE_DIR"]
 
 _PACKAGE = Path(__file__).resolve().parent
 _MARKER = "@njit"
@@ -93,3 +93,5 @@ class _Decorator(Protocol):
 #: Typed as keeping the decorated function's result (numba's own types lose it, and mypy
 #: cannot count the arguments of the kernels' starred calls).
 njit = cast(_Decorator, numba.njit(cache=True))
+# For the entry points that threads call side by side (`common.fitness.parallel`).
+njit_nogil = cast(_Decorator, numba.njit(cache=True, nogil=True))

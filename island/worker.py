@@ -12,6 +12,9 @@ previous epoch, then (after sending its migrants and its report) for the migrant
 in-neighbour for this epoch, which it applies in slot order (`island.sync`). A wait that times
 out, or the coordinator saying the run is no longer reproducible, makes the island go on as an
 asynchronous one.
+
+An asynchronous island reports only when its archive changed, and a heartbeat otherwise
+(`island.reporting`); in an adaptive run it reports at every report tick.
 """
 from __future__ import annotations
 
@@ -25,6 +28,7 @@ from typing import Literal
 
 import numpy as np
 
+from common.fitness.parallel import default_threads
 from common.mission.encoding import Genomes, PlanBatch
 from common.errors import MissionError, ProtocolError, WrnsgaError
 from common.mission.model import Mission
@@ -41,6 +45,7 @@ from common.bus.wire import (
     IslandStatus,
     MigrantsMessage,
     MissionMessage,
+    MixMode,
     MixOrder,
     RunSettings,
     StopMessage,
@@ -51,6 +56,7 @@ from common.bus.session import BLOCK, Publisher, Sample, SampleKind, Session, me
 from common.bus.zenoh_config import ZenohSettings
 from island.engine import Engine, EngineSettings
 from island.neighbours import in_neighbours, neighbours, sync_targets
+from island.reporting import ReportSchedule
 from island.sync import IslandSync, is_epoch_end
 
 __all__ = ["IslandError", "IslandOverrides", "IslandOptions", "IslandResult", "IslandWorker"]
@@ -71,6 +77,9 @@ class IslandOverrides:
     migrants: int | None = None
     topology: TopologyKind | None = None
     coordinator_timeout_s: float | None = None
+    constraints: str | None = None
+    restart_after: int | None = None
+    cp_seed_s: float | None = None
 
     def apply(self, settings: RunSettings) -> RunSettings:
         changes = {f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None}
@@ -90,11 +99,18 @@ class IslandOptions:
     query_timeout_s: float = 2.0
     migrant_inbox: int = 64
     control_inbox: int = 256
+    #: Report ticks (every report_interval generations) between whole fronts, sent only if the
+    #: front changed since the last one (island.reporting).
     resend_every: int = 20
-    #: New front plans go out at most every this many reports (computing the delta costs about
+    #: New front plans go out at most every this many ticks (computing the delta costs about
     #: 1 ms per 1,000 plans); keep it well under the coordinator's stall_rounds.
     front_every: int = 4
+    #: Ticks without a report before a heartbeat (progress only) goes out; adaptive runs report
+    #: at every tick. Keep it well under the coordinator's stale_after_s in time.
+    heartbeat_every: int = 5
     overrides: IslandOverrides = IslandOverrides()
+    #: Plans scored side by side (None: every core this process may use); the front does not depend on it.
+    threads: int | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -249,12 +265,14 @@ class IslandWorker:
             if welcome.settings.sync:
                 _refuse_migration_overrides(options.overrides)
             settings = options.overrides.apply(welcome.settings)
-            engine = Engine(fitness, welcome.assignment.mix, _engine_settings(settings), seed=welcome.assignment.seed)
+            threads = default_threads() if options.threads is None else options.threads
+            engine = Engine(fitness, welcome.assignment.mix, _engine_settings(settings), seed=welcome.assignment.seed,
+                            threads=threads)
             self.mix = welcome.assignment.mix
             rng = np.random.default_rng([welcome.assignment.seed, 1])
             log.info(
-                "event=island_joined run=%s island=%s slot=%d mix=%s seed=%d precompute_s=%.3f",
-                run, me, welcome.assignment.slot, self.mix, welcome.assignment.seed, fitness.precompute_s,
+                "event=island_joined run=%s island=%s slot=%d mix=%s seed=%d precompute_s=%.3f threads=%d",
+                run, me, welcome.assignment.slot, self.mix, welcome.assignment.seed, fitness.precompute_s, threads,
             )
             token = session.liveliness().declare_token(keys.alive_island(me))
             self.joined.set()
@@ -350,14 +368,15 @@ class IslandWorker:
         rng: np.random.Generator,
     ) -> tuple[IslandStatus, str]:
         counters = self._counters
-        dirty = False
-        since_full = 0
-        since_front = 0
+        options = self.options
+        schedule = ReportSchedule(options.front_every, options.resend_every, options.heartbeat_every,
+                                  every_tick=settings.mixes is MixMode.ADAPTIVE)
+        changed = False  # since the last report tick
         while not self._stop.is_set():
             began, began_cpu = time.perf_counter(), time.thread_time()
             report = engine.step()
             stepped, stepped_cpu = time.perf_counter(), time.thread_time()
-            dirty = dirty or report.front_changed
+            changed = changed or report.front_changed
             self._handle_control(keys)
             self._handle_migrants(keys, engine, dims)
             generation = report.generation
@@ -365,17 +384,12 @@ class IslandWorker:
                 self._emigrate(session, keys, engine, settings, rng, generation)
             finished = generation >= settings.max_generations
             if generation % settings.report_interval == 0 and not finished:
-                since_full += 1
-                since_front += 1
-                if since_full >= self.options.resend_every or self._view.resend_front:
+                kind = schedule.tick(changed, resend=self._view.resend_front)
+                changed = False
+                if kind == "all":
                     self._view.resend_front = False
-                    self._report(session, keys, engine, IslandStatus.RUNNING, plans="all")
-                    dirty, since_full, since_front = False, 0, 0
-                elif dirty and since_front >= self.options.front_every:
-                    self._report(session, keys, engine, IslandStatus.RUNNING, plans="new")
-                    dirty, since_front = False, 0
-                else:
-                    self._report(session, keys, engine, IslandStatus.RUNNING, plans="none")
+                if kind != "skip":
+                    self._report(session, keys, engine, IslandStatus.RUNNING, plans=kind)
             ended, ended_cpu = time.perf_counter(), time.thread_time()
             counters.busy_s += ended - began
             counters.messaging_s += ended - stepped

@@ -20,12 +20,14 @@ from pathlib import Path
 import numpy as np
 
 from common.bus.keys import new_run_id
-from common.bus.wire import DEFAULT_ADAPT_EVERY, DEFAULT_SYNC_TIMEOUT_S, MixMode, RunSettings, TopologyKind
+from common.bus.wire import DEFAULT_ADAPT_EVERY, DEFAULT_CP_SEED_S, DEFAULT_SYNC_TIMEOUT_S, MixMode, RunSettings, TopologyKind
 from common.bus.zenoh_config import ZenohSettings
-from common.errors import PlanError, Problem
+from common.errors import InfeasibleMissionError, PlanError, Problem
 from common.fitness.evaluator import OBJECTIVES, Fitness
+from common.fitness.parallel import default_threads
 from common.fitness.scales import archive_spec_with
 from common.files.mission_file import load_mission as _load_mission_file
+from common.files.mission_file import refuse_crossings
 from common.files.plan_file import load_plan, plan_from_dict, plan_to_dict
 from common.lifecycle import stop_on_signals
 from common.mission.encoding import Genomes, PlanBatch
@@ -40,6 +42,7 @@ from common.reports.outputs import (
 from common.search.bounds import check_bounds
 from common.search.plan_archive import ArchiveKind
 from common.search.strategies import StrategyMix
+from common.search.survival import ConstraintRule
 from coordinator.outputs import front_of_run, summary_of_run
 from coordinator.run import run_coordinator
 from coordinator.service import CoordinatorOptions
@@ -48,7 +51,7 @@ from island.engine import Engine, EngineReport, EngineSettings
 from island.local import LOOPBACK_LISTEN, LocalIslands
 from island.single import run_single_island
 
-__all__ = ["Front", "SolveResult", "load_mission", "evaluate", "solve"]
+__all__ = ["Front", "SolveResult", "load_mission", "evaluate", "solve", "refuse_infeasible"]
 
 MissionLike = Mission | str | os.PathLike[str]
 PlanLike = Mapping[str, object] | str | os.PathLike[str] | Genomes
@@ -58,8 +61,9 @@ _FITNESS_CACHE_SIZE = 4
 
 def load_mission(path: str | os.PathLike[str]) -> Mission:
     """Read and check a `wrnsga-mission/1` file; raises `MissionError` listing every problem
-    (JSON path and what was expected)."""
-    return _load_mission_file(Path(path))
+    (JSON path and what was expected), a task that no plan can fly outside the no-fly zones
+    included (`crossing_problems`)."""
+    return refuse_crossings(_load_mission_file(Path(path)), str(path))
 
 
 _fitness_cache: list[tuple[Mission, Fitness]] = []
@@ -177,10 +181,27 @@ class SolveResult:
         return paths
 
 
+def refuse_infeasible(fitness: Fitness, budget_s: float, source: str) -> None:
+    """Raise `InfeasibleMissionError` if CP-SAT proves within `budget_s` deterministic seconds
+    that no plan of the mission can be valid; an undecided check lets the search run."""
+    from common.feasibility.check import Feasibility, check_feasibility
+
+    report = check_feasibility(fitness, budget_s)
+    if report.status is Feasibility.INFEASIBLE:
+        raise InfeasibleMissionError(source, list(report.conflicts))
+
+
 def _mix(strategies: StrategyMix | str | None) -> StrategyMix | None:
     if strategies is None or isinstance(strategies, StrategyMix):
         return strategies
     return StrategyMix.parse(strategies)
+
+
+def _constraint_rule(constraints: ConstraintRule | str) -> ConstraintRule:
+    try:
+        return ConstraintRule(constraints)
+    except ValueError:
+        raise ValueError(f"constraints must be count or cv, got {constraints!r}") from None
 
 
 def solve(
@@ -197,6 +218,8 @@ def solve(
     population_size: int = 30,
     offspring_size: int = 300,
     mutation_rate: float = 0.1,
+    constraints: ConstraintRule | str = ConstraintRule.COUNT,
+    restart_after: int = 0,
     migration_interval: int = 5,
     migrants: int = 3,
     report_interval: int = 1,
@@ -207,8 +230,10 @@ def solve(
     adapt_every: int = DEFAULT_ADAPT_EVERY,
     stall_rounds: int | None = None,
     time_limit_s: float | None = None,
+    cp_seed_s: float = DEFAULT_CP_SEED_S,
     restart: bool = True,
     exact_hypervolume: bool = False,
+    threads: int | None = None,
     on_generation: Callable[[Engine, EngineReport], None] | None = None,
     stop_event: threading.Event | None = None,
     run_id: str | None = None,
@@ -223,12 +248,19 @@ def solve(
     that die. Islands report their fronts every `report_interval` generations (larger: fewer
     messages for the coordinator of many islands, and its rounds, and so `stall_rounds`, span
     that many generations; sync runs report at epochs). `time_limit_s` bounds either (seconds
-    of wall time, mission precomputation included).
+    of wall time, mission precomputation included). `threads`: plans scored side by side by
+    each island (None: the cores this process may use divided among the local islands, at
+    least 1); the front does not depend on it.
 
     archive: "epsilon" (default; resolutions from the mission, any replaced by `epsilon`, e.g.
     {"makespan_s": 300}) or "full" (the paper's archive and rule). The run stops after
     `stall_generations` generations (island model: `stall_rounds` rounds of the global archive)
     without progress, or at `max_generations`.
+
+    constraints: how invalid plans rank, "count" (the paper's rule, default) or "cv" (Deb's
+    rule over the graded amounts, docs/MODEL.md section 5); restart_after N > 0: a run without
+    a valid plan whose best has not improved for N generations keeps its best tenth and redraws
+    the rest (0: never). Every island of the island model uses both.
 
     strategies: a StrategyMix or "nus,dus,dgs" (e.g. "geometric,harmonic,harmonic"); None is
     the paper's best mix on one island, and a distinct mix per island (the paper's best first)
@@ -244,7 +276,13 @@ def solve(
     `adapt_every` rounds (sync: epochs) the island whose plans hold the least of the global
     archive switches to a mix drawn by credit (docs/MODEL.md, "Adaptive mixes");
     summary["islands"][k]["mix_history"] lists each island's mixes by generation.
-    Raises `MissionError` for a bad mission file, ValueError for bad settings.
+    cp_seed_s: deterministic seconds of CP-SAT (docs/MODEL.md, "The constraint-programming
+    seed"): first a check that some plan can be valid at all (if not, `InfeasibleMissionError`
+    names the constraints in conflict, before any search), then seed plans put into generation 0
+    (each island seeds itself, with its own seed). 0 turns both off: the paper's random start.
+    Raises `MissionError` for a bad mission file (a task line through a no-fly zone included,
+    as `load_mission`; a `Mission` object that has one is solved, every plan breaking `path`),
+    ValueError for bad settings.
     """
     # Every bound first (common/search/bounds.py): a bad setting fails at once, naming its
     # keyword, not after the mission's precompute (seconds on a large mission).
@@ -253,7 +291,8 @@ def solve(
         "population_size": population_size, "offspring_size": offspring_size, "mutation_rate": mutation_rate,
         "migration_interval": migration_interval, "migrants": migrants, "report_interval": report_interval,
         "sync_timeout_s": sync_timeout_s, "adapt_every": adapt_every, "stall_rounds": stall_rounds,
-        "time_limit_s": time_limit_s, "epsilon": epsilon,
+        "time_limit_s": time_limit_s, "epsilon": epsilon, "restart_after": restart_after, "threads": threads,
+        "cp_seed_s": cp_seed_s,
     })
     began = time.perf_counter()
     loaded = _as_mission(mission)
@@ -269,6 +308,9 @@ def solve(
         max_generations=max_generations,
         archive=spec.kind,
         epsilon=spec.epsilon if spec.kind is ArchiveKind.EPSILON else None,
+        constraints=_constraint_rule(constraints),
+        restart_after=restart_after,
+        cp_seed_s=cp_seed_s,
     )
     try:
         mix_mode = MixMode(mixes)
@@ -276,12 +318,15 @@ def solve(
         raise ValueError(f"mixes must be fixed or adaptive, got {mixes!r}") from None
     if mix_mode is MixMode.ADAPTIVE and islands == 1:
         raise ValueError("mixes='adaptive' needs the island model (islands > 1): one island has no one to compare with")
+    island_threads = default_threads(islands) if threads is None else threads
+    if settings.cp_seed_s > 0:
+        refuse_infeasible(fitness, settings.cp_seed_s, loaded.source or loaded.name)
     if islands == 1:
         run = run_single_island(
             fitness, mix or StrategyMix.paper_best(), settings, seed,
             mission_file=loaded.source, on_generation=on_generation,
             exact_hv_max_points=None if exact_hypervolume else EXACT_HV_MAX_POINTS, precompute_s=precompute_s,
-            time_limit_s=time_limit_s,
+            time_limit_s=time_limit_s, threads=island_threads,
         )
         summary = summary_document(run.front, run.summary)
         return SolveResult(fitness, run.front, summary, run.history_document())
@@ -312,7 +357,7 @@ def solve(
     )
     stop = stop_event or threading.Event()
     all_gone = threading.Event()
-    local = LocalIslands(islands, options.run_id, in_process, all_gone, restart=restart)
+    local = LocalIslands(islands, options.run_id, in_process, all_gone, restart=restart, threads=island_threads)
     try:
         with stop_on_signals(stop):
             coordinated = run_coordinator(fitness, options, stop, on_ready=local.start, give_up=all_gone)

@@ -19,7 +19,8 @@ __all__ = ["COMMANDS", "app"]
 #: Every command: its module under wrnsga/commands/ and the first paragraph of its help, as
 #: `wrnsga --help` lists it (tests/cli/test_cli_lazy.py checks both against the modules).
 COMMANDS: dict[str, tuple[str, str]] = {
-    "validate": ("validate", "Check a mission file: print its summary and warnings (exit 0) or every problem (exit 2)."),
+    "validate": ("validate", "Check a mission file: print its summary and warnings (exit 0) or every problem (exit 2);\n"
+                 "with --feasibility, whether any plan can be valid (exit 0, 3 or 4)."),
     "evaluate": ("evaluate", "Check PLAN against every constraint of MISSION and print its objectives and timeline as JSON."),
     "generate": ("generate", "Generate a `wrnsga-mission/1` dataset and its known valid plan: same inputs, same bytes."),
     "solve": ("solve", "Search MISSION for non-dominated plans with WRNSGA-II and write them to --out."),

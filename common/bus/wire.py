@@ -31,8 +31,10 @@ from common.mission.model import Mission
 from common.search.bounds import BOUNDS, field_problems
 from common.search.plan_archive import ArchiveKind
 from common.search.strategies import StrategyMix
+from common.search.survival import ConstraintRule
 
 __all__ = [
+    "DEFAULT_CP_SEED_S",
     "FORMAT_VERSION",
     "ENCODING",
     "MAX_MESSAGE_BYTES",
@@ -84,6 +86,10 @@ _MAX_DIM = 1 << 20
 DEFAULT_SYNC_TIMEOUT_S = 30.0
 #: Adaptive runs: rounds (sync: epochs) between two mix switches.
 DEFAULT_ADAPT_EVERY = 10
+#: Deterministic CP-SAT seconds of the feasibility check and the seed plans that `wrnsga solve`,
+#: `wrnsga coordinator` and `wrnsga.solve` spend by default (RunSettings itself defaults to off,
+#: as EngineSettings: the paper's engine).
+DEFAULT_CP_SEED_S = 2.0
 
 JsonValue: TypeAlias = "None | bool | int | float | str | list[JsonValue] | dict[str, JsonValue]"
 
@@ -379,6 +385,7 @@ def _pack_plans(plans: PlanBatch) -> dict[str, object]:
     body: dict[str, object] = {name: _pack_array(arrays[name], dtype) for name, dtype, _ in _GENOME_FIELDS}
     body["objectives"] = _pack_array(plans.objectives, np.dtype(np.float64))
     body["violations"] = _pack_array(plans.violations, np.dtype(np.int32))
+    body["cv"] = _pack_array(plans.cv, np.dtype(np.float64))
     return body
 
 
@@ -409,11 +416,17 @@ def _unpack_plans(value: object, where: str, dims: Dims | None) -> PlanBatch:
         raise _fail(DropReason.SHAPE, f"{where}: arrays disagree on the numbers of tasks and UAVs")
     if (violations < 0).any():
         raise _fail(DropReason.PLAN, f"{where}.violations: counts must be non-negative")
+    # Absent from messages and checkpoints of versions before graded violations: the count.
+    cv = _unpack_array(fields.raw("cv"), f"{where}.cv", np.dtype(np.float64), (n,)) if fields.has("cv") else None
+    if cv is not None and not (np.isfinite(cv).all() and (cv >= 0).all() and ((cv == 0) == (violations == 0)).all()):
+        raise _fail(DropReason.PLAN, f"{where}.cv: must be finite, non-negative and 0 exactly for valid plans")
     if dims is not None:
         problems = genomes.shape_problems(dims.n_tasks, dims.n_uavs, dims.n_gcs, dims.n_sensor_types)
         if problems:
             raise _fail(DropReason.PLAN, f"{where}: " + "; ".join(problems[:3]))
-    return PlanBatch(genomes, objectives, violations)
+    if cv is None:
+        return PlanBatch(genomes, objectives, violations)
+    return PlanBatch(genomes, objectives, violations, cv)
 
 
 def pack_plans(plans: PlanBatch) -> dict[str, object]:
@@ -506,6 +519,13 @@ class RunSettings:
     #: rounds (sync: epochs) the least-credited island switches mix.
     mixes: MixMode = MixMode.FIXED
     adapt_every: int = DEFAULT_ADAPT_EVERY
+    #: How invalid plans rank (docs/MODEL.md section 5): "count" (the paper's rule) or "cv";
+    #: and generations without a better invalid best before a restart (0: never).
+    constraints: str = "count"
+    restart_after: int = 0
+    #: Deterministic CP-SAT seconds each island spends on its own seed plans for generation 0
+    #: (EngineSettings.cp_seed_s; 0: off).
+    cp_seed_s: float = 0.0
 
     def __post_init__(self) -> None:
         problems = field_problems(self)  # the bounds the decoder checks, common/search/bounds.py
@@ -513,8 +533,13 @@ class RunSettings:
             raise ValueError("; ".join(problems))
 
     def to_wire(self) -> dict[str, object]:
-        # A fixed run's settings are written as before the adaptive mode (messages, summary.json).
+        # A fixed run's settings are written as before the adaptive mode (messages, summary.json),
+        # and an unseeded run's as before the CP seed.
         adaptive = {"mixes": self.mixes.value, "adapt_every": self.adapt_every} if self.mixes is MixMode.ADAPTIVE else {}
+        # So are a run's with the paper's ranking of invalid plans and no restarts.
+        graded = {"constraints": self.constraints} if self.constraints != "count" else {}
+        restarting = {"restart_after": self.restart_after} if self.restart_after else {}
+        seeded = {"cp_seed_s": self.cp_seed_s} if self.cp_seed_s > 0 else {}
         return {
             "population_size": self.population_size,
             "offspring_size": self.offspring_size,
@@ -532,6 +557,9 @@ class RunSettings:
             "sync": self.sync,
             "sync_timeout_s": self.sync_timeout_s,
             **adaptive,
+            **graded,
+            **restarting,
+            **seeded,
         }
 
     @classmethod
@@ -564,6 +592,12 @@ class RunSettings:
             # Absent from messages and checkpoints of versions before adaptive mixes: fixed.
             mixes=fields.enum("mixes", MixMode) if fields.has("mixes") else MixMode.FIXED,  # type: ignore[arg-type]
             adapt_every=fields.count_setting("adapt_every") if fields.has("adapt_every") else DEFAULT_ADAPT_EVERY,
+            # Absent from messages and checkpoints of versions before graded violations, and
+            # from those of runs that keep the paper's rule without restarts.
+            constraints=fields.enum("constraints", ConstraintRule).value if fields.has("constraints") else "count",  # type: ignore[attr-defined]
+            restart_after=fields.count_setting("restart_after") if fields.has("restart_after") else 0,
+            # Absent from messages of unseeded runs and of versions before the CP seed: off.
+            cp_seed_s=fields.real_setting("cp_seed_s") if fields.has("cp_seed_s") else 0.0,
         )
 
 

@@ -12,4 +12,5 @@ __getattr__, __dir__ = reexport(__name__, (
     "evaluator",
     "trajectory",
     "scales",
+    "violations",
 ))

@@ -87,6 +87,8 @@ BOUNDS: Final[Mapping[str, Bound]] = MappingProxyType({
     "stall_generations": _int(1, 1_000_000),
     "max_generations": _int(1, 100_000_000),
     "tournament_size": _int(1, 1000),
+    "restart_after": _int(0, 1_000_000),  # 0: never restart
+    "cp_seed_s": _real(0.0, 3600.0),  # deterministic CP-SAT seconds; 0: off
     # Each of the seven epsilon resolutions, in its objective's own unit.
     "epsilon": _real(0.0, math.inf, low_open=True),
     # The island model (RunSettings).
@@ -104,6 +106,7 @@ BOUNDS: Final[Mapping[str, Bound]] = MappingProxyType({
     "grace_s": _real(0.0, _DAY_S),
     "join_timeout_s": _real(0.1, _DAY_S),
     "checkpoint_every": _int(1, 1_000_000),
+    "threads": _int(1, 1024),
 })
 
 #: Command-line spellings that are not the field name with dashes: seconds are implied there.

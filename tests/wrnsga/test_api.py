@@ -15,7 +15,7 @@ import pytest
 from typer.testing import CliRunner
 
 import wrnsga
-from common.errors import MissionError, PlanError
+from common.errors import InfeasibleMissionError, MissionError, PlanError
 from common.fitness.evaluator import OBJECTIVES
 from wrnsga.cli import app
 
@@ -142,6 +142,25 @@ def test_bad_input_raises_the_project_errors(tmp_path: Path) -> None:
         wrnsga.solve(mission, mutation_rate=2.0)
     with pytest.raises(ValueError, match="islands"):
         wrnsga.solve(mission, islands=0)
+    with pytest.raises(ValueError, match=r"threads must be an integer in \[1, 1024\]"):
+        wrnsga.solve(mission, threads=0)
+    with pytest.raises(ValueError, match="cp_seed_s"):
+        wrnsga.solve(mission, cp_seed_s=-1.0)
+
+
+def test_a_provably_impossible_mission_raises_before_any_search() -> None:
+    """A 600 s task in a 10 s window: with the default seeding `solve` raises
+    InfeasibleMissionError naming the window; with cp_seed_s=0 it searches (and finds nothing)."""
+    data = json.loads(TINY.read_text())
+    data["tasks"][0]["window_s"] = [0, 10]
+    from common.files.mission_file import mission_from_dict
+
+    mission = mission_from_dict(data, "impossible.json")
+    with pytest.raises(InfeasibleMissionError, match=rf"window of {data['tasks'][0]['id']} \[0 s, 10 s\]") as caught:
+        wrnsga.solve(mission, max_generations=2)
+    assert caught.value.conflicts == [f"window of {data['tasks'][0]['id']} [0 s, 10 s]"]
+    result = wrnsga.solve(mission, max_generations=2, offspring_size=20, cp_seed_s=0.0)
+    assert not result.found_valid
 
 
 @pytest.mark.slow
@@ -158,13 +177,19 @@ def test_islands_in_process_through_the_api(tmp_path: Path) -> None:
 
 @pytest.mark.slow
 def test_islands_report_every_report_interval_generations() -> None:
-    """report_interval=4: each island's rows in history.json are at generations 0, 4, 8 and its
-    last one (11); with the default every generation reports."""
+    """report_interval=4: each island's rows in history.json are at report ticks (generations 0,
+    4, 8) and its last one (11); with the default (a tick per generation) an island reports at
+    generation 0, then never more than 5 generations apart, and less often than every
+    generation: only when its front changed, a heartbeat otherwise (island/reporting.py)."""
     every_fourth = wrnsga.solve(TINY, islands=2, in_process=True, seed=3, max_generations=12, report_interval=4,
                                 stall_generations=1000)
     rows = [r for r in every_fourth.history["generations"] if r["island"] != "global"]
     assert rows and all(r["generation"] % 4 == 0 or r["generation"] == 11 for r in rows)
     assert every_fourth.summary["settings"]["report_interval"] == 4
     every = wrnsga.solve(TINY, islands=2, in_process=True, seed=3, max_generations=12, stall_generations=1000)
-    generations = {r["generation"] for r in every.history["generations"] if r["island"] != "global"}
-    assert {1, 2, 3, 5} <= generations
+    islands = {r["island"] for r in every.history["generations"] if r["island"] != "global"}
+    assert len(islands) == 2
+    for island in islands:
+        generations = sorted(r["generation"] for r in every.history["generations"] if r["island"] == island)
+        assert generations[0] == 0 and all(b - a <= 5 for a, b in zip(generations, generations[1:]))
+        assert len(generations) < 12, generations

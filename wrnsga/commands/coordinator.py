@@ -13,9 +13,11 @@ from common.errors import MissionError, ProtocolError
 from common.bus.keys import check_id, new_run_id
 from common.search.plan_archive import ArchiveKind, parse_epsilon
 from common.search.strategies import StrategyMix
-from common.bus.wire import DEFAULT_ADAPT_EVERY, DEFAULT_SYNC_TIMEOUT_S, MixMode, RunSettings, TopologyKind
+from common.bus.wire import DEFAULT_ADAPT_EVERY, DEFAULT_CP_SEED_S, DEFAULT_SYNC_TIMEOUT_S, MixMode, RunSettings, TopologyKind
 from common.bus.zenoh_config import Mode, ZenohSettings
+from common.search.survival import ConstraintRule
 from wrnsga.cli import app
+from wrnsga.commands.search_options import CONSTRAINTS_HELP, RESTART_AFTER_HELP
 
 __all__ = ["coordinator"]
 
@@ -75,11 +77,14 @@ def coordinator(
     population_size: Annotated[int, typer.Option(**bounded("population_size"), help="mu: plans kept per generation.")] = 30,
     offspring_size: Annotated[int, typer.Option(**bounded("offspring_size"), help="lambda: children per generation.")] = 300,
     mutation_rate: Annotated[float, typer.Option(**bounded("mutation_rate"), help="Per-gene mutation probability.")] = 0.1,
+    constraints: Annotated[ConstraintRule, typer.Option(help=CONSTRAINTS_HELP + " Islands use the same.")] = ConstraintRule.COUNT,
+    restart_after: Annotated[int, typer.Option(**bounded("restart_after"), help=RESTART_AFTER_HELP)] = 0,
     mode: Annotated[Mode, typer.Option(help="Zenoh mode of the coordinator.")] = Mode.PEER,
     zenoh_config: Annotated[Path | None, typer.Option(help="A whole Zenoh JSON5 config (deploy/); --listen/--connect override its endpoints.")] = None,
     resume: Annotated[Path | None, typer.Option(help="Continue the run checkpointed in this directory (same run id, settings, seed and stopping options unless given again; islands that kept running reconnect).")] = None,
     resume_if_present: Annotated[bool, typer.Option("--resume-if-present", help="Resume from --out if it holds a checkpoint, else start afresh (for service managers that restart on failure).")] = False,
     checkpoint_every: Annotated[int, typer.Option(**bounded("checkpoint_every"), help="Checkpoint every this many rounds (and whenever the global front changed, at most once a second).")] = 3,
+    cp_seed_s: Annotated[float, typer.Option(**bounded("cp_seed_s"), help="Deterministic seconds of CP-SAT each island spends on seed plans for its generation 0, with its own seed (0: off, the paper's random start).")] = DEFAULT_CP_SEED_S,
 ) -> None:
     """Publish MISSION, hand out strategy mixes, merge the islands' fronts, stop by the rule, write --out.
 
@@ -131,6 +136,9 @@ def coordinator(
             sync_timeout_s=sync_timeout,
             mixes=mixes,
             adapt_every=adapt_every,
+            constraints=constraints.value,
+            restart_after=restart_after,
+            cp_seed_s=cp_seed_s,
         ) if checkpoint is None else RunSettings.from_plain(checkpoint.settings, "checkpoint.settings")
         options = CoordinatorOptions(
             run_id=run,
@@ -163,5 +171,6 @@ def coordinator(
         raise typer.Exit(EXIT_INVALID_INPUT) from None
     result = outcome.result
     valid = int((result.front.violations == 0).sum()) if result.front is not None else 0
+    lost = f"; lost reports {result.lost_reports}" if result.lost_reports else ""
     typer.echo(f"run {run}: {valid} non-dominated valid plans from {len(result.islands)} islands "
-               f"({result.wall_time_s:.1f} s, stopped by {result.reason}); written to {out}")
+               f"({result.wall_time_s:.1f} s, stopped by {result.reason}{lost}); written to {out}")

@@ -11,15 +11,18 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
+import numpy as np
 import typer
 
 from wrnsga.options import bounded
-from common.errors import MissionError
+from common.errors import InfeasibleMissionError, MissionError, Problem
 from common.reports.outputs import EXACT_HV_MAX_POINTS
 from common.search.plan_archive import ArchiveKind, parse_epsilon
 from common.search.strategies import StrategyKind, StrategyMix
-from common.bus.wire import DEFAULT_ADAPT_EVERY, DEFAULT_SYNC_TIMEOUT_S, MixMode, TopologyKind
+from common.search.survival import ConstraintRule
+from common.bus.wire import DEFAULT_ADAPT_EVERY, DEFAULT_CP_SEED_S, DEFAULT_SYNC_TIMEOUT_S, MixMode, TopologyKind
 from wrnsga.cli import app
+from wrnsga.commands.search_options import CONSTRAINTS_HELP, RESTART_AFTER_HELP
 
 if TYPE_CHECKING:
     from island.engine import Engine, EngineReport
@@ -28,6 +31,7 @@ if TYPE_CHECKING:
 __all__ = ["solve"]
 
 EXIT_INVALID_INPUT = 2
+EXIT_INFEASIBLE = 3  # as `wrnsga validate --feasibility`
 
 
 def _progress_callback(max_generations: int, stall_generations: int) -> tuple[Callable[[Engine, EngineReport], None], Callable[[], None]]:
@@ -84,11 +88,14 @@ def solve(
     population_size: Annotated[int, typer.Option(rich_help_panel="Search", **bounded("population_size"), help="mu: plans kept per generation.")] = 30,
     offspring_size: Annotated[int, typer.Option(rich_help_panel="Search", **bounded("offspring_size"), help="lambda: children per generation.")] = 300,
     mutation_rate: Annotated[float, typer.Option(rich_help_panel="Search", **bounded("mutation_rate"), help="Per-gene mutation probability.")] = 0.1,
+    constraints: Annotated[ConstraintRule, typer.Option(rich_help_panel="Search", help=CONSTRAINTS_HELP)] = ConstraintRule.COUNT,
+    restart_after: Annotated[int, typer.Option(rich_help_panel="Search", **bounded("restart_after"), help=RESTART_AFTER_HELP)] = 0,
     exact_hypervolume: Annotated[
         bool,
         typer.Option(rich_help_panel="Output",
                      help=f"Exact hypervolume even for fronts over {EXACT_HV_MAX_POINTS} plans (can take minutes)."),
     ] = False,
+    threads: Annotated[int | None, typer.Option(rich_help_panel="Search", **bounded("threads"), help="Plans scored side by side by each island (default: the cores this process may use, divided among the islands); the front does not depend on it.")] = None,
     in_process: Annotated[bool, typer.Option(rich_help_panel="Island model", help="With --islands > 1: islands as threads of this process.")] = False,
     migration_interval: Annotated[int, typer.Option(rich_help_panel="Island model", **bounded("migration_interval"), help="With --islands > 1: generations between migrations.")] = 5,
     migrants: Annotated[int, typer.Option(rich_help_panel="Island model", **bounded("migrants"), help="With --islands > 1: plans sent to each neighbour.")] = 3,
@@ -100,9 +107,11 @@ def solve(
     adapt_every: Annotated[int, typer.Option(rich_help_panel="Island model", **bounded("adapt_every"), help="With --mixes adaptive: rounds (--sync: epochs) between switches.")] = DEFAULT_ADAPT_EVERY,
     time_limit: Annotated[float | None, typer.Option(rich_help_panel="Archive and stopping", **bounded("time_limit_s"), help="Stop after this many seconds of wall time, mission precompute included, on one island or many; the run keeps what it found.")] = None,
     restart: Annotated[bool, typer.Option("--restart/--no-restart", rich_help_panel="Island model", help="With --islands > 1: replace island processes that die.")] = True,
+    cp_seed_s: Annotated[float, typer.Option(rich_help_panel="Search", **bounded("cp_seed_s"), help="Deterministic seconds of CP-SAT: a check that some plan can be valid (an impossible mission stops here, exit 3, naming the constraints in conflict), then seed plans for generation 0 (each island its own). 0: off, the paper's random start.")] = DEFAULT_CP_SEED_S,
 ) -> None:
     """Search MISSION for non-dominated plans with WRNSGA-II and write them to --out."""
     # Imported here, not at the top: a refused option (exit 2) must not wait for numba.
+    from common.files.mission_file import crossing_problems, load_mission
     from common.fitness.evaluator import OBJECTIVES
     from wrnsga.api import solve as solve_mission
 
@@ -112,18 +121,27 @@ def solve(
     callback: Callable[[Engine, EngineReport], None] | None = None
     stop: Callable[[], None] = lambda: None  # noqa: E731
     try:
+        loaded = load_mission(mission)
+        crossings = crossing_problems(loaded)
+        for problem in crossings:
+            typer.echo(f"warning: {mission}: {problem}; every plan will break `path`", err=True)
         if islands == 1 and sys.stderr.isatty():
             callback, stop = _progress_callback(max_generations, stall_generations)
         result = solve_mission(
-            mission, islands=islands, in_process=in_process, seed=seed, strategies=chosen,
+            loaded, islands=islands, in_process=in_process, seed=seed, strategies=chosen,
             max_generations=max_generations, stall_generations=stall_generations, archive=archive,
             epsilon=parse_epsilon(epsilon, OBJECTIVES) if epsilon else None,
             population_size=population_size, offspring_size=offspring_size, mutation_rate=mutation_rate,
-            migration_interval=migration_interval, migrants=migrants, report_interval=report_interval,
+            constraints=constraints, restart_after=restart_after, migration_interval=migration_interval, migrants=migrants, report_interval=report_interval,
             topology=topology, time_limit_s=time_limit,
             sync=sync, sync_timeout_s=sync_timeout, mixes=mixes, adapt_every=adapt_every,
-            restart=restart, exact_hypervolume=exact_hypervolume, on_generation=callback,
+            restart=restart, exact_hypervolume=exact_hypervolume, threads=threads, on_generation=callback,
+            cp_seed_s=cp_seed_s,
         )
+    except InfeasibleMissionError as error:
+        stop()
+        typer.echo(str(error), err=True)
+        raise typer.Exit(EXIT_INFEASIBLE) from None
     except MissionError as error:
         stop()
         typer.echo(str(error), err=True)
@@ -134,7 +152,7 @@ def solve(
         raise typer.Exit(EXIT_INVALID_INPUT) from None
     stop()
     result.save(out)
-    typer.echo(_outcome(result, out))
+    typer.echo(_outcome(result, out, crossings))
 
 
 def _reference_point(hv: dict[str, object]) -> str:
@@ -153,7 +171,33 @@ def _reproducibility(summary: dict[str, object]) -> str:
     return f"; NOT reproducible from epoch {record.get('broken_at_epoch')} ({record.get('reason')})"
 
 
-def _outcome(result: "SolveResult", out: Path) -> str:
+def _breaks(result: SolveResult, crossings: list[Problem]) -> str:
+    """"; they break: path (in 19 of 19 plans), ..." for a front without a valid plan: every
+    family its plans break, most shared first, and the mission's crossing tasks as the cause."""
+    from common.fitness.evaluator import FAMILIES
+
+    violations = result.fitness.evaluate(result.batch.genomes).violations
+    plans = len(violations)
+    counts = {name: int((violations[:, f] > 0).sum()) for f, name in enumerate(FAMILIES)}
+    broken = sorted((name for name, n in counts.items() if n), key=lambda name: -counts[name])
+    if not broken:
+        return ""
+    listed = ", ".join(f"{name} (in {counts[name]} of {plans} plans)" for name in broken)
+    # A crossing problem's message opens with its cause: "task 't3' crosses no-fly zone 'n1' ...: ...".
+    causes = [p.message.partition(": ")[0] for p in crossings] if "path" in broken else []
+    return f"; they break: {listed}" + (f"; cause: {'; '.join(causes)}" if causes else "")
+
+
+def _seeding(summary: dict[str, object]) -> str:
+    """"; generation 0 seeded: N plans, V valid, S s" when the CP-SAT seed ran, else nothing."""
+    seeding = summary.get("seeding")
+    if not isinstance(seeding, dict):
+        return ""
+    return (f"; generation 0 seeded: {seeding['plans']} plans, {seeding['valid']} valid, "
+            f"{seeding['wall_s']:.1f} s")
+
+
+def _outcome(result: "SolveResult", out: Path, crossings: list[Problem] | None = None) -> str:
     """One line on what the run found and where it went."""
     summary = result.summary
     hv = summary["hypervolume"]
@@ -161,14 +205,33 @@ def _outcome(result: "SolveResult", out: Path) -> str:
     stopped = "converged" if summary["converged"] else f"stopped by {summary['stopped_by']}"
     if summary["n_islands"] != 1:
         dropped = summary.get("dropped_messages") or "none"
+        lost = f"; lost reports {summary['lost_reports']}" if summary.get("lost_reports") else ""
         return (f"{summary['valid_plans']} non-dominated valid plans from {summary['n_islands']} islands after up to "
                 f"{summary['generations']} generations ({summary['wall_time_s']:.1f} s, {stopped}); "
-                f"dropped messages {dropped}{_reproducibility(summary)}; written to {out}")
+                f"dropped messages {dropped}{lost}{_reproducibility(summary)}; written to {out}"
+                f"{_breaks(result, crossings or []) if not result.found_valid and len(result.batch) else ''}")
     if result.found_valid:
         return (f"{summary['valid_plans']} non-dominated valid plans after {summary['generations']} generations "
-                f"({summary['evaluations']} evaluations, {summary['wall_time_s']:.1f} s, {stopped}); "
+                f"({summary['evaluations']} evaluations, {summary['wall_time_s']:.1f} s, {stopped}{_seeding(summary)}); "
                 f"hypervolume {hv['value']:.4f}{'' if hv['exact'] else ' (estimate)'} on the front's own bounds, "
                 f"reference point {_reference_point(hv)}; written to {out}")
     fewest = int(result.batch.violations.min()) if len(result.batch) else 0
-    return (f"no valid plan found in {summary['generations']} generations; wrote the {len(result.batch)} "
-            f"least-violating plans ({fewest} violations each) with their violations to {out}")
+    seeded = f" ({_seeding(summary)[2:]})" if "seeding" in summary else ""
+    return (f"no valid plan found in {summary['generations']} generations{seeded}; wrote the {len(result.batch)} "
+            f"least-violating plans ({fewest} violations each) with their violations to {out}"
+            f"{_breaks(result, crossings or []) if len(result.batch) else ''}"
+            + _least_violating(result))
+
+
+def _least_violating(result: SolveResult) -> str:
+    """The instances of the front's plan with the least total violation, one per line."""
+    batch = result.batch
+    if not len(batch):
+        return ""
+    cv = result.fitness.evaluate(batch.genomes).cv
+    best = int(np.lexsort((cv, batch.violations))[0])
+    flown = result.fitness.timeline(batch.genomes, best)["violations"]
+    assert isinstance(flown, dict)
+    lines = [f"\nfront.json plan {best} (cv {flown['cv']:.3g}) breaks:"]
+    lines += [f"  {i['family']}: {i['message']}" for i in flown["instances"]]
+    return "\n".join(lines)
