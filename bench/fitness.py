@@ -24,7 +24,7 @@ sys.path.insert(0, str(ROOT))
 
 from common.mission.encoding import Genomes  # noqa: E402
 from common.fitness.evaluator import Fitness  # noqa: E402
-from common.fitness.parallel import available_cores
+from common.fitness.parallel import available_cores  # noqa: E402
 from common.files.mission_file import load_mission  # noqa: E402
 from common.files.plan_file import load_plan  # noqa: E402
 from common.search.uniform import uniform_genomes  # noqa: E402

@@ -39,6 +39,7 @@ from common.reports.outputs import (
     write_history,
     write_run_files,
 )
+from common.search.bounds import check_bounds
 from common.search.plan_archive import ArchiveKind
 from common.search.strategies import StrategyMix
 from common.search.survival import ConstraintRule
@@ -284,6 +285,16 @@ def solve(
     as `load_mission`; a `Mission` object that has one is solved, every plan breaking `path`),
     ValueError for bad settings.
     """
+    # Every bound first (common/search/bounds.py): a bad setting fails at once, naming its
+    # keyword, not after the mission's precompute (seconds on a large mission).
+    check_bounds({
+        "islands": islands, "max_generations": max_generations, "stall_generations": stall_generations,
+        "population_size": population_size, "offspring_size": offspring_size, "mutation_rate": mutation_rate,
+        "migration_interval": migration_interval, "migrants": migrants, "report_interval": report_interval,
+        "sync_timeout_s": sync_timeout_s, "adapt_every": adapt_every, "stall_rounds": stall_rounds,
+        "time_limit_s": time_limit_s, "epsilon": epsilon, "restart_after": restart_after, "threads": threads,
+        "cp_seed_s": cp_seed_s,
+    })
     began = time.perf_counter()
     loaded = _as_mission(mission)
     fitness = _fitness(loaded)
@@ -302,18 +313,12 @@ def solve(
         restart_after=restart_after,
         cp_seed_s=cp_seed_s,
     )
-    if islands < 1:
-        raise ValueError(f"islands must be at least 1, got {islands}")
     try:
         mix_mode = MixMode(mixes)
     except ValueError:
         raise ValueError(f"mixes must be fixed or adaptive, got {mixes!r}") from None
     if mix_mode is MixMode.ADAPTIVE and islands == 1:
         raise ValueError("mixes='adaptive' needs the island model (islands > 1): one island has no one to compare with")
-    if adapt_every < 1:
-        raise ValueError(f"adapt_every must be at least 1, got {adapt_every}")
-    if threads is not None and threads < 1:
-        raise ValueError(f"threads must be at least 1, got {threads}")
     island_threads = default_threads(islands) if threads is None else threads
     if settings.cp_seed_s > 0:
         refuse_infeasible(fitness, settings.cp_seed_s, loaded.source or loaded.name)
@@ -327,7 +332,7 @@ def solve(
         summary = summary_document(run.front, run.summary)
         return SolveResult(fitness, run.front, summary, run.history_document())
     run_settings = RunSettings(
-        **settings.as_dict(),
+        **settings.as_dict(),  # type: ignore[arg-type]  # EngineSettings' fields, by name
         migration_interval=migration_interval,
         migrants=migrants,
         report_interval=report_interval,

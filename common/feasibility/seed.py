@@ -120,7 +120,7 @@ def _objective(built: CoreModel, kind: str) -> None:
     if kind == "makespan":
         model.minimize(makespan)
     elif kind == "flight_time":
-        model.minimize(cp_model.LinearExpr.sum([l - t for l, t in zip(built.landing, built.takeoff)]))
+        model.minimize(cp_model.LinearExpr.sum([land - take for land, take in zip(built.landing, built.takeoff)]))
     else:
         model.minimize(2 * built.core.horizon_ticks * cp_model.LinearExpr.sum(built.used) + makespan)
 

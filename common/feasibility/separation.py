@@ -63,7 +63,7 @@ def too_close_arcs(fitness: Fitness, genomes: Genomes) -> list[tuple[Arc, Arc]]:
     flights = _flight(fitness, genomes)
     pairs: list[tuple[Arc, Arc]] = []
     sampled = []
-    for u, takeoff, landing, flight, arcs, states in flights:
+    for _, takeoff, landing, flight, arcs, states in flights:
         k0, k1 = int(np.floor(takeoff / dt)) + 1, int(np.ceil(landing / dt)) - 1
         times = np.arange(k0, k1 + 1) * dt
         times = times[(times > takeoff) & (times < landing)]

@@ -14,7 +14,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from common.errors import Problem
-from common.files.mission_file import json_path, non_finite_problems, read_json, schema_problems, settings_to_dict
+from common.files.json_checks import json_path, non_finite_problems, read_json, schema_problems
+from common.files.mission_file import settings_to_dict
 from common.mission.model import ClimbProfile, CruiseProfile, LonLat, Mission, Profiles, Sensor, Uav
 
 __all__ = [
@@ -192,9 +193,9 @@ def fleet_from_dict(data: object, catalog: Mapping[str, UavSpec]) -> tuple[Fleet
     drafts: list[tuple[int, str | None, Json]] = []
     for e, group in enumerate(groups if isinstance(groups, list) else []):
         if isinstance(group, dict):
-            uavs, group_problems = _group_uavs(e, group, catalog)
+            group_uavs, group_problems = _group_uavs(e, group, catalog)
             problems += group_problems
-            drafts += [(e, name, doc) for name, doc in uavs]
+            drafts += [(e, name, doc) for name, doc in group_uavs]
     first_group: dict[str, int] = {}
     for e, name, _ in drafts:
         if name is None:

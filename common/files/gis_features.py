@@ -18,7 +18,7 @@ from dataclasses import dataclass, field, replace
 from enum import Enum
 
 from common.errors import Problem
-from common.files.mission_file import json_path
+from common.files.json_checks import json_path
 from common.mission.model import LonLat, Mission, Relation, VehicleRelation
 
 __all__ = [
@@ -400,7 +400,9 @@ def _role_value_problems(role: Role, values: Mapping[str, object], where: Where)
 
 
 def _links(values: Mapping[str, object]) -> Iterator[Link]:
-    for prop, relation in (*TIME_RELATION_PROPERTIES.items(), (_AFTER, Relation.BEFORE), *VEHICLE_RELATION_PROPERTIES.items()):
+    relations: tuple[tuple[str, Relation | VehicleRelation], ...] = (
+        *TIME_RELATION_PROPERTIES.items(), (_AFTER, Relation.BEFORE), *VEHICLE_RELATION_PROPERTIES.items())
+    for prop, relation in relations:
         targets = values.get(prop)
         if isinstance(targets, list):
             for j, target in enumerate(targets):

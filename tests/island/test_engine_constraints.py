@@ -132,5 +132,5 @@ def test_bad_settings_are_refused() -> None:
     """An unknown rule or a negative restart_after is named."""
     with pytest.raises(ValueError, match="constraints must be count or cv"):
         EngineSettings(constraints="fewest")  # type: ignore[arg-type]
-    with pytest.raises(ValueError, match="restart_after must be at least 0"):
+    with pytest.raises(ValueError, match=r"restart_after must be an integer in \[0, 1000000\]"):
         EngineSettings(restart_after=-1)

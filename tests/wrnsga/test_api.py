@@ -143,7 +143,7 @@ def test_bad_input_raises_the_project_errors(tmp_path: Path) -> None:
         wrnsga.solve(mission, mutation_rate=2.0)
     with pytest.raises(ValueError, match="islands"):
         wrnsga.solve(mission, islands=0)
-    with pytest.raises(ValueError, match="threads must be at least 1"):
+    with pytest.raises(ValueError, match=r"threads must be an integer in \[1, 1024\]"):
         wrnsga.solve(mission, threads=0)
     with pytest.raises(ValueError, match="cp_seed_s"):
         wrnsga.solve(mission, cp_seed_s=-1.0)

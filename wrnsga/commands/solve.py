@@ -14,19 +14,18 @@ from typing import TYPE_CHECKING, Annotated
 import numpy as np
 import typer
 
+from wrnsga.options import bounded
 from common.errors import InfeasibleMissionError, MissionError, Problem
-from common.files.mission_file import crossing_problems, load_mission
 from common.reports.outputs import EXACT_HV_MAX_POINTS
-from common.fitness.evaluator import FAMILIES, OBJECTIVES
 from common.search.plan_archive import ArchiveKind, parse_epsilon
 from common.search.strategies import StrategyKind, StrategyMix
 from common.search.survival import ConstraintRule
 from common.bus.wire import DEFAULT_ADAPT_EVERY, DEFAULT_CP_SEED_S, DEFAULT_SYNC_TIMEOUT_S, MixMode, TopologyKind
-from island.engine import Engine, EngineReport
 from wrnsga.cli import app
 from wrnsga.commands.search_options import CONSTRAINTS_HELP, RESTART_AFTER_HELP
 
 if TYPE_CHECKING:
+    from island.engine import Engine, EngineReport
     from wrnsga.api import SolveResult
 
 __all__ = ["solve"]
@@ -75,41 +74,45 @@ def _progress_callback(max_generations: int, stall_generations: int) -> tuple[Ca
 
 @app.command()
 def solve(
-    mission: Annotated[Path, typer.Argument(help="Mission file (wrnsga-mission/1).")],
-    out: Annotated[Path, typer.Option("--out", help="Directory for front.json, front.csv, summary.json, history.json.")],
-    islands: Annotated[int, typer.Option(min=1, help="Number of islands (1: this process only).")] = 1,
-    nus: Annotated[StrategyKind | None, typer.Option(help="NUS strategy (number of UAVs per task); default geometric. With --islands > 1 and no strategy given, each island takes a distinct mix, the paper's best first.")] = None,
-    dus: Annotated[StrategyKind | None, typer.Option(help="DUS strategy (which UAVs, by distance); default harmonic.")] = None,
-    dgs: Annotated[StrategyKind | None, typer.Option(help="DGS strategy (which GCS, by distance); default harmonic.")] = None,
-    seed: Annotated[int, typer.Option(help="Random seed: same seed, same front.")] = 0,
-    max_generations: Annotated[int, typer.Option(min=0, help="Stop after this many generations.")] = 1000,
-    stall_generations: Annotated[int, typer.Option(min=1, help="Stop after this many generations without progress of the archive (island model: rounds of the global archive).")] = 10,
-    archive: Annotated[ArchiveKind, typer.Option(help="epsilon: at most one plan per box of --epsilon, progress = a new box (default); full: every non-dominated plan, the paper's rule.")] = ArchiveKind.EPSILON,
-    epsilon: Annotated[str | None, typer.Option(help="Box sizes of the epsilon archive, e.g. makespan_s=300,fuel_kg=20 (names as in front.csv; others keep the mission's defaults, written to summary.json).")] = None,
-    population_size: Annotated[int, typer.Option(min=1, help="mu: plans kept per generation.")] = 30,
-    offspring_size: Annotated[int, typer.Option(min=1, help="lambda: children per generation.")] = 300,
-    mutation_rate: Annotated[float, typer.Option(min=0.0, max=1.0, help="Per-gene mutation probability.")] = 0.1,
-    constraints: Annotated[ConstraintRule, typer.Option(help=CONSTRAINTS_HELP)] = ConstraintRule.COUNT,
-    restart_after: Annotated[int, typer.Option(min=0, help=RESTART_AFTER_HELP)] = 0,
+    mission: Annotated[Path, typer.Argument(help="Mission file (wrnsga-mission/1).", rich_help_panel="Problem")],
+    out: Annotated[Path, typer.Option("--out", rich_help_panel="Output", help="Directory for front.json, front.csv, summary.json, history.json.")],
+    islands: Annotated[int, typer.Option(rich_help_panel="Island model", **bounded("islands"), help="Number of islands (1: this process only).")] = 1,
+    nus: Annotated[StrategyKind | None, typer.Option(rich_help_panel="Search", help="NUS strategy (number of UAVs per task); default geometric. With --islands > 1 and no strategy given, each island takes a distinct mix, the paper's best first.")] = None,
+    dus: Annotated[StrategyKind | None, typer.Option(rich_help_panel="Search", help="DUS strategy (which UAVs, by distance); default harmonic.")] = None,
+    dgs: Annotated[StrategyKind | None, typer.Option(rich_help_panel="Search", help="DGS strategy (which GCS, by distance); default harmonic.")] = None,
+    seed: Annotated[int, typer.Option(rich_help_panel="Search", help="Random seed: same seed, same front.")] = 0,
+    max_generations: Annotated[int, typer.Option(rich_help_panel="Archive and stopping", **bounded("max_generations"), help="Stop after this many generations.")] = 1000,
+    stall_generations: Annotated[int, typer.Option(rich_help_panel="Archive and stopping", **bounded("stall_generations"), help="Stop after this many generations without progress of the archive (island model: rounds of the global archive).")] = 10,
+    archive: Annotated[ArchiveKind, typer.Option(rich_help_panel="Archive and stopping", help="epsilon: at most one plan per box of --epsilon, progress = a new box (default); full: every non-dominated plan, the paper's rule.")] = ArchiveKind.EPSILON,
+    epsilon: Annotated[str | None, typer.Option(rich_help_panel="Archive and stopping", help="Box sizes of the epsilon archive, e.g. makespan_s=300,fuel_kg=20 (names as in front.csv; others keep the mission's defaults, written to summary.json).")] = None,
+    population_size: Annotated[int, typer.Option(rich_help_panel="Search", **bounded("population_size"), help="mu: plans kept per generation.")] = 30,
+    offspring_size: Annotated[int, typer.Option(rich_help_panel="Search", **bounded("offspring_size"), help="lambda: children per generation.")] = 300,
+    mutation_rate: Annotated[float, typer.Option(rich_help_panel="Search", **bounded("mutation_rate"), help="Per-gene mutation probability.")] = 0.1,
+    constraints: Annotated[ConstraintRule, typer.Option(rich_help_panel="Search", help=CONSTRAINTS_HELP)] = ConstraintRule.COUNT,
+    restart_after: Annotated[int, typer.Option(rich_help_panel="Search", **bounded("restart_after"), help=RESTART_AFTER_HELP)] = 0,
     exact_hypervolume: Annotated[
         bool,
-        typer.Option(help=f"Exact hypervolume even for fronts over {EXACT_HV_MAX_POINTS} plans (can take minutes)."),
+        typer.Option(rich_help_panel="Output",
+                     help=f"Exact hypervolume even for fronts over {EXACT_HV_MAX_POINTS} plans (can take minutes)."),
     ] = False,
-    threads: Annotated[int | None, typer.Option(min=1, help="Plans scored side by side by each island (default: the cores this process may use, divided among the islands); the front does not depend on it.")] = None,
-    in_process: Annotated[bool, typer.Option(help="With --islands > 1: islands as threads of this process.")] = False,
-    migration_interval: Annotated[int, typer.Option(min=1, help="With --islands > 1: generations between migrations.")] = 5,
-    migrants: Annotated[int, typer.Option(min=0, help="With --islands > 1: plans sent to each neighbour.")] = 3,
-    report_interval: Annotated[int, typer.Option(min=1, help="With --islands > 1: generations between an island's report ticks (it reports at a tick only if its front changed, else a heartbeat every 5th; --stall-generations counts ticks; ignored with --sync).")] = 1,
-    topology: Annotated[TopologyKind, typer.Option(help="With --islands > 1: who sends migrants to whom.")] = TopologyKind.RING,
-    sync: Annotated[bool, typer.Option("--sync", help="With --islands > 1: reproducible mode: migrants and fronts at fixed epochs, used in slot order (same seed, same front; --stall-generations counts epochs).")] = False,
-    sync_timeout: Annotated[float, typer.Option(min=0.1, help="With --sync: seconds an epoch waits for a lost or slow island before the run goes on, no longer reproducible.")] = DEFAULT_SYNC_TIMEOUT_S,
-    mixes: Annotated[MixMode, typer.Option(help="With --islands > 1: fixed (each island keeps its mix) or adaptive (every --adapt-every rounds the least-credited island switches to a mix drawn by credit; summary.json's mix_history).")] = MixMode.FIXED,
-    adapt_every: Annotated[int, typer.Option(min=1, help="With --mixes adaptive: rounds (--sync: epochs) between switches.")] = DEFAULT_ADAPT_EVERY,
-    time_limit: Annotated[float | None, typer.Option(min=0.0, help="With --islands > 1: stop after this many seconds.")] = None,
-    no_restart: Annotated[bool, typer.Option("--no-restart", help="With --islands > 1: do not replace island processes that die.")] = False,
-    cp_seed_s: Annotated[float, typer.Option(min=0.0, max=3600.0, help="Deterministic seconds of CP-SAT: a check that some plan can be valid (an impossible mission stops here, exit 3, naming the constraints in conflict), then seed plans for generation 0 (each island its own). 0: off, the paper's random start.")] = DEFAULT_CP_SEED_S,
+    threads: Annotated[int | None, typer.Option(rich_help_panel="Search", **bounded("threads"), help="Plans scored side by side by each island (default: the cores this process may use, divided among the islands); the front does not depend on it.")] = None,
+    in_process: Annotated[bool, typer.Option(rich_help_panel="Island model", help="With --islands > 1: islands as threads of this process.")] = False,
+    migration_interval: Annotated[int, typer.Option(rich_help_panel="Island model", **bounded("migration_interval"), help="With --islands > 1: generations between migrations.")] = 5,
+    migrants: Annotated[int, typer.Option(rich_help_panel="Island model", **bounded("migrants"), help="With --islands > 1: plans sent to each neighbour.")] = 3,
+    report_interval: Annotated[int, typer.Option(rich_help_panel="Island model", **bounded("report_interval"), help="With --islands > 1: generations between an island's report ticks (it reports at a tick only if its front changed, else a heartbeat every 5th; --stall-generations counts ticks; ignored with --sync).")] = 1,
+    topology: Annotated[TopologyKind, typer.Option(rich_help_panel="Island model", help="With --islands > 1: who sends migrants to whom.")] = TopologyKind.RING,
+    sync: Annotated[bool, typer.Option("--sync/--no-sync", rich_help_panel="Island model", help="With --islands > 1: reproducible mode: migrants and fronts at fixed epochs, used in slot order (same seed, same front; --stall-generations counts epochs).")] = False,
+    sync_timeout: Annotated[float, typer.Option(rich_help_panel="Island model", **bounded("sync_timeout_s"), help="With --sync: seconds an epoch waits for a lost or slow island before the run goes on, no longer reproducible.")] = DEFAULT_SYNC_TIMEOUT_S,
+    mixes: Annotated[MixMode, typer.Option(rich_help_panel="Island model", help="With --islands > 1: fixed (each island keeps its mix) or adaptive (every --adapt-every rounds the least-credited island switches to a mix drawn by credit; summary.json's mix_history).")] = MixMode.FIXED,
+    adapt_every: Annotated[int, typer.Option(rich_help_panel="Island model", **bounded("adapt_every"), help="With --mixes adaptive: rounds (--sync: epochs) between switches.")] = DEFAULT_ADAPT_EVERY,
+    time_limit: Annotated[float | None, typer.Option(rich_help_panel="Archive and stopping", **bounded("time_limit_s"), help="Stop after this many seconds of wall time, mission precompute included, on one island or many; the run keeps what it found.")] = None,
+    restart: Annotated[bool, typer.Option("--restart/--no-restart", rich_help_panel="Island model", help="With --islands > 1: replace island processes that die.")] = True,
+    cp_seed_s: Annotated[float, typer.Option(rich_help_panel="Search", **bounded("cp_seed_s"), help="Deterministic seconds of CP-SAT: a check that some plan can be valid (an impossible mission stops here, exit 3, naming the constraints in conflict), then seed plans for generation 0 (each island its own). 0: off, the paper's random start.")] = DEFAULT_CP_SEED_S,
 ) -> None:
     """Search MISSION for non-dominated plans with WRNSGA-II and write them to --out."""
+    # Imported here, not at the top: a refused option (exit 2) must not wait for numba.
+    from common.files.mission_file import crossing_problems, load_mission
+    from common.fitness.evaluator import OBJECTIVES
     from wrnsga.api import solve as solve_mission
 
     default = StrategyMix.paper_best()
@@ -132,7 +135,7 @@ def solve(
             constraints=constraints, restart_after=restart_after, migration_interval=migration_interval, migrants=migrants, report_interval=report_interval,
             topology=topology, time_limit_s=time_limit,
             sync=sync, sync_timeout_s=sync_timeout, mixes=mixes, adapt_every=adapt_every,
-            restart=not no_restart, exact_hypervolume=exact_hypervolume, threads=threads, on_generation=callback,
+            restart=restart, exact_hypervolume=exact_hypervolume, threads=threads, on_generation=callback,
             cp_seed_s=cp_seed_s,
         )
     except InfeasibleMissionError as error:
@@ -154,7 +157,7 @@ def solve(
 
 def _reference_point(hv: dict[str, object]) -> str:
     reference = hv.get("reference_point")
-    values = list(reference.values()) if isinstance(reference, dict) else list(reference or [])
+    values = list(reference.values()) if isinstance(reference, dict) else list(reference) if isinstance(reference, list) else []
     return f"{values[0]:g}" if values else "none"
 
 
@@ -171,6 +174,8 @@ def _reproducibility(summary: dict[str, object]) -> str:
 def _breaks(result: SolveResult, crossings: list[Problem]) -> str:
     """"; they break: path (in 19 of 19 plans), ..." for a front without a valid plan: every
     family its plans break, most shared first, and the mission's crossing tasks as the cause."""
+    from common.fitness.evaluator import FAMILIES
+
     violations = result.fitness.evaluate(result.batch.genomes).violations
     plans = len(violations)
     counts = {name: int((violations[:, f] > 0).sum()) for f, name in enumerate(FAMILIES)}
