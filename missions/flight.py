@@ -23,7 +23,12 @@ _STRICT_GAP_S = 1.0
 
 
 class RouteFinder:
-    """Shortest routes (local plane NM) around polygons, on a visibility graph of their vertices."""
+    """Shortest routes (local plane NM) around polygons, on a visibility graph of their vertices.
+
+    Which vertices see each other does not depend on the route's ends, so that part of the graph
+    is found once per finder; each route adds only its two ends' sight lines, tested in one
+    vectorised call per obstacle. The graph, and so every route, is the one a pair-by-pair
+    `clear` builds (the bundled datasets depend on it)."""
 
     def __init__(self, obstacles: list[shapely.Polygon]) -> None:
         self.obstacles = [o for o in obstacles if not o.is_empty]
@@ -31,13 +36,37 @@ class RouteFinder:
             shapely.prepare(polygon)
         vertices = [np.asarray(o.exterior.coords)[:-1] for o in self.obstacles]
         self.vertices = np.concatenate(vertices) if vertices else np.empty((0, 2))
+        self._vertex_weights: np.ndarray | None = None
 
     def clear(self, a: np.ndarray, b: np.ndarray) -> bool:
         """The open segment a-b does not meet any obstacle's interior."""
-        if np.allclose(a, b):
-            return True
-        line = shapely.LineString([a, b])
-        return not any(line.relate_pattern(o, "T********") for o in self.obstacles)
+        return bool(self._clear_from(np.asarray(a, float), np.asarray(b, float)[None, :])[0])
+
+    def _clear_from(self, a: np.ndarray, targets: np.ndarray) -> np.ndarray:
+        """(n,) bool: `clear(a, targets[j])` for every j, one GEOS call per obstacle."""
+        # np.allclose(a, b) with its default tolerances, on plain floats.
+        same = np.array([abs(a[0] - b[0]) <= 1e-8 + 1e-5 * abs(b[0]) and abs(a[1] - b[1]) <= 1e-8 + 1e-5 * abs(b[1])
+                         for b in targets.tolist()], dtype=bool)
+        result = np.ones(len(targets), dtype=bool)
+        check = np.flatnonzero(~same)
+        if check.size and self.obstacles:
+            lines = shapely.linestrings(np.stack([np.broadcast_to(a, (check.size, 2)), targets[check]], axis=1))
+            blocked = np.zeros(check.size, dtype=bool)
+            for polygon in self.obstacles:
+                blocked |= shapely.relate_pattern(lines, polygon, "T********")
+            result[check] = ~blocked
+        return result
+
+    def _weights_among_vertices(self) -> np.ndarray:
+        if self._vertex_weights is None:
+            vertices = self.vertices
+            n = len(vertices)
+            weights = np.zeros((n, n))
+            for i in range(n - 1):
+                for j in np.flatnonzero(self._clear_from(vertices[i], vertices[i + 1:])) + i + 1:
+                    weights[i, j] = weights[j, i] = float(np.hypot(*(vertices[i] - vertices[j]))) + 1e-9
+            self._vertex_weights = weights
+        return self._vertex_weights
 
     def route(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """(k, 2) polyline from a to b; the straight segment when nothing is in the way."""
@@ -47,10 +76,10 @@ class RouteFinder:
         nodes = np.vstack([a, b, self.vertices])
         n = len(nodes)
         weights = np.zeros((n, n))
-        for i in range(n):
-            for j in range(i + 1, n):
-                if self.clear(nodes[i], nodes[j]):
-                    weights[i, j] = weights[j, i] = float(np.hypot(*(nodes[i] - nodes[j]))) + 1e-9
+        weights[2:, 2:] = self._weights_among_vertices()
+        for i in (0, 1):
+            for j in np.flatnonzero(self._clear_from(nodes[i], nodes[2:])) + 2:
+                weights[i, j] = weights[j, i] = float(np.hypot(*(nodes[i] - nodes[j]))) + 1e-9
         dist, pred = dijkstra(weights, directed=False, indices=0, return_predecessors=True)
         if not np.isfinite(dist[1]):
             raise ValueError("no route")
