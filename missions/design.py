@@ -21,6 +21,7 @@ from .designer import Designer, capable, sensor_choice, task_altitude
 from .documents import DesignTask, DesignUav, Json, closed_ring, lonlat_list, task_document, uav_document
 from .flight import Leg, PlannedTask, PlannedUav, RouteFinder, Schedule, leg_of
 from .layout import NFZ_MARGIN_NM, ground_stations, place_no_fly_zones, vehicle_dependencies
+from .spec import DesignSpec
 from .timing import Dependency, time_dependencies, windows
 
 __all__ = ["PLAN_FORMAT", "Design", "design_attempt"]
@@ -56,9 +57,9 @@ class _Flights(NamedTuple):
     trajectories: dict[int, list[np.ndarray]]
 
 
-def design_attempt(dataset_id: int, seed: int, attempt: int) -> Design | None:
-    """Draw one design for `dataset_id`; None when this attempt's draws cannot be made to fit."""
-    d = Designer(dataset_id, seed, attempt)
+def design_attempt(spec: DesignSpec, attempt: int) -> Design | None:
+    """Draw one design of `spec`; None when this attempt's draws cannot be made to fit."""
+    d = Designer(spec, attempt)
     uavs = d.uavs()
     sites = d.gcs_sites()
     avoid = np.vstack([d.xy(np.array([u.base.lonlat for u in uavs])), d.xy(np.array([s.lonlat for s in sites]))])
@@ -79,7 +80,7 @@ def design_attempt(dataset_id: int, seed: int, attempt: int) -> Design | None:
     if flights is None:
         return None
     planned_tasks = [PlannedTask(t, tasks[t].duration_s, assigned[t]) for t in range(len(tasks))]
-    timed = time_dependencies(d, attempt, uavs, tasks, assigned, used, planned_tasks, flights.planned_uavs)
+    timed = time_dependencies(d, uavs, tasks, assigned, used, planned_tasks, flights.planned_uavs)
     if timed is None:
         return None
     dependencies, sched = timed
@@ -119,7 +120,6 @@ def _known_assignment(d: Designer, uavs: list[DesignUav], tasks: list[DesignTask
                       points: _Points) -> list[list[int]] | None:
     """The known assignment: nearest capable UAVs, balancing load and endurance (UAVs per task)."""
     rng = d.rng
-    dataset_id = d.dataset_id
     n_t, n_u = len(tasks), len(uavs)
     base_xy, entry_xy, _ = points
     load_h = np.zeros(n_u)
@@ -130,7 +130,7 @@ def _known_assignment(d: Designer, uavs: list[DesignUav], tasks: list[DesignTask
         task = tasks[t]
         k = 1
         if task.multi:
-            k = 3 if (sum(capable(task, u) for u in uavs) >= 3 and rng.random() < 0.3 and dataset_id >= 6) else 2
+            k = 3 if (sum(capable(task, u) for u in uavs) >= 3 and rng.random() < 0.3 and d.spec.three_uav_tasks) else 2
         scores = []
         for u, uav in enumerate(uavs):
             if not capable(task, uav):
@@ -275,7 +275,7 @@ def _mission_document(d: Designer, uavs: list[DesignUav], sites: list[Site], tas
     t_w, t_s, t_e, t_n, grid = region_elevation_ft(float(west), float(south), float(east), float(north))
     mission: Json = {
         "format": MISSION_FORMAT,
-        "name": f"dataset-{d.dataset_id:02d} (Table 1 of the paper): {REGION_NAME}",
+        "name": f"{d.spec.name}: {REGION_NAME}",
         "uavs": [uav_document(u) for u in uavs],
         "ground_stations": stations,
         "tasks": [task_document(t) for t in tasks],
@@ -293,6 +293,8 @@ def _mission_document(d: Designer, uavs: list[DesignUav], sites: list[Site], tas
     # Windows around the estimated schedule, with a slack that shrinks as the dataset id grows.
     slack = max(600.0, 3000.0 - 2400.0 * d.level)
     for t in windowed:
+        if d.spec.window_slack_s is not None:  # sized missions: each window its own slack
+            slack = float(d.rng.uniform(*d.spec.window_slack_s))
         earliest = delayed.get(t, max(0.0, math.floor((sched.start_s[t] - slack) / 60.0) * 60.0))
         latest = math.ceil((sched.end_s[t] + slack) / 60.0) * 60.0
         tasks[t].window = (float(earliest), float(latest))

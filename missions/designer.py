@@ -13,7 +13,7 @@ from common.geometry.projection import LocalProjection, geodesic_nm
 
 from .catalog import AIRFIELDS, GCS_SITES, REGION_BOUNDS, UAV_TYPES, Site, elevation_at_ft
 from .documents import DesignTask, DesignUav
-from .table1 import TABLE_1
+from .spec import DesignSpec
 
 __all__ = [
     "Designer",
@@ -57,15 +57,15 @@ def irregular_ring(rng: np.random.Generator, centre_xy: np.ndarray, radius_nm: f
 class Designer:
     """One design attempt: the random choices, the estimated flight and the documents."""
 
-    def __init__(self, dataset_id: int, seed: int, attempt: int) -> None:
-        self.dataset_id = dataset_id
-        self.row = TABLE_1[dataset_id]
-        self.rng = np.random.default_rng([dataset_id, seed, attempt])
-        level = (dataset_id - 1) / 15.0  # 0 for dataset 1, 1 for dataset 16
-        self.level = level
+    def __init__(self, spec: DesignSpec, attempt: int) -> None:
+        self.spec = spec
+        self.attempt = attempt
+        self.row = spec.row
+        self.rng = np.random.default_rng([*spec.entropy, attempt])
+        self.level = spec.level
         jitter = self.rng.normal(0.0, 0.04, 2)
         self.centre = np.array([-4.05 + jitter[0], 40.62 + jitter[1]])
-        self.radius_nm = 38.0 + 5.5 * (dataset_id - 1)
+        self.radius_nm = spec.radius_nm
         self.projection = LocalProjection(float(self.centre[0]), float(self.centre[1]))
 
     # -- helpers
@@ -83,12 +83,16 @@ class Designer:
     # -- vehicles, stations, tasks
     def uavs(self) -> list[DesignUav]:
         n = self.row.uavs
-        types = list(_TYPE_PATTERN[:n])
+        types = [_TYPE_PATTERN[i % len(_TYPE_PATTERN)] for i in range(n)]
         self.rng.shuffle(types)
         candidates = self._near(AIRFIELDS, self.radius_nm + 10.0)
         if len(candidates) < n:
             candidates = self._near(AIRFIELDS, 1e9)[: max(n, len(candidates))]
-        picks = self.rng.choice(len(candidates), size=n, replace=False)
+        if n <= len(candidates):
+            picks = self.rng.choice(len(candidates), size=n, replace=False)
+        else:  # more UAVs than airfields (sized missions): every airfield once, then shared
+            picks = np.concatenate([self.rng.permutation(len(candidates)),
+                                    self.rng.choice(len(candidates), size=n - len(candidates))])
         result = []
         for i, (kind_name, pick) in enumerate(zip(types, picks)):
             kind = UAV_TYPES[kind_name]

@@ -107,7 +107,7 @@ def vehicle_dependencies(d: Designer, tasks: list[DesignTask], assigned: list[li
     """`different` between tasks of disjoint UAVs and `same` between single-UAV tasks of one UAV,
     alternately, from dataset 4 on."""
     n_t = len(tasks)
-    n_vehicle = 0 if d.dataset_id < 4 else 1 + (d.dataset_id - 4) // 4
+    n_vehicle = d.spec.vehicle_dependencies
     vehicle: list[Json] = []
     seen_pairs: set[tuple[int, int]] = set()
     for i in range(n_vehicle):

@@ -13,10 +13,6 @@ from .flight import PlannedTask, PlannedUav, Schedule, schedule
 
 __all__ = ["Dependency", "fits_limits", "time_dependencies", "windows"]
 
-_RELATIONS_EASY = (Relation.BEFORE, Relation.MEETS)
-_RELATIONS_MID = (Relation.BEFORE, Relation.MEETS, Relation.STARTS, Relation.DURING)
-_RELATIONS_ALL = tuple(Relation)
-
 Dependency = tuple[int, Relation, int]
 
 
@@ -35,22 +31,22 @@ def fits_limits(sched: Schedule, uavs: list[DesignUav], used: list[int]) -> bool
     return True
 
 
-def time_dependencies(d: Designer, attempt: int, uavs: list[DesignUav], tasks: list[DesignTask],
+def time_dependencies(d: Designer, uavs: list[DesignUav], tasks: list[DesignTask],
                        assigned: list[list[int]], used: list[int], planned_tasks: list[PlannedTask],
                        planned_uavs: list[PlannedUav]) -> tuple[list[Dependency], Schedule] | None:
     """Time dependencies that the plan keeps, with the schedule that keeps them."""
     rng = d.rng
-    dataset_id = d.dataset_id
+    spec = d.spec
     n_t = len(tasks)
     dependencies: list[tuple[int, Relation, int]] = []
     sched = schedule(planned_tasks, planned_uavs, dependencies)
     if not fits_limits(sched, uavs, used):
         return None
 
-    pool = _RELATIONS_EASY if dataset_id <= 4 else (_RELATIONS_MID if dataset_id <= 8 else _RELATIONS_ALL)
     in_dependency: set[int] = set()
     for i in range(d.row.time_dependencies):
-        relation = pool[int(rng.integers(len(pool)))] if i else pool[(dataset_id + attempt) % len(pool)]
+        draw = None if i < spec.first_relations else int(rng.integers(len(spec.relations)))
+        relation = spec.relation(i, d.attempt, draw)
         pairs = [(a, b) for a in range(n_t) for b in range(n_t) if a != b
                  and a not in in_dependency and b not in in_dependency]
         rng.shuffle(pairs)  # type: ignore[arg-type]
@@ -89,12 +85,11 @@ def windows(d: Designer, uavs: list[DesignUav], used: list[int], planned_tasks: 
     """The windowed tasks, the earliest starts of the delayed ones, and the schedule with those."""
     # ---- windows: some tasks may not start before a given time; latest ends set after calibration
     rng = d.rng
-    dataset_id = d.dataset_id
     n_t = len(planned_tasks)
     n_windows = min(n_t, round(n_t * (0.3 + 0.6 * d.level)))
     windowed = sorted(int(t) for t in rng.choice(n_t, size=n_windows, replace=False))
     delayed: dict[int, float] = {}
-    n_delay = min(len(windowed), 1 + dataset_id // 4)
+    n_delay = min(len(windowed), d.spec.max_delays)
     for t in [int(x) for x in rng.permutation(windowed)[:n_delay]]:
         earliest = float(math.ceil((sched.start_s[t] + rng.uniform(600.0, 2400.0)) / 60.0) * 60.0)
         planned_tasks[t].window_s = (earliest, 1e9)
