@@ -123,7 +123,8 @@ class Coordinator:
         sync = EpochSync(options.rule.stall_rounds, settings.sync_timeout_s, options.rule.last_report_grace_s,
                          "epsilon-progress" if spec.kind is ArchiveKind.EPSILON else "change") if settings.sync else None
         adapter = MixAdapter(options.seed, settings.adapt_every) if settings.mixes is MixMode.ADAPTIVE else None
-        self.state = RunState(options.rule, options.seed, options.mix, time.monotonic(), spec, sync, adapter)
+        self.state = RunState(options.rule, options.seed, options.mix, time.monotonic(), spec, sync, adapter,
+                              settings.archive_max_plans)
         self._sync_degraded_seen = False
         self.ready = threading.Event()
         self._mission_dict = mission_to_dict(mission)
@@ -505,7 +506,7 @@ class Coordinator:
             messages_received=self._messages_received,
             bytes_received=self._bytes_received,
             max_backlog=self._max_backlog,
-            extra={"archive": self.archive_spec.as_summary(OBJECTIVES),
+            extra={"archive": state.archive_summary(OBJECTIVES),
                    "reproducibility": state.sync.summary() if state.sync is not None else dict(ASYNC_REPRODUCIBILITY),
                    **({"adaptive": state.adapter.summary()} if state.adapter is not None else {}),
                    **({"resumed": options.resume is not None, "checkpoints_written": self.checkpoints_written}

@@ -17,6 +17,7 @@ the run asynchronous.
 from __future__ import annotations
 
 import logging
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from enum import Enum
 
@@ -25,7 +26,7 @@ import numpy as np
 from common.mission.encoding import PlanBatch
 from common.reports.outputs import RunningHypervolume, history_document
 from common.search.pareto import dominance_update, merge_fronts, plan_keys
-from common.search.plan_archive import ArchiveKind, ArchiveLog, ArchiveSpec, PlanArchive
+from common.search.plan_archive import ArchiveKind, ArchiveLog, ArchiveSpec, PlanArchive, Widening
 from common.search.strategies import StrategyMix
 from common.search.strategies import StrategyMix as _Mix
 from common.bus.wire import Assignment, Dims, FrontMessage, MixOrder, IslandProgress, IslandStatus, pack_plans, unpack_plans, unpack_progress
@@ -202,11 +203,14 @@ class RunState:
 
     def __init__(self, rule: StopRule, run_seed: int, mix: StrategyMix | None, began_at: float,
                  archive: ArchiveSpec | None = None, sync: EpochSync | None = None,
-                 adapter: MixAdapter | None = None) -> None:
+                 adapter: MixAdapter | None = None, archive_max_plans: int = 0) -> None:
         self.rule = rule
         self.archive_spec = archive or ArchiveSpec.full()
+        #: The global archive's cap: it widens its boxes past it, as every island's does.
+        self.archive_max_plans = archive_max_plans
         #: The global archive of an epsilon run (None: the full archive, kept in `front`).
-        self._archive = PlanArchive(self.archive_spec) if self.archive_spec.kind is ArchiveKind.EPSILON else None
+        self._archive = (PlanArchive(self.archive_spec, archive_max_plans)
+                         if self.archive_spec.kind is ArchiveKind.EPSILON else None)
         self.book = MixBook(run_seed, mix)
         self.islands: dict[str, IslandRecord] = {}
         self.front: PlanBatch | None = None
@@ -259,6 +263,7 @@ class RunState:
             "book": self.book.snapshot(),
             "history": self.history.rows,
             "archive_log": self.history.archive_log.to_plain(),
+            "archive_widenings": [] if self._archive is None else [w.as_summary() for w in self._archive.widenings],
             **({"sync": self.sync.snapshot()} if self.sync is not None else {}),
             **({"adaptive": self.adapter.snapshot()} if self.adapter is not None else {}),
         }
@@ -282,10 +287,11 @@ class RunState:
         front = data["front"]
         self.front = unpack_plans(front, dims, "checkpoint.front") if front is not None else None
         if self._archive is not None:
-            self._archive = PlanArchive(self.archive_spec)
+            self._archive = PlanArchive(self.archive_spec, self.archive_max_plans)
+            widenings = [Widening.from_summary(w) for w in data.get("archive_widenings") or ()]  # type: ignore[attr-defined]
             if self.front_is_valid:
                 assert self.front is not None
-                self._archive.restore(self.front)
+                self._archive.restore(self.front, widenings)
                 self.front = self._archive.front()
         self._front_keys = _key_set(self.front)
         self.rounds = int(data["rounds"])  # type: ignore[call-overload]
@@ -496,7 +502,7 @@ class RunState:
         """Valid plans into the global epsilon archive; a round counts as progress when a
         plan entered a new box (docs/MODEL.md). Returns whether the front changed."""
         assert self._archive is not None
-        change = self._archive.offer(valid)
+        change = self._archive.offer(valid, self.rounds + 1)
         if not change.entered and self.front_is_valid:
             return False
         self.front = self._archive.front()
@@ -525,6 +531,12 @@ class RunState:
         self.front_version += 1
         self.progress_version += 1
         return True
+
+    def archive_summary(self, names: Sequence[str]) -> dict[str, object]:
+        """summary.json's `archive` for the global archive (its widenings by round)."""
+        if self._archive is not None:
+            return self._archive.as_summary(names)
+        return self.archive_spec.as_summary(names)
 
     @property
     def front_is_valid(self) -> bool:

@@ -39,6 +39,7 @@ normalisation, its own generator) is not plain data.
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING
 
@@ -48,7 +49,15 @@ from common.mission.encoding import Genomes, PlanBatch
 from common.errors import WrnsgaError
 from common.search.nsga2 import tournament
 from common.search.pareto import dominance_update, plan_keys, unique_rows
-from common.search.plan_archive import ArchiveKind, ArchiveLog, ArchiveSpec, PlanArchive
+from common.search.plan_archive import (
+    DEFAULT_ARCHIVE_MAX_PLANS,
+    MAX_ARCHIVE_MAX_PLANS,
+    ArchiveKind,
+    ArchiveLog,
+    ArchiveSpec,
+    PlanArchive,
+    Widening,
+)
 from common.search.strategies import StrategyKind, StrategyMix
 from common.search.survival import Survival, nsga2_survival
 from common.search.variation import random_population, vary
@@ -78,7 +87,8 @@ class EngineSettings:
     """Run parameters; defaults are the paper's (30 + 300, 10 % mutation, stop after 10
     generations without progress or 1000 generations, binary tournament). archive and epsilon
     (seven resolutions in `OBJECTIVES` order, or None for the mission's defaults): see the
-    module docstring."""
+    module docstring. archive_max_plans: the epsilon archive widens its boxes whenever it holds
+    more plans (0: never; `common.search.plan_archive`)."""
 
     population_size: int = 30
     offspring_size: int = 300
@@ -88,9 +98,12 @@ class EngineSettings:
     tournament_size: int = 2
     archive: ArchiveKind = ArchiveKind.EPSILON
     epsilon: tuple[float, ...] | None = None
+    archive_max_plans: int = DEFAULT_ARCHIVE_MAX_PLANS
 
     def __post_init__(self) -> None:
         problems = []
+        if not 0 <= self.archive_max_plans <= MAX_ARCHIVE_MAX_PLANS:
+            problems.append(f"archive_max_plans must lie in [0, {MAX_ARCHIVE_MAX_PLANS}], got {self.archive_max_plans}")
         for name in ("population_size", "offspring_size", "stall_generations", "tournament_size"):
             if getattr(self, name) < 1:
                 problems.append(f"{name} must be at least 1, got {getattr(self, name)}")
@@ -186,7 +199,8 @@ class Engine:
         self._archive_spec = archive_spec_for(fitness, settings.archive, settings.epsilon)
         self._archive: PlanBatch | None = None  # the full archive's plans so far
         self._archive_keys: list[bytes] = []  # aligned with the archive's rows
-        self._epsilon_archive = PlanArchive(self._archive_spec) if settings.archive is ArchiveKind.EPSILON else None
+        self._epsilon_archive = (PlanArchive(self._archive_spec, settings.archive_max_plans)
+                                 if settings.archive is ArchiveKind.EPSILON else None)
         self._log = ArchiveLog()
         self._population_keys: list[bytes] = []  # aligned with the population's rows
         self._immigrants: list[Genomes] = []
@@ -211,8 +225,16 @@ class Engine:
 
     @property
     def archive_spec(self) -> ArchiveSpec:
-        """The archive's kind and resolutions, resolved from the mission once."""
+        """The archive's kind and resolutions, resolved from the mission once (the ones it began
+        with; `archive_summary` has the widened ones)."""
         return self._archive_spec
+
+    def archive_summary(self, names: Sequence[str]) -> dict[str, object]:
+        """summary.json's `archive`: kind, resolutions, and for an epsilon archive its cap, final
+        resolutions and widenings (docs/MODEL.md, "Archives and stopping")."""
+        if self._epsilon_archive is not None:
+            return self._epsilon_archive.as_summary(names)
+        return self._archive_spec.as_summary(names)
 
     @property
     def seed(self) -> int:
@@ -288,10 +310,10 @@ class Engine:
         """Archive update of either kind (see the module docstring); feeds the stopping rule."""
         valid = np.flatnonzero(fresh.violations == 0)
         if self._epsilon_archive is not None:
-            change = self._epsilon_archive.offer(fresh.take(valid)) if valid.size else None
+            change = self._epsilon_archive.offer(fresh.take(valid), self._generation) if valid.size else None
             front = self._epsilon_archive.front()
             self._stall.update(self._generation, front is not None, change is not None and change.progress)
-            if change is not None and (change.entered or change.progress):
+            if change is not None and (change.entered or change.progress or change.widened):
                 assert front is not None
                 self._log.record(self._generation, self._evaluations, front.objectives, plan_keys(front.genomes))
             return
@@ -402,6 +424,8 @@ class Engine:
             "crowding": _array_to_plain(self._crowding),
             "archive": None if self._archive_front() is None else _batch_to_plain(self._archive_front()),
             "archive_log": self._log.to_plain(),
+            "archive_widenings": [] if self._epsilon_archive is None else
+            [w.as_summary() for w in self._epsilon_archive.widenings],
             "immigrants": None if pending is None else _genomes_to_plain(pending),
         }
 
@@ -441,7 +465,8 @@ class Engine:
         if snapshot["archive"] is not None:
             archived = _batch_from_plain(snapshot["archive"])  # type: ignore[arg-type]
             if engine._epsilon_archive is not None:
-                engine._epsilon_archive.restore(archived)
+                widenings = [Widening.from_summary(w) for w in snapshot.get("archive_widenings") or ()]  # type: ignore[attr-defined]
+                engine._epsilon_archive.restore(archived, widenings)
             else:
                 engine._archive = archived
                 engine._archive_keys = plan_keys(archived.genomes)

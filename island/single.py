@@ -119,7 +119,7 @@ def run_single_island(
         "mission": fitness.mission.name,
         "mission_file": mission_file,
         "settings": {**settings.as_dict(), "strategies": dict(zip(("nus", "dus", "dgs"), mix.as_tuple()))},
-        "archive": engine.archive_spec.as_summary(OBJECTIVES),
+        "archive": engine.archive_summary(OBJECTIVES),
         "seed": seed,
         "n_islands": 1,
         "islands": [{

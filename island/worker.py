@@ -74,6 +74,7 @@ class IslandOverrides:
     migrants: int | None = None
     topology: TopologyKind | None = None
     coordinator_timeout_s: float | None = None
+    archive_max_plans: int | None = None
 
     def apply(self, settings: RunSettings) -> RunSettings:
         changes = {f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None}

@@ -37,7 +37,7 @@ from common.reports.outputs import (
     write_history,
     write_run_files,
 )
-from common.search.plan_archive import ArchiveKind
+from common.search.plan_archive import DEFAULT_ARCHIVE_MAX_PLANS, ArchiveKind
 from common.search.strategies import StrategyMix
 from coordinator.outputs import front_of_run, summary_of_run
 from coordinator.run import run_coordinator
@@ -193,6 +193,7 @@ def solve(
     stall_generations: int = 10,
     archive: ArchiveKind | str = ArchiveKind.EPSILON,
     epsilon: Mapping[str, float] | None = None,
+    archive_max_plans: int = DEFAULT_ARCHIVE_MAX_PLANS,
     population_size: int = 30,
     offspring_size: int = 300,
     mutation_rate: float = 0.1,
@@ -225,7 +226,10 @@ def solve(
     of wall time, mission precomputation included).
 
     archive: "epsilon" (default; resolutions from the mission, any replaced by `epsilon`, e.g.
-    {"makespan_s": 300}) or "full" (the paper's archive and rule). The run stops after
+    {"makespan_s": 300}) or "full" (the paper's archive and rule). An epsilon archive that
+    holds more than `archive_max_plans` plans (0: no cap) doubles every resolution until it holds
+    at most that many (summary["archive"]: the final resolutions and each widening, by
+    generation; island model: every island's archive and the global one). The run stops after
     `stall_generations` generations (island model: `stall_rounds` rounds of the global archive)
     without progress, or at `max_generations`.
 
@@ -259,6 +263,7 @@ def solve(
         max_generations=max_generations,
         archive=spec.kind,
         epsilon=spec.epsilon if spec.kind is ArchiveKind.EPSILON else None,
+        archive_max_plans=archive_max_plans,
     )
     if islands < 1:
         raise ValueError(f"islands must be at least 1, got {islands}")

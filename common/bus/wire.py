@@ -28,7 +28,7 @@ from common.mission.encoding import Genomes, PlanBatch
 from common.errors import ProtocolError
 from common.bus.keys import is_valid_id
 from common.mission.model import Mission
-from common.search.plan_archive import ArchiveKind
+from common.search.plan_archive import DEFAULT_ARCHIVE_MAX_PLANS, MAX_ARCHIVE_MAX_PLANS, ArchiveKind
 from common.search.strategies import StrategyMix
 
 __all__ = [
@@ -475,6 +475,8 @@ class RunSettings:
     tournament_size: int = 2
     archive: str = "epsilon"
     epsilon: tuple[float, ...] | None = None
+    #: The epsilon archives (every island's and the global one) widen past this many plans.
+    archive_max_plans: int = DEFAULT_ARCHIVE_MAX_PLANS
     migration_interval: int = 5
     migrants: int = 3
     topology: TopologyKind = TopologyKind.RING
@@ -501,6 +503,7 @@ class RunSettings:
             "tournament_size": self.tournament_size,
             "archive": self.archive,
             "epsilon": None if self.epsilon is None else list(self.epsilon),
+            "archive_max_plans": self.archive_max_plans,
             "migration_interval": self.migration_interval,
             "migrants": self.migrants,
             "topology": self.topology.value,
@@ -529,6 +532,9 @@ class RunSettings:
             # ran the paper's archive (their `stall_tolerance`, if any, is no longer read).
             archive=fields.enum("archive", ArchiveKind).value if fields.has("archive") else "full",  # type: ignore[attr-defined]
             epsilon=fields.resolutions("epsilon", N_OBJECTIVES) if fields.has("epsilon") else None,
+            # Absent from messages and checkpoints of versions before the widening: never widen.
+            archive_max_plans=(fields.integer("archive_max_plans", 0, MAX_ARCHIVE_MAX_PLANS)
+                               if fields.has("archive_max_plans") else 0),
             migration_interval=fields.integer("migration_interval", 1, 1_000_000),
             migrants=fields.integer("migrants", 0, MAX_PLANS),
             topology=fields.enum("topology", TopologyKind),  # type: ignore[arg-type]

@@ -10,6 +10,13 @@ Two kinds:
 
 `ArchiveSpec` is the plain description that travels in summaries, wire settings and
 checkpoints; `PlanArchive` keeps the plans (genomes with objectives) of either kind.
+
+An epsilon archive of an operator's size at any mission size: given `max_plans` (> 0), whenever
+an offer leaves more than `max_plans` plans, every resolution is multiplied by `WIDEN_FACTOR`
+and the archived plans are offered again, in their box order, to the coarser boxes, until at
+most `max_plans` remain (epsilon adaptation; each `Widening` records the step and the new
+resolutions). The offer's progress is judged on the boxes it was offered to; the widening
+itself is no progress. Deterministic: the same offers give the same widenings.
 """
 from __future__ import annotations
 
@@ -25,9 +32,17 @@ from common.mission.encoding import PlanBatch
 from common.search.epsilon_archive import EpsilonArchive
 from common.search.pareto import dominance_update
 
-__all__ = ["ArchiveKind", "ArchiveSpec", "ArchiveChange", "ArchiveLog", "PlanArchive", "parse_epsilon", "nice_resolution"]
+__all__ = [
+    "ArchiveKind", "ArchiveSpec", "ArchiveChange", "ArchiveLog", "PlanArchive", "Widening", "parse_epsilon",
+    "nice_resolution", "WIDEN_FACTOR", "DEFAULT_ARCHIVE_MAX_PLANS", "MAX_ARCHIVE_MAX_PLANS",
+]
 
 N_OBJECTIVES = 7
+#: Every resolution is multiplied by this when the archive outgrows its `max_plans`.
+WIDEN_FACTOR = 2.0
+#: An operator reads a few hundred plans, not thousands (0: never widen).
+DEFAULT_ARCHIVE_MAX_PLANS = 400
+MAX_ARCHIVE_MAX_PLANS = 100_000_000
 
 
 class ArchiveKind(str, Enum):
@@ -117,10 +132,33 @@ def parse_epsilon(text: str, names: Sequence[str]) -> dict[str, float]:
 
 @dataclass(frozen=True, slots=True)
 class ArchiveChange:
-    """What one offer did: plans that entered (0 if none), and whether it was progress."""
+    """What one offer did: plans that entered (0 if none), whether it was progress, and how
+    many times the archive widened after it."""
 
     entered: int
     progress: bool
+    widened: int = 0
+
+
+@dataclass(frozen=True, slots=True)
+class Widening:
+    """One widening: at `step` (the generation or coordinator round of the offer) the archive
+    held `plans_before` plans; with resolutions `epsilon` (in `ArchiveSpec` order) it holds
+    `plans_after`."""
+
+    step: int
+    epsilon: tuple[float, ...]
+    plans_before: int
+    plans_after: int
+
+    def as_summary(self) -> dict[str, object]:
+        return {"step": self.step, "epsilon": list(self.epsilon), "plans_before": self.plans_before,
+                "plans_after": self.plans_after}
+
+    @classmethod
+    def from_summary(cls, data: Mapping[str, object]) -> Widening:
+        return cls(int(data["step"]), tuple(float(e) for e in data["epsilon"]),  # type: ignore[call-overload, union-attr]
+                   int(data["plans_before"]), int(data["plans_after"]))  # type: ignore[call-overload]
 
 
 class PlanArchive:
@@ -132,8 +170,12 @@ class PlanArchive:
     offered, in order.
     """
 
-    def __init__(self, spec: ArchiveSpec) -> None:
+    def __init__(self, spec: ArchiveSpec, max_plans: int = 0) -> None:
+        if not 0 <= max_plans <= MAX_ARCHIVE_MAX_PLANS:
+            raise ValueError(f"archive_max_plans must lie in [0, {MAX_ARCHIVE_MAX_PLANS}], got {max_plans}")
         self.spec = spec
+        self.max_plans = int(max_plans)
+        self.widenings: list[Widening] = []
         self._plans: PlanBatch | None = None
         self._boxes: EpsilonArchive | None = None
         if spec.kind is ArchiveKind.EPSILON:
@@ -144,18 +186,51 @@ class PlanArchive:
     def __len__(self) -> int:
         return 0 if self._plans is None else len(self._plans)
 
+    @property
+    def current_spec(self) -> ArchiveSpec:
+        """The spec with the resolutions in use now (the initial ones until a widening)."""
+        if not self.widenings:
+            return self.spec
+        return ArchiveSpec(self.spec.kind, self.widenings[-1].epsilon, self.spec.anchors)
+
+    def as_summary(self, names: Sequence[str]) -> dict[str, object]:
+        """summary.json's `archive`: the spec's (the resolutions it began with), and for an
+        epsilon archive `max_plans`, the final resolutions and every widening."""
+        summary = self.spec.as_summary(names)
+        if self.spec.kind is ArchiveKind.EPSILON:
+            summary["max_plans"] = self.max_plans
+            summary["final_epsilon"] = dict(zip(names, self.current_spec.epsilon))
+            summary["widenings"] = [w.as_summary() for w in self.widenings]
+        return summary
+
     def front(self) -> PlanBatch | None:
         """The archived plans (None before any valid plan)."""
         return self._plans if self._plans is not None and len(self._plans) else None
 
-    def offer(self, batch: PlanBatch) -> ArchiveChange:
+    def offer(self, batch: PlanBatch, step: int = -1) -> ArchiveChange:
+        """Offer valid plans at `step` (a generation or round, recorded with any widening)."""
         if len(batch) == 0:
             return ArchiveChange(0, False)
         if bool((batch.violations != 0).any()):
             raise ValueError("only valid plans can be archived")
         if self._boxes is None:
             return self._offer_full(batch)
-        return self._offer_epsilon(batch)
+        change = self._offer_epsilon(batch)
+        widened = 0
+        while self.max_plans and len(self) > self.max_plans:
+            self._widen(step)
+            widened += 1
+        return ArchiveChange(change.entered, change.progress, widened) if widened else change
+
+    def _widen(self, step: int) -> None:
+        """Every resolution times WIDEN_FACTOR; the archived plans offered again in box order."""
+        assert self._plans is not None
+        plans, before = self._plans, len(self._plans)
+        epsilon = tuple(float(e) * WIDEN_FACTOR for e in self.current_spec.epsilon)
+        self._boxes = EpsilonArchive(np.asarray(epsilon), np.asarray(self.spec.anchors))
+        self._plans, self._ids = None, np.zeros(0, dtype=np.int64)
+        self._offer_epsilon(plans)
+        self.widenings.append(Widening(step, epsilon, before, len(self)))
 
     def would_enter(self, batch: PlanBatch) -> np.ndarray:
         """(n,) bool: which valid plans of `batch` would be kept if offered now (a dry run)."""
@@ -198,10 +273,14 @@ class PlanArchive:
         self._ids = self._boxes.ids.copy()
         return ArchiveChange(int(update.accepted.sum()), bool(update.progress))
 
-    def restore(self, plans: PlanBatch | None) -> None:
-        """Refill an empty archive with the plans of an earlier `front()` (a checkpoint)."""
+    def restore(self, plans: PlanBatch | None, widenings: Sequence[Widening] = ()) -> None:
+        """Refill an empty archive with the plans of an earlier `front()` (a checkpoint) and the
+        widenings it had made (its resolutions are the last one's)."""
         if len(self):
             raise ValueError("restore needs an empty archive")
+        self.widenings = list(widenings)
+        if self.widenings and self.spec.kind is ArchiveKind.EPSILON:
+            self._boxes = EpsilonArchive(np.asarray(self.widenings[-1].epsilon), np.asarray(self.spec.anchors))
         if plans is not None and len(plans):
             self.offer(plans)
 

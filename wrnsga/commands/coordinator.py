@@ -10,7 +10,7 @@ import typer
 
 from common.errors import MissionError, ProtocolError
 from common.bus.keys import check_id, new_run_id
-from common.search.plan_archive import ArchiveKind, parse_epsilon
+from common.search.plan_archive import DEFAULT_ARCHIVE_MAX_PLANS, MAX_ARCHIVE_MAX_PLANS, ArchiveKind, parse_epsilon
 from common.search.strategies import StrategyMix
 from common.bus.wire import DEFAULT_ADAPT_EVERY, DEFAULT_SYNC_TIMEOUT_S, MixMode, RunSettings, TopologyKind
 from common.bus.zenoh_config import Mode, ZenohSettings
@@ -69,6 +69,7 @@ def coordinator(
     stall_rounds: Annotated[int | None, typer.Option(min=1, help="Stop after this many rounds without progress of the global archive [10].")] = None,
     archive: Annotated[ArchiveKind, typer.Option(help="epsilon: at most one plan per box of --epsilon, progress = a new box (default); full: every non-dominated plan, the paper's rule. Islands use the same.")] = ArchiveKind.EPSILON,
     epsilon: Annotated[str | None, typer.Option(help="Box sizes of the epsilon archive, e.g. makespan_s=300,fuel_kg=20 (names as in front.csv; others: the mission's defaults).")] = None,
+    archive_max_plans: Annotated[int, typer.Option(min=0, max=MAX_ARCHIVE_MAX_PLANS, help="The epsilon archives (every island's and the global one) doubles every box size whenever it holds more plans than this (0: never; summary.json lists each widening).")] = DEFAULT_ARCHIVE_MAX_PLANS,
     time_limit: Annotated[float | None, typer.Option(min=0.1, help="Stop after this many seconds of search (a resumed run counts the time before the crash).")] = None,
     grace: Annotated[float | None, typer.Option(min=0.0, help="Start with the islands present after this many seconds [60].")] = None,
     population_size: Annotated[int, typer.Option(min=2, help="mu: plans kept per generation.")] = 30,
@@ -122,6 +123,7 @@ def coordinator(
             max_generations=max_generations,
             archive=archive.value,
             epsilon=_resolutions(mission, archive, epsilon),
+            archive_max_plans=archive_max_plans,
             migration_interval=migration_interval,
             migrants=migrants,
             report_interval=report_interval,

@@ -11,6 +11,7 @@ import typer
 from common.bus.keys import check_id
 from common.bus.wire import TopologyKind
 from common.bus.zenoh_config import Mode, ZenohSettings, is_loopback_endpoint
+from common.search.plan_archive import MAX_ARCHIVE_MAX_PLANS
 from wrnsga.cli import app
 
 __all__ = ["island"]
@@ -32,6 +33,8 @@ def island(
     topology: Annotated[TopologyKind | None, typer.Option(help="Override the coordinator's topology.")] = None,
     coordinator_timeout: Annotated[float | None, typer.Option(min=0.1, help="Stop when the coordinator is gone this many seconds.")] = None,
     join_timeout: Annotated[float, typer.Option(min=0.1, help="Give up when no run answers within this many seconds.")] = 60.0,
+    archive_max_plans: Annotated[int | None, typer.Option(
+        min=0, max=MAX_ARCHIVE_MAX_PLANS, help="Override the coordinator's cap on this island's epsilon archive (0: never widen).")] = None,
 ) -> None:
     """Join a run, search until the coordinator says stop, stream the front."""
     from island.worker import IslandError, IslandOptions, IslandOverrides, IslandWorker
@@ -55,7 +58,7 @@ def island(
             run_id=check_id(run_id, "run id") if run_id else None,
             island_id=check_id(island_id, "island id") if island_id else None,
             join_timeout_s=join_timeout,
-            overrides=IslandOverrides(migration_interval, migrants, topology, coordinator_timeout),
+            overrides=IslandOverrides(migration_interval, migrants, topology, coordinator_timeout, archive_max_plans),
         )
     except (ValueError, OSError) as error:
         typer.echo(f"error: {error}", err=True)

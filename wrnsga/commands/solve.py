@@ -16,7 +16,7 @@ import typer
 from common.errors import MissionError
 from common.reports.outputs import EXACT_HV_MAX_POINTS
 from common.fitness.evaluator import OBJECTIVES
-from common.search.plan_archive import ArchiveKind, parse_epsilon
+from common.search.plan_archive import DEFAULT_ARCHIVE_MAX_PLANS, MAX_ARCHIVE_MAX_PLANS, ArchiveKind, parse_epsilon
 from common.search.strategies import StrategyKind, StrategyMix
 from common.bus.wire import DEFAULT_ADAPT_EVERY, DEFAULT_SYNC_TIMEOUT_S, MixMode, TopologyKind
 from island.engine import Engine, EngineReport
@@ -81,6 +81,7 @@ def solve(
     stall_generations: Annotated[int, typer.Option(min=1, help="Stop after this many generations without progress of the archive (island model: rounds of the global archive).")] = 10,
     archive: Annotated[ArchiveKind, typer.Option(help="epsilon: at most one plan per box of --epsilon, progress = a new box (default); full: every non-dominated plan, the paper's rule.")] = ArchiveKind.EPSILON,
     epsilon: Annotated[str | None, typer.Option(help="Box sizes of the epsilon archive, e.g. makespan_s=300,fuel_kg=20 (names as in front.csv; others keep the mission's defaults, written to summary.json).")] = None,
+    archive_max_plans: Annotated[int, typer.Option(min=0, max=MAX_ARCHIVE_MAX_PLANS, help="The epsilon archive doubles every box size whenever it holds more plans than this (0: never; summary.json lists each widening).")] = DEFAULT_ARCHIVE_MAX_PLANS,
     population_size: Annotated[int, typer.Option(min=1, help="mu: plans kept per generation.")] = 30,
     offspring_size: Annotated[int, typer.Option(min=1, help="lambda: children per generation.")] = 300,
     mutation_rate: Annotated[float, typer.Option(min=0.0, max=1.0, help="Per-gene mutation probability.")] = 0.1,
@@ -114,7 +115,7 @@ def solve(
         result = solve_mission(
             mission, islands=islands, in_process=in_process, seed=seed, strategies=chosen,
             max_generations=max_generations, stall_generations=stall_generations, archive=archive,
-            epsilon=parse_epsilon(epsilon, OBJECTIVES) if epsilon else None,
+            epsilon=parse_epsilon(epsilon, OBJECTIVES) if epsilon else None, archive_max_plans=archive_max_plans,
             population_size=population_size, offspring_size=offspring_size, mutation_rate=mutation_rate,
             migration_interval=migration_interval, migrants=migrants, report_interval=report_interval,
             topology=topology, time_limit_s=time_limit,
