@@ -27,7 +27,7 @@ from common.files.plan_file import load_plan  # noqa: E402
 from common.search.uniform import uniform_genomes  # noqa: E402
 
 
-def _rate(fitness: Fitness, genomes: Genomes, min_seconds: float = 1.0) -> float:
+def plans_per_second(fitness: Fitness, genomes: Genomes, min_seconds: float = 1.0) -> float:
     """Plans per second of the fastest batch evaluated within about `min_seconds` (at least 3):
     on a shared VM interference only ever slows a batch down."""
     fitness.evaluate(genomes.take(slice(0, 2)))  # compile / warm up
@@ -48,14 +48,14 @@ def measure(mission_path: Path, n_plans: int, seed: int) -> dict[str, float]:
     random_valid = float(fitness.evaluate(random_plans).valid.mean())
     row = {
         "precompute_s": fitness.precompute_s,
-        "evals_per_s_random": _rate(fitness, random_plans),
+        "evals_per_s_random": plans_per_second(fitness, random_plans),
         "random_valid_share": random_valid,
     }
     plan_path = mission_path.with_name(mission_path.name.replace(".json", ".plan.json"))
     if plan_path.exists():
         plan = load_plan(mission, plan_path)
         assert fitness.evaluate(plan).valid.all(), f"{plan_path} is not valid"
-        row["evals_per_s_valid"] = _rate(fitness, Genomes.concat([plan] * n_plans))
+        row["evals_per_s_valid"] = plans_per_second(fitness, Genomes.concat([plan] * n_plans))
     return row
 
 
