@@ -369,3 +369,15 @@ def test_adaptive_settings_orders_and_mix_since_travel_and_a_fixed_run_is_as_bef
     assert reason_of(lambda: TopologyMessage.decode(with_body(topo.encode(), ["orders"], [["a", 1, 0, "x,y,z"]]), run=RUN)) == "field"
     assert reason_of(lambda: EpochMessage.decode(with_body(word.encode(), ["orders"], [["a", -1, 0, "constant,constant,constant"]]), run=RUN)) == "field"
     assert reason_of(lambda: RunSettings.from_plain({**adaptive.to_wire(), "mixes": "sometimes"})) == "field"
+
+
+def test_settings_carry_the_archive_cap_and_older_ones_never_widen() -> None:
+    """`archive_max_plans` travels in the settings; settings from before the cap read as 0 (no
+    widening, as those runs had); a negative cap is refused."""
+    chosen = RunSettings(archive_max_plans=25)
+    assert RunSettings.from_plain(chosen.to_wire()) == chosen
+    plain = RunSettings().to_wire()
+    del plain["archive_max_plans"]
+    assert RunSettings.from_plain(plain).archive_max_plans == 0
+    with pytest.raises(ProtocolError, match="archive_max_plans"):
+        RunSettings.from_plain({**RunSettings().to_wire(), "archive_max_plans": -1})
