@@ -157,7 +157,9 @@ class Widening:
 
     @classmethod
     def from_summary(cls, data: Mapping[str, object]) -> Widening:
-        return cls(int(data["step"]), tuple(float(e) for e in data["epsilon"]),  # type: ignore[call-overload, union-attr]
+        epsilon = data["epsilon"]
+        assert isinstance(epsilon, (list, tuple))
+        return cls(int(data["step"]), tuple(float(e) for e in epsilon),  # type: ignore[call-overload]
                    int(data["plans_before"]), int(data["plans_after"]))  # type: ignore[call-overload]
 
 
