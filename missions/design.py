@@ -71,6 +71,8 @@ def design_attempt(spec: DesignSpec, attempt: int) -> Design | None:
     if assigned is None:
         return None
     sequences = _sequences(len(uavs), tasks, assigned, points)
+    if spec.shared_tasks_in_one_order:
+        sequences = _shared_tasks_in_index_order(tasks, sequences)
     used = [u for u in range(len(uavs)) if sequences[u]]
     nfz_rings = _no_fly_zones(d, tasks, avoid, points, sequences, used)
     if nfz_rings is None:
@@ -138,7 +140,7 @@ def _known_assignment(d: Designer, uavs: list[DesignUav], tasks: list[DesignTask
             dist = float(np.hypot(*(entry_xy[t] - base_xy[u])))
             speed = uav.kind.min_consumption.speed_kn
             add_h = 2.0 * dist / speed + task.duration_s / k / 3600.0
-            if load_h[u] + add_h > 0.5 * uav.kind.max_flight_time_h:
+            if load_h[u] + add_h > d.spec.load_share * uav.kind.max_flight_time_h:
                 continue
             scores.append((dist / speed + load_h[u] * 0.8 + rng.uniform(0.0, 0.4), u, add_h))
         if len(scores) < k:
@@ -167,6 +169,17 @@ def _sequences(n_u: int, tasks: list[DesignTask], assigned: list[list[int]], poi
             here = exit_xy[nxt]
         sequences.append(seq)
     return sequences
+
+
+def _shared_tasks_in_index_order(tasks: list[DesignTask], sequences: list[list[int]]) -> list[list[int]]:
+    """Each UAV's multi-UAV tasks, in the places its sequence gives them, taken in task order:
+    two UAVs that share two tasks then do them in the same order, where nearest-neighbour
+    sequences may make each wait for the other (a schedule that never settles)."""
+    ordered = []
+    for seq in sequences:
+        shared = iter(sorted(t for t in seq if tasks[t].multi))
+        ordered.append([next(shared) if tasks[t].multi else t for t in seq])
+    return ordered
 
 
 def _no_fly_zones(d: Designer, tasks: list[DesignTask], avoid: np.ndarray, points: _Points,

@@ -48,7 +48,10 @@ class DesignSpec:
     relations: tuple[Relation, ...]
     first_relations: int
     relation_offset: int
+    pair_tries: int
     three_uav_tasks: bool
+    load_share: float
+    shared_tasks_in_one_order: bool
     max_delays: int
     vehicle_dependencies: int
     window_slack_s: tuple[float, float] | None
@@ -73,7 +76,10 @@ def table1_spec(dataset_id: int, seed: int) -> DesignSpec:
         relations=pool,
         first_relations=1,
         relation_offset=dataset_id,
+        pair_tries=60,
         three_uav_tasks=dataset_id >= 6,
+        load_share=0.5,
+        shared_tasks_in_one_order=False,
         max_delays=1 + dataset_id // 4,
         vehicle_dependencies=0 if dataset_id < 4 else 1 + (dataset_id - 4) // 4,
         window_slack_s=None,
@@ -106,7 +112,11 @@ def sized_spec(tasks: int, uavs: int, seed: int) -> DesignSpec:
         relations=_RELATIONS_ALL,
         first_relations=len(_RELATIONS_ALL),
         relation_offset=0,
+        # Each dependency delays the schedule that the next must fit: tens of them need more tries.
+        pair_tries=600,
         three_uav_tasks=True,
+        load_share=0.35,
+        shared_tasks_in_one_order=True,
         max_delays=1 + tasks // 4,
         vehicle_dependencies=max(1, min(tasks // 4, 4 + tasks // 24)),
         window_slack_s=(180.0, 1800.0),

@@ -51,7 +51,7 @@ def time_dependencies(d: Designer, uavs: list[DesignUav], tasks: list[DesignTask
                  and a not in in_dependency and b not in in_dependency]
         rng.shuffle(pairs)  # type: ignore[arg-type]
         accepted = False
-        for a, b in pairs[:60]:
+        for a, b in pairs[:spec.pair_tries]:
             disjoint = not set(assigned[a]) & set(assigned[b])
             if not disjoint:
                 continue
