@@ -238,12 +238,15 @@ def _check_directory(out_dir: Path, settings: ExperimentSettings) -> None:
     if marker.exists():
         recorded = json.loads(marker.read_text(encoding="utf-8"))
         # Engine settings added since the directory was made ran at their defaults there, except
-        # the archive: directories from before the epsilon archive ran the paper's full one.
+        # the archive: directories from before the epsilon archive ran the paper's full one, and
+        # those from before its cap never widened it.
         if isinstance(recorded.get("signature"), dict) and isinstance(recorded["signature"].get("engine"), dict):
             engine = dict(recorded["signature"]["engine"])
             engine.pop("stall_tolerance", None)  # an option of the past, always 0 in studies
             if "archive" not in engine:
                 engine.update({"archive": ArchiveKind.FULL.value, "epsilon": None})
+            # Directories from before the archive's cap never widened it.
+            engine.setdefault("archive_max_plans", 0)
             recorded["signature"]["engine"] = {**EngineSettings().as_dict(), **engine}
         if recorded.get("signature") != signature:
             raise ExperimentMismatch(
