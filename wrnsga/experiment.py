@@ -245,7 +245,6 @@ def _check_directory(out_dir: Path, settings: ExperimentSettings) -> None:
             engine.pop("stall_tolerance", None)  # an option of the past, always 0 in studies
             if "archive" not in engine:
                 engine.update({"archive": ArchiveKind.FULL.value, "epsilon": None})
-            # Directories from before the archive's cap never widened it.
             engine.setdefault("archive_max_plans", 0)
             recorded["signature"]["engine"] = {**EngineSettings().as_dict(), **engine}
         if recorded.get("signature") != signature:
