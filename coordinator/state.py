@@ -4,7 +4,8 @@ rule (docs/PROTOCOL.md, "The run", steps 5 and 6). Plain data, ready to be check
 A *round* ends when every active island (token present, status running, reported within
 `stale_after_s`) has reported since the previous round ended. The global front is an archive
 of the run's kind (`common.search.plan_archive`: epsilon boxes by default, or the paper's full
-non-dominated set); a round without progress (epsilon: no plan entered a new box; full: no plan
+non-dominated set; an epsilon archive widens past the run's `archive_max_plans` as an island's
+does, its widenings counted in rounds); a round without progress (epsilon: no plan entered a new box; full: no plan
 entered) is a stalled round, and the run stops when it has stalled for `stall_rounds`
 consecutive rounds (counted only once a valid plan exists, as the engine's own rule), when every
 island has finished or stopped, or at the time limit.

@@ -13,7 +13,8 @@ Archive and stopping rule (docs/MODEL.md, "Archives and stopping"):
     the valid plans evaluated so far (`common.search.plan_archive`), with resolutions
     `settings.epsilon` (None: the mission's defaults, `common.fitness.scales`). A generation
     makes PROGRESS when a plan entered a box that was not occupied (epsilon-progress); a better
-    plan inside an occupied box is kept but is no progress.
+    plan inside an occupied box is kept but is no progress. Past `settings.archive_max_plans`
+    plans it doubles every resolution (a widening, no progress; `archive_summary()`).
   * "full" (the paper's archive): the non-dominated set of every valid plan evaluated so far
     (elitist: a plan leaves only when a newcomer dominates it), one plan per distinct objective
     vector (a newcomer equal in all seven objectives to an archived plan does not enter, so
