@@ -30,10 +30,12 @@ from fitness import plans_per_second
 
 import wrnsga
 from common.files.mission_file import load_mission
-from common.fitness.evaluator import Fitness
 from common.search.uniform import uniform_genomes
 from island.engine import EngineReport
 from missions.generator import generate_mission, write_dataset
+from wrnsga.api import (
+    _fitness as solve_fitness,  # the tables wrnsga.solve reuses for this mission
+)
 
 DEFAULT_SIZES = "16/8,32/14,48/20,64/26,96/40"
 RANDOM_PLANS = 2000
@@ -48,11 +50,13 @@ def measure(tasks: int, uavs: int, seed: int, solve_s: float, folder: Path) -> d
     generated = generate_mission(tasks, uavs, seed)
     generate_s = time.perf_counter() - began
     path = folder / f"generated-{tasks}-{uavs}.json"
-    write_dataset(generated, path, None)
+    write_dataset(generated, path, path.with_name(path.name.replace(".json", ".plan.json")))
     mission = load_mission(path)
     began = time.perf_counter()
-    fitness = Fitness.of(mission)
+    fitness = solve_fitness(mission)
     precompute_s = time.perf_counter() - began
+    planted = wrnsga.evaluate(mission, path.with_name(path.name.replace(".json", ".plan.json")))
+    assert planted["valid"], "the planted plan is not valid"
     random_plans = uniform_genomes(fitness.space, RANDOM_PLANS, np.random.default_rng(seed))
     rate = plans_per_second(fitness, random_plans)
 
@@ -65,6 +69,7 @@ def measure(tasks: int, uavs: int, seed: int, solve_s: float, folder: Path) -> d
         if report.first_valid_generation is not None and not first_valid_at:
             first_valid_at.append(time.perf_counter())
 
+    # The cap counts from the call, precompute included: the tables are built already (cached).
     result = wrnsga.solve(mission, seed=seed, time_limit_s=solve_s, on_generation=on_generation)
     summary = result.summary
     archive = summary["archive"]
