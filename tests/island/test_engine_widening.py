@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import wrnsga
-from common.fitness.evaluator import Fitness
 from common.files.mission_file import load_mission
+from common.fitness.evaluator import Fitness
 from common.search.strategies import StrategyMix
 from island.engine import Engine, EngineSettings
 

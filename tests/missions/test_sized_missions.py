@@ -4,23 +4,29 @@ pure function of the sizes and the seed, and the profile-flip repair works."""
 from __future__ import annotations
 
 import json
-from functools import lru_cache
+from functools import cache, lru_cache
 from pathlib import Path
 
 import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from common.fitness.evaluator import Fitness
 from common.files.mission_file import load_mission, mission_from_dict
 from common.files.plan_file import plan_from_dict
-from missions.generator import GeneratedDataset, GenerationError, generate_mission, repair_profiles, to_json
+from common.fitness.evaluator import Fitness
+from missions.generator import (
+    GeneratedDataset,
+    GenerationError,
+    generate_mission,
+    repair_profiles,
+    to_json,
+)
 from wrnsga.cli import app
 
 MISSIONS = Path(__file__).resolve().parents[2] / "missions"
 
 
-@lru_cache(maxsize=None)
+@cache
 def _generated(tasks: int, uavs: int, seed: int) -> GeneratedDataset:
     return generate_mission(tasks, uavs, seed)
 

@@ -8,7 +8,12 @@ from samples import DIMS, random_plans
 
 from common.mission.encoding import PlanBatch
 from common.search.epsilon_archive import epsilon_nondominated
-from common.search.plan_archive import WIDEN_FACTOR, ArchiveKind, ArchiveSpec, PlanArchive
+from common.search.plan_archive import (
+    WIDEN_FACTOR,
+    ArchiveKind,
+    ArchiveSpec,
+    PlanArchive,
+)
 
 NAMES = ("cost", "makespan_s", "risk_pct", "uavs", "fuel_kg", "flight_time_s", "distance_nm")
 FINE = ArchiveSpec(ArchiveKind.EPSILON, (0.02,) * 7, (0.0,) * 7)
