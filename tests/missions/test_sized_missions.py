@@ -4,7 +4,7 @@ pure function of the sizes and the seed, and the profile-flip repair works."""
 from __future__ import annotations
 
 import json
-from functools import cache, lru_cache
+from functools import cache
 from pathlib import Path
 
 import numpy as np
