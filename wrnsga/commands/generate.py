@@ -41,7 +41,7 @@ def generate(
     ] = None,
     uavs: Annotated[int | None, typer.Option("--uavs", help="UAVs of the mission of --tasks.")] = None,
     seed: Annotated[int, typer.Option("--seed", "-s", help="Seed of the design draws.")] = DEFAULT_SEED,
-    out: Annotated[Optional[Path], typer.Option("--out", "-o", help="Mission file to write (with --dataset).")] = None,
+    out: Annotated[Optional[Path], typer.Option("--out", "-o", help="Mission file to write (with --dataset or --tasks).")] = None,
     plan_out: Annotated[
         Optional[Path],
         typer.Option("--plan-out", help="Known valid plan to write (default: the mission path with .plan.json)."),
