@@ -440,7 +440,8 @@ class Engine:
         """An engine that continues exactly where `snapshot()` was taken (same fitness mission)."""
         if snapshot.get("format") != SNAPSHOT_FORMAT:
             raise EngineOrderError(f"expected an engine snapshot {SNAPSHOT_FORMAT!r}, got {snapshot.get('format')!r}")
-        settings = EngineSettings(**snapshot["settings"])  # type: ignore[arg-type]
+        # Snapshots from before the archive's cap never widened (as the wire reads such settings).
+        settings = EngineSettings(**{"archive_max_plans": 0, **snapshot["settings"]})  # type: ignore[arg-type, dict-item]
         mix = StrategyMix(*(StrategyKind(k) for k in snapshot["mix"]))  # type: ignore[union-attr]
         engine = cls(fitness, mix, settings, int(snapshot["seed"]))  # type: ignore[arg-type]
         engine._rng.bit_generator.state = json.loads(str(snapshot["rng"]))
