@@ -13,7 +13,8 @@ Archive and stopping rule (docs/MODEL.md, "Archives and stopping"):
     the valid plans evaluated so far (`common.search.plan_archive`), with resolutions
     `settings.epsilon` (None: the mission's defaults, `common.fitness.scales`). A generation
     makes PROGRESS when a plan entered a box that was not occupied (epsilon-progress); a better
-    plan inside an occupied box is kept but is no progress.
+    plan inside an occupied box is kept but is no progress. Past `settings.archive_max_plans`
+    plans it doubles every resolution (a widening, no progress; `archive_summary()`).
   * "full" (the paper's archive): the non-dominated set of every valid plan evaluated so far
     (elitist: a plan leaves only when a newcomer dominates it), one plan per distinct objective
     vector (a newcomer equal in all seven objectives to an archived plan does not enter, so
@@ -51,6 +52,7 @@ normalisation, its own generator) is not plain data.
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING
 
@@ -61,7 +63,14 @@ from common.errors import WrnsgaError
 from common.search.bounds import field_problems
 from common.search.nsga2 import tournament
 from common.search.pareto import dominance_update, plan_keys, unique_rows
-from common.search.plan_archive import ArchiveKind, ArchiveLog, ArchiveSpec, PlanArchive
+from common.search.plan_archive import (
+    DEFAULT_ARCHIVE_MAX_PLANS,
+    ArchiveKind,
+    ArchiveLog,
+    ArchiveSpec,
+    PlanArchive,
+    Widening,
+)
 from common.search.strategies import StrategyKind, StrategyMix
 from common.search.survival import ConstraintRule, Survival, nsga2_survival
 from common.search.variation import OPERATORS, random_population, vary
@@ -93,7 +102,8 @@ class EngineSettings:
     """Run parameters; defaults are the paper's (30 + 300, 10 % mutation, stop after 10
     generations without progress or 1000 generations, binary tournament). archive and epsilon
     (seven resolutions in `OBJECTIVES` order, or None for the mission's defaults): see the
-    module docstring."""
+    module docstring. archive_max_plans: the epsilon archive widens its boxes whenever it holds
+    more plans (0: never; `common.search.plan_archive`)."""
 
     population_size: int = 30
     offspring_size: int = 300
@@ -110,6 +120,7 @@ class EngineSettings:
     #: holds no valid plan (`common.feasibility`, docs/MODEL.md section 12); 0 (the paper's
     #: engine) draws generation 0 at random only. The CLI and API default to 2.
     cp_seed_s: float = 0.0
+    archive_max_plans: int = DEFAULT_ARCHIVE_MAX_PLANS
 
     def __post_init__(self) -> None:
         problems = field_problems(self)  # every bound, from common/search/bounds.py
@@ -212,7 +223,8 @@ class Engine:
         self._archive_spec = archive_spec_for(fitness, settings.archive, settings.epsilon)
         self._archive: PlanBatch | None = None  # the full archive's plans so far
         self._archive_keys: list[bytes] = []  # aligned with the archive's rows
-        self._epsilon_archive = PlanArchive(self._archive_spec) if settings.archive is ArchiveKind.EPSILON else None
+        self._epsilon_archive = (PlanArchive(self._archive_spec, settings.archive_max_plans)
+                                 if settings.archive is ArchiveKind.EPSILON else None)
         self._log = ArchiveLog()
         self._population_keys: list[bytes] = []  # aligned with the population's rows
         self._immigrants: list[Genomes] = []
@@ -241,8 +253,16 @@ class Engine:
 
     @property
     def archive_spec(self) -> ArchiveSpec:
-        """The archive's kind and resolutions, resolved from the mission once."""
+        """The archive's kind and resolutions, resolved from the mission once (the ones it began
+        with; `archive_summary` has the widened ones)."""
         return self._archive_spec
+
+    def archive_summary(self, names: Sequence[str]) -> dict[str, object]:
+        """summary.json's `archive`: kind, resolutions, and for an epsilon archive its cap, final
+        resolutions and widenings (docs/MODEL.md, "Archives and stopping")."""
+        if self._epsilon_archive is not None:
+            return self._epsilon_archive.as_summary(names)
+        return self._archive_spec.as_summary(names)
 
     @property
     def seed(self) -> int:
@@ -375,10 +395,10 @@ class Engine:
         """Archive update of either kind (see the module docstring); feeds the stopping rule."""
         valid = np.flatnonzero(fresh.violations == 0)
         if self._epsilon_archive is not None:
-            change = self._epsilon_archive.offer(fresh.take(valid)) if valid.size else None
+            change = self._epsilon_archive.offer(fresh.take(valid), self._generation) if valid.size else None
             front = self._epsilon_archive.front()
             self._stall.update(self._generation, front is not None, change is not None and change.progress)
-            if change is not None and (change.entered or change.progress):
+            if change is not None and (change.entered or change.progress or change.widened):
                 assert front is not None
                 self._log.record(self._generation, self._evaluations, front.objectives, plan_keys(front.genomes))
             return
@@ -497,6 +517,8 @@ class Engine:
             "crowding": _array_to_plain(self._crowding),
             "archive": None if archived is None else _batch_to_plain(archived),
             "archive_log": self._log.to_plain(),
+            "archive_widenings": [] if self._epsilon_archive is None else
+            [w.as_summary() for w in self._epsilon_archive.widenings],
             "immigrants": None if pending is None else _genomes_to_plain(pending),
         }
 
@@ -510,7 +532,8 @@ class Engine:
         """An engine that continues exactly where `snapshot()` was taken (same fitness mission)."""
         if snapshot.get("format") != SNAPSHOT_FORMAT:
             raise EngineOrderError(f"expected an engine snapshot {SNAPSHOT_FORMAT!r}, got {snapshot.get('format')!r}")
-        settings = EngineSettings(**snapshot["settings"])  # type: ignore[arg-type]
+        # Snapshots from before the archive's cap never widened (as the wire reads such settings).
+        settings = EngineSettings(**{"archive_max_plans": 0, **snapshot["settings"]})  # type: ignore[arg-type, dict-item]
         mix = StrategyMix(*(StrategyKind(k) for k in snapshot["mix"]))  # type: ignore[union-attr,attr-defined]
         engine = cls(fitness, mix, settings, int(snapshot["seed"]))  # type: ignore[arg-type,call-overload]
         engine._rng.bit_generator.state = json.loads(str(snapshot["rng"]))
@@ -541,7 +564,8 @@ class Engine:
         if snapshot["archive"] is not None:
             archived = _batch_from_plain(snapshot["archive"])  # type: ignore[arg-type]
             if engine._epsilon_archive is not None:
-                engine._epsilon_archive.restore(archived)
+                widenings = [Widening.from_summary(w) for w in snapshot.get("archive_widenings") or ()]  # type: ignore[attr-defined]
+                engine._epsilon_archive.restore(archived, widenings)
             else:
                 engine._archive = archived
                 engine._archive_keys = plan_keys(archived.genomes)

@@ -80,6 +80,7 @@ class IslandOverrides:
     constraints: str | None = None
     restart_after: int | None = None
     cp_seed_s: float | None = None
+    archive_max_plans: int | None = None
 
     def apply(self, settings: RunSettings) -> RunSettings:
         changes = {f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None}

@@ -89,6 +89,7 @@ BOUNDS: Final[Mapping[str, Bound]] = MappingProxyType({
     "tournament_size": _int(1, 1000),
     "restart_after": _int(0, 1_000_000),  # 0: never restart
     "cp_seed_s": _real(0.0, 3600.0),  # deterministic CP-SAT seconds; 0: off
+    "archive_max_plans": _int(0, 100_000_000),  # 0: the epsilon archive never widens
     # Each of the seven epsilon resolutions, in its objective's own unit.
     "epsilon": _real(0.0, math.inf, low_open=True),
     # The island model (RunSettings).

@@ -39,6 +39,8 @@ def island(
     restart_after: Annotated[int | None, typer.Option(**bounded("restart_after"), help="Override the coordinator's restart setting. " + RESTART_AFTER_HELP)] = None,
     threads: Annotated[int | None, typer.Option(**bounded("threads"), help="Plans scored side by side (default: the cores this process may use); the front does not depend on it.")] = None,
     cp_seed_s: Annotated[float | None, typer.Option(**bounded("cp_seed_s"), help="Override the coordinator's CP-SAT seeding budget (deterministic s; 0: off).")] = None,
+    archive_max_plans: Annotated[int | None, typer.Option(
+        **bounded("archive_max_plans"), help="Override the coordinator's cap on this island's epsilon archive (0: never widen).")] = None,
 ) -> None:
     """Join a run, search until the coordinator says stop, stream the front."""
     from island.worker import IslandError, IslandOptions, IslandOverrides, IslandWorker
@@ -63,7 +65,8 @@ def island(
             island_id=check_id(island_id, "island id") if island_id else None,
             join_timeout_s=join_timeout,
             overrides=IslandOverrides(migration_interval, migrants, topology, coordinator_timeout,
-                                      None if constraints is None else constraints.value, restart_after, cp_seed_s),
+                                      None if constraints is None else constraints.value, restart_after, cp_seed_s,
+                                      archive_max_plans),
             threads=threads,
         )
     except (ValueError, OSError) as error:

@@ -421,3 +421,15 @@ def test_settings_carry_the_ranking_and_restarts_and_a_default_run_is_as_before(
         RunSettings.from_plain({**chosen.to_wire(), "constraints": "fewest"})
     with pytest.raises(ProtocolError, match="restart_after"):
         RunSettings.from_plain({**chosen.to_wire(), "restart_after": -1})
+
+
+def test_settings_carry_the_archive_cap_and_older_ones_never_widen() -> None:
+    """`archive_max_plans` travels in the settings; settings from before the cap read as 0 (no
+    widening, as those runs had); a negative cap is refused."""
+    chosen = RunSettings(archive_max_plans=25)
+    assert RunSettings.from_plain(chosen.to_wire()) == chosen
+    plain = RunSettings().to_wire()
+    del plain["archive_max_plans"]
+    assert RunSettings.from_plain(plain).archive_max_plans == 0
+    with pytest.raises(ProtocolError, match="archive_max_plans"):
+        RunSettings.from_plain({**RunSettings().to_wire(), "archive_max_plans": -1})
