@@ -606,7 +606,8 @@ def _ground_worst(tb, wt_u, wx_u, wy_u, wz_u, wk_u, wtask_u, wg_u, n_wp, k0, k1,
     for i in range(n_wp - 1):
         if wt_u[i + 1] <= wt_u[i]:
             continue
-        if not wg_u[i] or min(wz_u[i], wz_u[i + 1]) >= tb.terrain_max_ft:
+        # No sample of the segment lies deeper than the highest terrain over its lowest end.
+        if not wg_u[i] or tb.terrain_max_ft - min(wz_u[i], wz_u[i + 1]) <= deepest:
             continue
         ka, kb = _sample_span(wt_u, n_wp, i, k0, k1, dt)
         still = wx_u[i] == wx_u[i + 1] and wy_u[i] == wy_u[i + 1] and wz_u[i] == wz_u[i + 1]
@@ -622,33 +623,6 @@ def _ground_worst(tb, wt_u, wx_u, wy_u, wz_u, wk_u, wtask_u, wg_u, n_wp, k0, k1,
                     z_at = z
                     at_s = k * dt
     return deepest, terrain_at, z_at, at_s
-
-
-@njit
-def _pair_closest(dt, k_start, k_end, wt_i, wx_i, wy_i, wz_i, wk_i, wtask_i, n_i,
-                  wt_j, wx_j, wy_j, wz_j, wk_j, wtask_j, n_j):
-    """(3-D distance NM, instant s) of two UAVs at their closest common airborne sample in
-    k_start..k_end, the exempt samples of `_pair_too_close` left out: every sample, one by one
-    (only pairs already found too close come here)."""
-    closest = np.inf
-    at_s = -1.0
-    p_i = 0
-    p_j = 0
-    for k in range(k_start, k_end + 1):
-        tau = k * dt
-        p_i = _locate(wt_i, n_i, p_i, tau)
-        p_j = _locate(wt_j, n_j, p_j, tau)
-        xi, yi, zi, kind_i, task_i = _state(wt_i, wx_i, wy_i, wz_i, wk_i, wtask_i, p_i, tau)
-        xj, yj, zj, kind_j, task_j = _state(wt_j, wx_j, wy_j, wz_j, wk_j, wtask_j, p_j, tau)
-        if kind_i != FLYING and kind_i == kind_j and task_i == task_j:
-            continue
-        dh = math.hypot(xi - xj, yi - yj)
-        vz = (zi - zj) / FEET_PER_NM
-        distance = math.sqrt(dh * dh + vz * vz)
-        if distance < closest:
-            closest = distance
-            at_s = tau
-    return closest, at_s
 
 
 @njit
@@ -788,6 +762,99 @@ def _windows_too_close(threshold_nm, dt, t_lo, t_hi, a, b, wt_i, wx_i, wy_i, wz_
 
 
 @njit
+def _pair_closest(threshold_nm, dt, k_start, k_end, boxes_i, n_ci, boxes_j, n_cj,
+                  wt_i, wx_i, wy_i, wz_i, wk_i, wtask_i, n_i, wt_j, wx_j, wy_j, wz_j, wk_j, wtask_j, n_j):
+    """(3-D distance NM, instant s) of two UAVs at their closest common airborne sample in
+    k_start..k_end under `threshold_nm`, the exempt samples of `_pair_too_close` left out
+    ((threshold_nm, -1) if none is under it).
+
+    The walk of `_pair_too_close` with a threshold that shrinks to the closest sample found so
+    far: chunks and windows that cannot hold a closer sample are skipped, so the result is the
+    smallest distance over every sample, each computed as `_windows_too_close` computes it.
+    """
+    closest = np.array([threshold_nm, -1.0])
+    t_lo = k_start * dt
+    t_hi = k_end * dt
+    ci = 0
+    cj = 0
+    while ci < n_ci and cj < n_cj:
+        s0 = max(max(boxes_i[ci, 4], boxes_j[cj, 4]), t_lo)
+        s1 = min(min(boxes_i[ci, 5], boxes_j[cj, 5]), t_hi)
+        if s0 > t_hi:
+            break
+        limit = closest[0]
+        apart = (boxes_i[ci, 0] - boxes_j[cj, 1] >= limit or boxes_j[cj, 0] - boxes_i[ci, 1] >= limit
+                 or boxes_i[ci, 2] - boxes_j[cj, 3] >= limit or boxes_j[cj, 2] - boxes_i[ci, 3] >= limit)
+        if s0 <= s1 and not apart:
+            a = _locate(wt_i, n_i, ci * CHUNK_SEGMENTS, s0)
+            b = _locate(wt_j, n_j, cj * CHUNK_SEGMENTS, s0)
+            _windows_closest(closest, dt, s0, s1, a, b, wt_i, wx_i, wy_i, wz_i, wk_i, wtask_i, n_i,
+                             wt_j, wx_j, wy_j, wz_j, wk_j, wtask_j, n_j)
+        if boxes_i[ci, 5] <= boxes_j[cj, 5]:
+            ci += 1
+        else:
+            cj += 1
+    return closest[0], closest[1]
+
+
+@njit
+def _windows_closest(closest, dt, t_lo, t_hi, a, b, wt_i, wx_i, wy_i, wz_i, wk_i, wtask_i, n_i,
+                     wt_j, wx_j, wy_j, wz_j, wk_j, wtask_j, n_j):
+    """`_windows_too_close` that lowers closest[0] (NM) to every closer sample it meets, with
+    closest[1] its instant s, instead of stopping at the first one under the threshold."""
+    p_i = a
+    p_j = b
+    while True:
+        s0 = max(max(wt_i[a], wt_j[b]), t_lo)
+        s1 = min(min(wt_i[a + 1], wt_j[b + 1]), t_hi)
+        if s0 > t_hi:
+            return
+        ka = int(math.ceil(s0 / dt))  # noqa: RUF046
+        kb = int(math.floor(s1 / dt))  # noqa: RUF046
+        if ka <= kb:
+            exempt = wk_i[a] != FLYING and wk_i[a] == wk_j[b] and wtask_i[a] == wtask_j[b]
+            if exempt:
+                if ka * dt != wt_i[a] and ka * dt != wt_j[b]:
+                    ka = kb + 1
+                else:
+                    kb = ka
+        if ka <= kb:
+            xa_i, ya_i, za_i = _position(wt_i, wx_i, wy_i, wz_i, a, ka * dt)
+            xa_j, ya_j, za_j = _position(wt_j, wx_j, wy_j, wz_j, b, ka * dt)
+            xb_i, yb_i, zb_i = _position(wt_i, wx_i, wy_i, wz_i, a, kb * dt)
+            xb_j, yb_j, zb_j = _position(wt_j, wx_j, wy_j, wz_j, b, kb * dt)
+            r0x, r0y, r0z = xa_i - xa_j, ya_i - ya_j, (za_i - za_j) / FEET_PER_NM
+            dx, dy = (xb_i - xb_j) - r0x, (yb_i - yb_j) - r0y
+            dz = (zb_i - zb_j) / FEET_PER_NM - r0z
+            length2 = dx * dx + dy * dy + dz * dz
+            f = 0.0
+            if length2 > 0.0:
+                f = min(1.0, max(0.0, -(r0x * dx + r0y * dy + r0z * dz) / length2))
+            gx, gy, gz = r0x + f * dx, r0y + f * dy, r0z + f * dz
+            if math.sqrt(gx * gx + gy * gy + gz * gz) < closest[0]:
+                for k in range(ka, kb + 1):
+                    tau = k * dt
+                    p_i = _locate(wt_i, n_i, p_i, tau)
+                    p_j = _locate(wt_j, n_j, p_j, tau)
+                    xi, yi, zi, kind_i, task_i = _state(wt_i, wx_i, wy_i, wz_i, wk_i, wtask_i, p_i, tau)
+                    xj, yj, zj, kind_j, task_j = _state(wt_j, wx_j, wy_j, wz_j, wk_j, wtask_j, p_j, tau)
+                    dh = math.hypot(xi - xj, yi - yj)
+                    vz = (zi - zj) / FEET_PER_NM
+                    distance = math.sqrt(dh * dh + vz * vz)
+                    if distance < closest[0] and not (kind_i != FLYING and kind_i == kind_j and task_i == task_j):
+                        closest[0] = distance
+                        closest[1] = tau
+        last_i = a >= n_i - 2
+        last_j = b >= n_j - 2
+        if last_i and last_j:
+            return
+        if last_j or (not last_i and wt_i[a + 1] <= wt_j[b + 1]):
+            a += 1
+        else:
+            b += 1
+
+
+@njit
 def _sampled_checks(tb, gcs, seq_len, n_wp, wt, wx, wy, wz, wk, wtask, wg, takeoff, landing,
                     climb_end, descent_start, fuel_used, makespan, violations, amounts, log, n_log,
                     objectives, risk_factors):
@@ -838,7 +905,8 @@ def _sampled_checks(tb, gcs, seq_len, n_wp, wt, wx, wy, wz, wk, wtask, wg, takeo
                                wt[i], wx[i], wy[i], wz[i], wk[i], wtask[i], n_wp[i],
                                wt[j], wx[j], wy[j], wz[j], wk[j], wtask[j], n_wp[j]):
                 violations[SEPARATION] += 1
-                closest, at_s = _pair_closest(dt, k_start, k_end, wt[i], wx[i], wy[i], wz[i], wk[i], wtask[i], n_wp[i],
+                closest, at_s = _pair_closest(tb.min_separation_nm, dt, k_start, k_end, boxes[i], n_chunks[i], boxes[j],
+                                              n_chunks[j], wt[i], wx[i], wy[i], wz[i], wk[i], wtask[i], n_wp[i],
                                               wt[j], wx[j], wy[j], wz[j], wk[j], wtask[j], n_wp[j])
                 short = max(0.0, tb.min_separation_nm - closest)
                 amounts[SEPARATION] += short
