@@ -189,18 +189,12 @@ def schedule(tb, assign, prof, order, start, end, seq, seq_len, log, n_log):
             n_e = _add_edge(e_from, e_to, e_w, n_e, a, b, da - db)
             n_e = _add_edge(e_from, e_to, e_w, n_e, b, a, db - da)
     consistent = n_e == 0
-    moved_s = 0.0  # the largest move of the latest pass: what an unsettled schedule still moves
-    moved_task = -1
     if not consistent:
         for _ in range(n_t + 1):
             changed = False
-            moved_s = 0.0
             for e in range(n_e):
                 candidate = start[e_from[e]] + e_w[e]
                 if candidate > start[e_to[e]] + EPS_S:
-                    if candidate - start[e_to[e]] > moved_s:
-                        moved_s = candidate - start[e_to[e]]
-                        moved_task = e_to[e]
                     start[e_to[e]] = candidate
                     changed = True
             if not changed:
@@ -226,6 +220,14 @@ def schedule(tb, assign, prof, order, start, end, seq, seq_len, log, n_log):
             _log(log, n_log, TEMPORAL, WINDOW, t, -1, -1, -1, -1, tb.task_window_hi_s[t], end[t], late, -1.0)
     if not consistent and broken == 0:
         broken = 1  # the UAVs' own sequences contradict each other (a cycle through shared tasks)
+        # Its amount: the largest move a further propagation pass would still make (a dry pass).
+        moved_s = 0.0
+        moved_task = -1
+        for e in range(n_e):
+            move = start[e_from[e]] + e_w[e] - start[e_to[e]]
+            if move > moved_s:
+                moved_s = move
+                moved_task = e_to[e]
         amount = moved_s
         _log(log, n_log, TEMPORAL, UNSETTLED, moved_task, -1, -1, -1, -1, 0.0, moved_s, moved_s, -1.0)
     return consistent, broken, amount
