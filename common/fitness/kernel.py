@@ -68,7 +68,11 @@ def _relation_holds(rel, sa, ea, sb, eb):
 @njit
 def _log(log, n_log, family, which, task_a, task_b, uav_a, uav_b, g, bound, value, amount, at_s):
     """Append one violation instance to `log` (L, LOG_COLUMNS) if it has room; `n_log` (1,)
-    counts the instances whether or not they fit (a batch evaluation passes a log of 0 rows)."""
+    counts the instances whether or not they fit. A batch evaluation passes None for both:
+    numba then compiles every call away (a call that may write memory, even one that writes
+    nothing, kept the plan's hot loops from holding their values: evaluation at half speed)."""
+    if log is None:
+        return
     i = n_log[0]
     if i < log.shape[0]:
         row = log[i]
@@ -270,7 +274,7 @@ def evaluate_plan(tb, assign, prof, sensor, order, gcs, ret, objectives, violati
                   start, end, depart, takeoff, landing, fuel_used, risk_factors):
     """Evaluate one plan into `objectives` (7,), `violations` (13,) counts and `amounts` (13,)
     in each family's unit (docs/MODEL.md section 5); every instance into `log` (L, LOG_COLUMNS)
-    as far as it has rows, `n_log` (1,) their number.
+    as far as it has rows, `n_log` (1,) their number (both None: no log, as in `evaluate_batch`).
 
     Genes: assign (T, U) bool, prof (T, U), sensor (T, U), order (T,), gcs (U,), ret (U,).
     Detail outputs: start, end (T,) s; depart (T, U) s (-1 where not assigned); takeoff,
@@ -286,7 +290,8 @@ def evaluate_plan(tb, assign, prof, sensor, order, gcs, ret, objectives, violati
     for f in range(N_FAMILIES):
         violations[f] = 0
         amounts[f] = 0.0
-    n_log[0] = 0
+    if n_log is not None:
+        n_log[0] = 0
     seq = np.empty((n_u, max(n_t, 1)), np.int64)
     seq_len = np.zeros(n_u, np.int64)
     consistent, broken, late_s = schedule(tb, assign, prof, order, start, end, seq, seq_len, log, n_log)
@@ -1046,9 +1051,7 @@ def evaluate_batch(tb, assign, prof, sensor, order, gcs, ret, objectives, violat
     landing = np.empty(n_u)
     fuel_used = np.empty(n_u)
     risk_factors = np.empty(4)
-    no_log = np.empty((0, LOG_COLUMNS))
-    n_log = np.zeros(1, np.int64)
     for i in range(n):
         evaluate_plan(tb, assign[i], prof[i], sensor[i], order[i], gcs[i], ret[i], objectives[i],
-                      violations[i], amounts[i], no_log, n_log, start, end, depart, takeoff, landing, fuel_used,
+                      violations[i], amounts[i], None, None, start, end, depart, takeoff, landing, fuel_used,
                       risk_factors)
