@@ -46,6 +46,7 @@ WHERE: dict[str, Where] = {
     "tournament_size": Where(wire=True),
     "restart_after": Where((SOLVE, COORDINATOR, ISLAND), api=True, wire=True),
     "cp_seed_s": Where((SOLVE, COORDINATOR, ISLAND), api=True, wire=True),
+    "archive_max_plans": Where((SOLVE, COORDINATOR, ISLAND), api=True, wire=True),
     "threads": Where((SOLVE, ISLAND), api=True),
     "epsilon": Where(api=True, wire=True),
     "migration_interval": Where((SOLVE, COORDINATOR, ISLAND), api=True, wire=True),
