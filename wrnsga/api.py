@@ -297,7 +297,7 @@ def solve(
         "migration_interval": migration_interval, "migrants": migrants, "report_interval": report_interval,
         "sync_timeout_s": sync_timeout_s, "adapt_every": adapt_every, "stall_rounds": stall_rounds,
         "time_limit_s": time_limit_s, "epsilon": epsilon, "restart_after": restart_after, "threads": threads,
-        "cp_seed_s": cp_seed_s,
+        "cp_seed_s": cp_seed_s, "archive_max_plans": archive_max_plans,
     })
     began = time.perf_counter()
     loaded = _as_mission(mission)
