@@ -500,7 +500,7 @@ class Coordinator:
             run=self.keys.run,
             reason=reason,
             front=state.front,
-            islands=state.islands_summary(),
+            islands=_with_engine_figures(state.islands_summary(), state),
             dropped=state.dropped_totals(self.drops.as_dict()),
             lost_reports=state.lost_reports,
             rounds=state.rounds,
@@ -543,3 +543,19 @@ class Coordinator:
             if done or gone:
                 waiting.discard(island)
         return bool(waiting)
+
+
+def _with_engine_figures(rows: list[dict[str, object]], state: RunState) -> list[dict[str, object]]:
+    """summary.json's island rows with what the islands' latest reports said of their engines,
+    as a one-island summary has them: `restarts` (runs that may restart) and `seeding` (CP-SAT
+    seeding on); an island that did not report them has no key."""
+    for row in rows:
+        record = state.islands.get(str(row["id"]))
+        if record is None:
+            continue
+        progress = record.progress
+        if progress.restarts is not None:
+            row["restarts"] = progress.restarts
+        if progress.seeding is not None:
+            row["seeding"] = progress.seeding.to_wire()
+    return rows

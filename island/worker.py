@@ -35,7 +35,9 @@ from common.mission.model import Mission
 from common.search.pareto import plan_keys
 from common.bus.keys import ANY_RUN_COORDINATORS, RunKeys, check_id, new_island_id, run_of_key
 from common.search.strategies import StrategyMix
+from common.feasibility.seed import SeedResult
 from common.bus.wire import (
+    SeedingFigures,
     Dims,
     DropCounter,
     DropReason,
@@ -742,6 +744,9 @@ class IslandWorker:
             messaging_cpu_s=counters.messaging_cpu_s,
             dropped=self.drops.as_dict(),
             sync_wait_s=sync.wait_s if sync is not None else 0.0,
+            # As a one-island summary has them: restarts only when the run may restart.
+            restarts=report.restarts if engine.settings.restart_after else None,
+            seeding=_seeding_figures(engine.seeding),
         )
         assert self.mix is not None
         batch: PlanBatch | None = None
@@ -790,3 +795,11 @@ def _mission_of(message: MissionMessage) -> Mission:
     if Dims.of_mission(mission) != message.dims:
         raise ProtocolError(DropReason.SHAPE.value, f"mission sizes {Dims.of_mission(mission)} differ from {message.dims}")
     return mission
+
+
+def _seeding_figures(seeding: SeedResult | None) -> SeedingFigures | None:
+    """The figures of an engine's CP-SAT seeding its reports carry (None: seeding off)."""
+    if seeding is None:
+        return None
+    return SeedingFigures(len(seeding.genomes), seeding.valid, seeding.greedy_valid, seeding.statuses,
+                          seeding.wall_s, seeding.deterministic_s)

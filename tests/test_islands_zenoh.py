@@ -349,3 +349,22 @@ def test_coordinator_and_island_commands_in_separate_processes(tmp_path: Path, f
     assert summary["run_id"] == run_id and len(summary["islands"]) == 1
     assert summary["islands"][0]["status"] == "finished" and summary["dropped_messages"] == {}
     assert (out / "front.json").exists() and (out / "front.csv").exists()
+
+
+def test_island_rows_of_the_summary_carry_restarts_and_seeding_as_a_one_island_run_does() -> None:
+    """Each island's summary row has `restarts` when the run may restart and `seeding` when
+    CP-SAT seeded generation 0 (dataset 16: random plans are never valid), with the keys of a
+    one-island summary's; neither key otherwise."""
+    import wrnsga
+
+    dataset_16 = Path(__file__).resolve().parents[1] / "missions" / "dataset-16.json"
+    small = {"max_generations": 2, "population_size": 8, "offspring_size": 16, "migration_interval": 2, "seed": 3}
+    seeded = wrnsga.solve(dataset_16, islands=2, in_process=True, restart_after=4, cp_seed_s=0.5, **small).summary
+    rows = seeded["islands"]
+    assert isinstance(rows, list) and len(rows) == 2
+    for row in rows:
+        assert isinstance(row["restarts"], int) and row["restarts"] >= 0
+        assert set(row["seeding"]) == {"plans", "valid", "greedy_valid", "cp_statuses", "wall_s", "deterministic_s"}
+        assert row["seeding"]["plans"] >= 1 and row["seeding"]["cp_statuses"]
+    plain = wrnsga.solve(dataset_16, islands=2, in_process=True, cp_seed_s=0.0, **small).summary
+    assert all("restarts" not in row and "seeding" not in row for row in plain["islands"])  # type: ignore[union-attr]

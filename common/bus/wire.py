@@ -41,6 +41,7 @@ __all__ = [
     "MAX_PLANS",
     "N_OBJECTIVES",
     "Kind",
+    "SeedingFigures",
     "DropReason",
     "TopologyKind",
     "MixMode",
@@ -754,8 +755,18 @@ class IslandProgress:
     dropped: dict[str, int] = field(default_factory=dict)
     #: Sync mode: wall time spent waiting at epochs for migrants and the coordinator's word.
     sync_wait_s: float = 0.0
+    #: Population restarts so far; None: the run does not restart (or an island too old to say).
+    restarts: int | None = None
+    #: Generation 0's CP-SAT seeding figures (`SeedResult.as_dict()` without its plans'
+    #: genomes); None: seeding off, or not reported.
+    seeding: "SeedingFigures | None" = None
 
     def to_wire(self) -> dict[str, object]:
+        optional: dict[str, object] = {}
+        if self.restarts is not None:
+            optional["restarts"] = self.restarts
+        if self.seeding is not None:
+            optional["seeding"] = self.seeding.to_wire()
         return {
             "generation": self.generation,
             "evaluations": self.evaluations,
@@ -774,6 +785,7 @@ class IslandProgress:
             "messaging_cpu_s": self.messaging_cpu_s,
             "dropped": dict(self.dropped),
             "sync_wait_s": self.sync_wait_s,
+            **optional,  # absent when not reported: the message of a run without them is unchanged
         }
 
     @classmethod
@@ -796,6 +808,37 @@ class IslandProgress:
             messaging_cpu_s=fields.number("messaging_cpu_s"),
             dropped=fields.counts("dropped"),
             sync_wait_s=fields.number("sync_wait_s") if fields.has("sync_wait_s") else 0.0,
+            restarts=fields.integer("restarts") if fields.has("restarts") else None,
+            seeding=SeedingFigures.from_wire(fields.sub("seeding")) if fields.has("seeding") else None,
+        )
+
+
+@dataclass(frozen=True, slots=True)
+class SeedingFigures:
+    """What an island's CP-SAT seeding of generation 0 gave (`common.feasibility.seed.SeedResult`):
+    plans seeded, how many of them and of the greedy ones are valid, CP-SAT's status of each
+    solve, and the time spent (wall and deterministic seconds)."""
+
+    plans: int
+    valid: int
+    greedy_valid: int
+    cp_statuses: tuple[str, ...]
+    wall_s: float
+    deterministic_s: float
+
+    def to_wire(self) -> dict[str, object]:
+        return {"plans": self.plans, "valid": self.valid, "greedy_valid": self.greedy_valid,
+                "cp_statuses": list(self.cp_statuses), "wall_s": self.wall_s, "deterministic_s": self.deterministic_s}
+
+    @classmethod
+    def from_wire(cls, fields: _Fields) -> "SeedingFigures":
+        return cls(
+            plans=fields.integer("plans"),
+            valid=fields.integer("valid"),
+            greedy_valid=fields.integer("greedy_valid"),
+            cp_statuses=fields.ids("cp_statuses", max_items=256),
+            wall_s=fields.number("wall_s"),
+            deterministic_s=fields.number("deterministic_s"),
         )
 
 

@@ -26,6 +26,7 @@ from common.bus.wire import (
     MigrantsMessage,
     MissionMessage,
     RunSettings,
+    SeedingFigures,
     StopMessage,
     SyncBreak,
     TopologyKind,
@@ -147,6 +148,24 @@ def test_sync_reports_carry_their_epoch_and_fault_and_asynchronous_ones_do_not()
     assert FrontMessage.decode(older, run=RUN, dims=DIMS).progress.sync_wait_s == 0.0
     assert reason_of(lambda: FrontMessage.decode(with_body(sync.encode(), ["epoch"], -1), run=RUN, dims=DIMS)) == "field"
     assert reason_of(lambda: FrontMessage.decode(with_body(sync.encode(), ["broken", "epoch"], "x"), run=RUN, dims=DIMS)) == "field"
+
+
+def test_reports_carry_restarts_and_seeding_only_when_the_island_has_them() -> None:
+    """An island's restarts and CP-SAT seeding figures come back; a report without them has
+    neither key on the wire (what it was before them) and reads back as not reported (None)."""
+    seeding = SeedingFigures(5, 4, 1, ("OPTIMAL", "FEASIBLE", "UNKNOWN"), 0.5, 0.25)
+    progress = IslandProgress(generation=10, restarts=2, seeding=seeding)
+    full = FrontMessage(RUN, "i1", 3, IslandStatus.RUNNING, StrategyMix.paper_best(), progress)
+    decoded = FrontMessage.decode(full.encode(), run=RUN, dims=DIMS)
+    assert decoded.progress.restarts == 2 and decoded.progress.seeding == seeding
+    plain = FrontMessage(RUN, "i1", 3, IslandStatus.RUNNING, StrategyMix.paper_best(), IslandProgress(generation=10))
+    body = msgpack.unpackb(plain.encode(), raw=False)["body"]
+    assert "restarts" not in body["progress"] and "seeding" not in body["progress"]
+    back = FrontMessage.decode(plain.encode(), run=RUN, dims=DIMS).progress
+    assert back.restarts is None and back.seeding is None
+    assert reason_of(lambda: FrontMessage.decode(with_body(full.encode(), ["progress", "restarts"], -1), run=RUN, dims=DIMS)) == "field"
+    bad = with_body(full.encode(), ["progress", "seeding", "cp_statuses"], ["no spaces allowed"])
+    assert reason_of(lambda: FrontMessage.decode(bad, run=RUN, dims=DIMS)) == "field"
 
 
 def test_epoch_word_round_trips_and_checks_its_fields() -> None:
