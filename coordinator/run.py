@@ -60,10 +60,13 @@ def coordinate(
     options: CoordinatorOptions,
     stop_event: threading.Event,
     on_ready: Callable[[list[str]], None] | None = None,
+    fitness: Fitness | None = None,
 ) -> CoordinatedRun:
-    """Load MISSION (MissionError if it is bad), coordinate a run of islands started elsewhere
-    until it stops, and write its files to `out_dir` (`wrnsga coordinator`)."""
-    fitness = Fitness.of(load_mission(mission_path))
+    """Load MISSION (MissionError if it is bad; `fitness`: the caller has, to check the mission
+    before it is published), coordinate a run of islands started elsewhere until it stops, and
+    write its files to `out_dir` (`wrnsga coordinator`)."""
+    if fitness is None:
+        fitness = Fitness.of(load_mission(mission_path))
     run = run_coordinator(fitness, options, stop_event, on_ready)
     run.write(out_dir, fitness, str(mission_path))
     return run

@@ -125,3 +125,31 @@ def test_export_refuses_a_plan_through_the_zone(solved: tuple[Path, object], tmp
     line = next(s for s in result.stderr.splitlines() if "line of task 'coast-road'" in s)
     assert line.strip().startswith("UAV '") and ", mission item " in line
     assert "enters no-fly zone 'sagunto' grown by its 0.5 NM margin" in line
+
+
+@pytest.mark.slow
+def test_coordinator_warns_before_it_publishes_the_mission(tmp_path: Path, free_port: int) -> None:
+    """`wrnsga coordinator` warns as `solve` does, before it waits for islands (they get the
+    mission from it, so its warning is the run's); SIGINT then ends the run that has none."""
+    import signal
+    import subprocess
+    import sys
+
+    command = [sys.executable, "-m", "wrnsga", "coordinator", str(MISSION), "--out", str(tmp_path / "run"),
+               "--listen", f"tcp/127.0.0.1:{free_port}", "--cp-seed-s", "0"]
+    with subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) as process:
+        try:
+            assert process.stderr is not None
+            lines = []
+            for line in process.stderr:  # ends at EOF if the coordinator dies
+                lines.append(line)
+                if "waiting for" in line:
+                    break
+            assert lines and "waiting for" in lines[-1], "".join(lines)
+            warnings = [line for line in lines if line.startswith("warning:")]
+            assert len(warnings) == 1, "".join(lines)
+            assert warnings[0].startswith(f"warning: {MISSION}: tasks[1].zone: task 'coast-road' crosses no-fly zone 'sagunto'")
+            assert warnings[0].rstrip().endswith("every plan will break `path`")
+        finally:
+            process.send_signal(signal.SIGINT)
+            process.communicate(timeout=60)

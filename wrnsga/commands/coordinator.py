@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import threading
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
@@ -17,7 +17,11 @@ from common.bus.wire import DEFAULT_ADAPT_EVERY, DEFAULT_CP_SEED_S, DEFAULT_SYNC
 from common.bus.zenoh_config import Mode, ZenohSettings
 from common.search.survival import ConstraintRule
 from wrnsga.cli import app
+from wrnsga.commands.mission_checks import warn_crossings
 from wrnsga.commands.search_options import CONSTRAINTS_HELP, RESTART_AFTER_HELP
+
+if TYPE_CHECKING:
+    from common.fitness.evaluator import Fitness
 
 __all__ = ["coordinator"]
 
@@ -48,6 +52,18 @@ def _resolutions(mission: Path, archive: ArchiveKind, epsilon: str | None) -> tu
 
     overrides = parse_epsilon(epsilon, OBJECTIVES)
     return archive_spec_with(Fitness.of(load_mission(mission)), archive, overrides).epsilon
+
+
+def _checked_mission(mission: Path) -> "Fitness":
+    """MISSION's fitness, read and checked before it is published, as `solve` checks it: a
+    warning for each task that crosses a no-fly zone whatever the plan (the islands get the
+    mission from here, so this is the run's one warning)."""
+    from common.fitness.evaluator import Fitness
+    from common.files.mission_file import load_mission
+
+    loaded = load_mission(mission)
+    warn_crossings(mission, loaded)
+    return Fitness.of(loaded)
 
 
 @app.command()
@@ -164,10 +180,16 @@ def coordinator(
         typer.echo(f"run {run}: waiting for {islands} islands on {', '.join(locators)}; "
                    f"start them with: wrnsga island --connect <endpoint> --run-id {run}", err=True)
 
+    try:
+        fitness = _checked_mission(mission)
+    except MissionError as error:
+        typer.echo(str(error), err=True)
+        raise typer.Exit(EXIT_INVALID_INPUT) from None
+
     stop = threading.Event()
     try:
         with stop_on_signals(stop):
-            outcome = coordinate(mission, out, options, stop, on_ready=announce)
+            outcome = coordinate(mission, out, options, stop, on_ready=announce, fitness=fitness)
     except (MissionError, CheckpointError) as error:
         typer.echo(str(error), err=True)
         raise typer.Exit(EXIT_INVALID_INPUT) from None

@@ -22,6 +22,7 @@ from common.search.strategies import StrategyKind, StrategyMix
 from common.search.survival import ConstraintRule
 from common.bus.wire import DEFAULT_ADAPT_EVERY, DEFAULT_CP_SEED_S, DEFAULT_SYNC_TIMEOUT_S, MixMode, TopologyKind
 from wrnsga.cli import app
+from wrnsga.commands.mission_checks import warn_crossings
 from wrnsga.commands.search_options import CONSTRAINTS_HELP, RESTART_AFTER_HELP
 
 if TYPE_CHECKING:
@@ -112,7 +113,7 @@ def solve(
 ) -> None:
     """Search MISSION for non-dominated plans with WRNSGA-II and write them to --out."""
     # Imported here, not at the top: a refused option (exit 2) must not wait for numba.
-    from common.files.mission_file import crossing_problems, load_mission
+    from common.files.mission_file import load_mission
     from common.fitness.evaluator import OBJECTIVES
     from wrnsga.api import solve as solve_mission
 
@@ -123,9 +124,7 @@ def solve(
     stop: Callable[[], None] = lambda: None  # noqa: E731
     try:
         loaded = load_mission(mission)
-        crossings = crossing_problems(loaded)
-        for problem in crossings:
-            typer.echo(f"warning: {mission}: {problem}; every plan will break `path`", err=True)
+        crossings = warn_crossings(mission, loaded)
         if islands == 1 and sys.stderr.isatty():
             callback, stop = _progress_callback(max_generations, stall_generations)
         result = solve_mission(
