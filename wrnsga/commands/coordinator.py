@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from wrnsga.options import bounded
-from common.errors import MissionError, ProtocolError
+from common.errors import InfeasibleMissionError, MissionError, ProtocolError
 from common.bus.keys import check_id, new_run_id
 from common.search.plan_archive import DEFAULT_ARCHIVE_MAX_PLANS, ArchiveKind, parse_epsilon
 from common.search.strategies import StrategyMix
@@ -26,6 +26,7 @@ if TYPE_CHECKING:
 __all__ = ["coordinator"]
 
 EXIT_INVALID_INPUT = 2
+EXIT_INFEASIBLE = 3  # as `wrnsga solve` and `wrnsga validate --feasibility`
 DEFAULT_ISLANDS = 2
 DEFAULT_STALL_ROUNDS = 10
 DEFAULT_GRACE_S = 60.0
@@ -54,16 +55,21 @@ def _resolutions(mission: Path, archive: ArchiveKind, epsilon: str | None) -> tu
     return archive_spec_with(Fitness.of(load_mission(mission)), archive, overrides).epsilon
 
 
-def _checked_mission(mission: Path) -> "Fitness":
+def _checked_mission(mission: Path, cp_seed_s: float) -> "Fitness":
     """MISSION's fitness, read and checked before it is published, as `solve` checks it: a
     warning for each task that crosses a no-fly zone whatever the plan (the islands get the
-    mission from here, so this is the run's one warning)."""
+    mission from here, so this is the run's one warning), and with `cp_seed_s` > 0 the CP-SAT
+    feasibility check (InfeasibleMissionError: no plan can be valid)."""
     from common.fitness.evaluator import Fitness
     from common.files.mission_file import load_mission
+    from wrnsga.api import refuse_infeasible
 
     loaded = load_mission(mission)
     warn_crossings(mission, loaded)
-    return Fitness.of(loaded)
+    fitness = Fitness.of(loaded)
+    if cp_seed_s > 0:
+        refuse_infeasible(fitness, cp_seed_s, str(mission))
+    return fitness
 
 
 @app.command()
@@ -101,7 +107,7 @@ def coordinator(
     resume: Annotated[Path | None, typer.Option(help="Continue the run checkpointed in this directory (same run id, settings, seed and stopping options unless given again; islands that kept running reconnect).")] = None,
     resume_if_present: Annotated[bool, typer.Option("--resume-if-present", help="Resume from --out if it holds a checkpoint, else start afresh (for service managers that restart on failure).")] = False,
     checkpoint_every: Annotated[int, typer.Option(**bounded("checkpoint_every"), help="Checkpoint every this many rounds (and whenever the global front changed, at most once a second).")] = 3,
-    cp_seed_s: Annotated[float, typer.Option(**bounded("cp_seed_s"), help="Deterministic seconds of CP-SAT each island spends on seed plans for its generation 0, with its own seed (0: off, the paper's random start).")] = DEFAULT_CP_SEED_S,
+    cp_seed_s: Annotated[float, typer.Option(**bounded("cp_seed_s"), help="Deterministic seconds of CP-SAT: a check, before the mission is published, that some plan can be valid (an impossible mission stops here, exit 3, naming the constraints in conflict; not again on --resume), then seed plans for each island's generation 0, with its own seed. 0: off, the paper's random start.")] = DEFAULT_CP_SEED_S,
 ) -> None:
     """Publish MISSION, hand out strategy mixes, merge the islands' fronts, stop by the rule, write --out.
 
@@ -181,7 +187,11 @@ def coordinator(
                    f"start them with: wrnsga island --connect <endpoint> --run-id {run}", err=True)
 
     try:
-        fitness = _checked_mission(mission)
+        # A resumed run's mission was checked when the run began.
+        fitness = _checked_mission(mission, run_settings.cp_seed_s if checkpoint is None else 0.0)
+    except InfeasibleMissionError as error:
+        typer.echo(str(error), err=True)
+        raise typer.Exit(EXIT_INFEASIBLE) from None
     except MissionError as error:
         typer.echo(str(error), err=True)
         raise typer.Exit(EXIT_INVALID_INPUT) from None
