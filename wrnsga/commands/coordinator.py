@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from wrnsga.options import bounded
+from wrnsga.options import bounded, help_for
 from common.errors import InfeasibleMissionError, MissionError, ProtocolError
 from common.bus.keys import check_id, new_run_id
 from common.search.plan_archive import DEFAULT_ARCHIVE_MAX_PLANS, ArchiveKind, parse_epsilon
@@ -18,7 +18,6 @@ from common.bus.zenoh_config import Mode, ZenohSettings
 from common.search.survival import ConstraintRule
 from wrnsga.cli import app
 from wrnsga.commands.mission_checks import warn_crossings
-from wrnsga.commands.search_options import CONSTRAINTS_HELP, RESTART_AFTER_HELP
 
 if TYPE_CHECKING:
     from common.fitness.evaluator import Fitness
@@ -80,34 +79,34 @@ def coordinator(
     connect: Annotated[list[str] | None, typer.Option("--connect", help="Zenoh endpoint to connect to, e.g. a router.")] = None,
     islands: Annotated[int | None, typer.Option(**bounded("islands"), help="Islands to wait for before the stopping rule starts [2; on --resume: as checkpointed].")] = None,
     seed: Annotated[int, typer.Option(help="Run seed: island seeds derive from it and their slot.")] = 0,
-    max_generations: Annotated[int, typer.Option(**bounded("max_generations"), help="Each island stops after this many generations.")] = 1000,
+    max_generations: Annotated[int, typer.Option(**bounded("max_generations"), help=help_for("max_generations"))] = 1000,
     run_id: Annotated[str | None, typer.Option(help="Run id (namespace wrnsga/<run>/); random if not given.")] = None,
     mix: Annotated[str | None, typer.Option(help="One mix nus,dus,dgs for every island (default: distinct mixes; on --resume: as checkpointed).")] = None,
-    migration_interval: Annotated[int, typer.Option(**bounded("migration_interval"), help="Generations between migrations.")] = 5,
-    migrants: Annotated[int, typer.Option(**bounded("migrants"), help="Best plans sent to each neighbour per migration.")] = 3,
-    report_interval: Annotated[int, typer.Option(**bounded("report_interval"), help="Generations between an island's report ticks (at a tick it reports only if its front changed, else a heartbeat every 5th): larger means fewer messages for the coordinator of many islands, and --stall-rounds counts ticks of as many generations; ignored with --sync.")] = 1,
-    topology: Annotated[TopologyKind, typer.Option(help="Migration topology.")] = TopologyKind.RING,
-    sync: Annotated[bool, typer.Option("--sync/--no-sync", help="Reproducible mode: islands migrate and report at fixed epochs, migrants and fronts are used in slot order (same seed and islands, same front; --stall-rounds counts epochs). Islands learn it from the run settings.")] = False,
-    sync_timeout: Annotated[float, typer.Option(**bounded("sync_timeout_s"), help="With --sync: seconds an epoch waits for a lost or slow island before the run goes on, no longer reproducible.")] = DEFAULT_SYNC_TIMEOUT_S,
-    mixes: Annotated[MixMode, typer.Option(help="fixed: each island keeps its slot's mix; adaptive: every --adapt-every rounds (--sync: epochs) the least-credited island switches to a mix drawn by credit.")] = MixMode.FIXED,
-    adapt_every: Annotated[int, typer.Option(**bounded("adapt_every"), help="With --mixes adaptive: rounds (--sync: epochs) between switches.")] = DEFAULT_ADAPT_EVERY,
+    migration_interval: Annotated[int, typer.Option(**bounded("migration_interval"), help=help_for("migration_interval"))] = 5,
+    migrants: Annotated[int, typer.Option(**bounded("migrants"), help=help_for("migrants"))] = 3,
+    report_interval: Annotated[int, typer.Option(**bounded("report_interval"), help=help_for("report_interval", stall="--stall-rounds"))] = 1,
+    topology: Annotated[TopologyKind, typer.Option(help=help_for("topology"))] = TopologyKind.RING,
+    sync: Annotated[bool, typer.Option("--sync/--no-sync", help=help_for("sync", stall="--stall-rounds", after=" Islands learn it from the run settings."))] = False,
+    sync_timeout: Annotated[float, typer.Option(**bounded("sync_timeout_s"), help=help_for("sync_timeout_s"))] = DEFAULT_SYNC_TIMEOUT_S,
+    mixes: Annotated[MixMode, typer.Option(help=help_for("mixes"))] = MixMode.FIXED,
+    adapt_every: Annotated[int, typer.Option(**bounded("adapt_every"), help=help_for("adapt_every"))] = DEFAULT_ADAPT_EVERY,
     stall_rounds: Annotated[int | None, typer.Option(**bounded("stall_rounds"), help="Stop after this many rounds without progress of the global archive [10].")] = None,
-    archive: Annotated[ArchiveKind, typer.Option(help="epsilon: at most one plan per box of --epsilon, progress = a new box (default); full: every non-dominated plan, the paper's rule. Islands use the same.")] = ArchiveKind.EPSILON,
-    epsilon: Annotated[str | None, typer.Option(help="Box sizes of the epsilon archive, e.g. makespan_s=300,fuel_kg=20 (names as in front.csv; others: the mission's defaults).")] = None,
-    archive_max_plans: Annotated[int, typer.Option(**bounded("archive_max_plans"), help="The epsilon archives (every island's and the global one) doubles every box size whenever it holds more plans than this (0: never; summary.json lists each widening).")] = DEFAULT_ARCHIVE_MAX_PLANS,
+    archive: Annotated[ArchiveKind, typer.Option(help=help_for("archive", after=" Islands use the same."))] = ArchiveKind.EPSILON,
+    epsilon: Annotated[str | None, typer.Option(help=help_for("epsilon"))] = None,
+    archive_max_plans: Annotated[int, typer.Option(**bounded("archive_max_plans"), help=help_for("archive_max_plans"))] = DEFAULT_ARCHIVE_MAX_PLANS,
     time_limit: Annotated[float | None, typer.Option(**bounded("time_limit_s"), help="Stop after this many seconds of search (a resumed run counts the time before the crash).")] = None,
     grace: Annotated[float | None, typer.Option(**bounded("grace_s"), help="Start with the islands present after this many seconds [60].")] = None,
-    population_size: Annotated[int, typer.Option(**bounded("population_size"), help="mu: plans kept per generation.")] = 30,
-    offspring_size: Annotated[int, typer.Option(**bounded("offspring_size"), help="lambda: children per generation.")] = 300,
-    mutation_rate: Annotated[float, typer.Option(**bounded("mutation_rate"), help="Per-gene mutation probability.")] = 0.1,
-    constraints: Annotated[ConstraintRule, typer.Option(help=CONSTRAINTS_HELP + " Islands use the same.")] = ConstraintRule.COUNT,
-    restart_after: Annotated[int, typer.Option(**bounded("restart_after"), help=RESTART_AFTER_HELP)] = 0,
+    population_size: Annotated[int, typer.Option(**bounded("population_size"), help=help_for("population_size"))] = 30,
+    offspring_size: Annotated[int, typer.Option(**bounded("offspring_size"), help=help_for("offspring_size"))] = 300,
+    mutation_rate: Annotated[float, typer.Option(**bounded("mutation_rate"), help=help_for("mutation_rate"))] = 0.1,
+    constraints: Annotated[ConstraintRule, typer.Option(help=help_for("constraints", after=" Islands use the same."))] = ConstraintRule.COUNT,
+    restart_after: Annotated[int, typer.Option(**bounded("restart_after"), help=help_for("restart_after"))] = 0,
     mode: Annotated[Mode, typer.Option(help="Zenoh mode of the coordinator.")] = Mode.PEER,
     zenoh_config: Annotated[Path | None, typer.Option(help="A whole Zenoh JSON5 config (deploy/); --listen/--connect override its endpoints.")] = None,
     resume: Annotated[Path | None, typer.Option(help="Continue the run checkpointed in this directory (same run id, settings, seed and stopping options unless given again; islands that kept running reconnect).")] = None,
     resume_if_present: Annotated[bool, typer.Option("--resume-if-present", help="Resume from --out if it holds a checkpoint, else start afresh (for service managers that restart on failure).")] = False,
     checkpoint_every: Annotated[int, typer.Option(**bounded("checkpoint_every"), help="Checkpoint every this many rounds (and whenever the global front changed, at most once a second).")] = 3,
-    cp_seed_s: Annotated[float, typer.Option(**bounded("cp_seed_s"), help="Deterministic seconds of CP-SAT: a check, before the mission is published, that some plan can be valid (an impossible mission stops here, exit 3, naming the constraints in conflict; not again on --resume), then seed plans for each island's generation 0, with its own seed. 0: off, the paper's random start.")] = DEFAULT_CP_SEED_S,
+    cp_seed_s: Annotated[float, typer.Option(**bounded("cp_seed_s"), help=help_for("cp_seed_s", after=" The check runs before the mission is published, not again on --resume."))] = DEFAULT_CP_SEED_S,
 ) -> None:
     """Publish MISSION, hand out strategy mixes, merge the islands' fronts, stop by the rule, write --out.
 

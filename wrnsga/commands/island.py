@@ -8,13 +8,12 @@ from typing import Annotated
 
 import typer
 
-from wrnsga.options import bounded
+from wrnsga.options import bounded, override_help
 from common.bus.keys import check_id
 from common.bus.wire import TopologyKind
 from common.bus.zenoh_config import Mode, ZenohSettings, is_loopback_endpoint
 from common.search.survival import ConstraintRule
 from wrnsga.cli import app
-from wrnsga.commands.search_options import CONSTRAINTS_HELP, RESTART_AFTER_HELP
 
 __all__ = ["island"]
 
@@ -30,17 +29,17 @@ def island(
     listen: Annotated[list[str] | None, typer.Option("--listen", help="Endpoint for other islands to reach this one (default: tcp/<loopback or 0.0.0.0>:0).")] = None,
     mode: Annotated[Mode, typer.Option(help="Zenoh mode: peer (mesh with other islands) or client (through a router).")] = Mode.PEER,
     zenoh_config: Annotated[Path | None, typer.Option(help="A whole Zenoh JSON5 config (deploy/); --connect/--listen override its endpoints.")] = None,
-    migration_interval: Annotated[int | None, typer.Option(**bounded("migration_interval"), help="Override the coordinator's migration interval.")] = None,
-    migrants: Annotated[int | None, typer.Option(**bounded("migrants"), help="Override the coordinator's number of migrants.")] = None,
-    topology: Annotated[TopologyKind | None, typer.Option(help="Override the coordinator's topology.")] = None,
+    migration_interval: Annotated[int | None, typer.Option(**bounded("migration_interval"), help=override_help("migration_interval"))] = None,
+    migrants: Annotated[int | None, typer.Option(**bounded("migrants"), help=override_help("migrants"))] = None,
+    topology: Annotated[TopologyKind | None, typer.Option(help=override_help("topology"))] = None,
     coordinator_timeout: Annotated[float | None, typer.Option(**bounded("coordinator_timeout_s"), help="Stop when the coordinator is gone this many seconds.")] = None,
     join_timeout: Annotated[float, typer.Option(**bounded("join_timeout_s"), help="Give up when no run answers within this many seconds.")] = 60.0,
-    constraints: Annotated[ConstraintRule | None, typer.Option(help="Override the coordinator's ranking of invalid plans. " + CONSTRAINTS_HELP)] = None,
-    restart_after: Annotated[int | None, typer.Option(**bounded("restart_after"), help="Override the coordinator's restart setting. " + RESTART_AFTER_HELP)] = None,
+    constraints: Annotated[ConstraintRule | None, typer.Option(help=override_help("constraints"))] = None,
+    restart_after: Annotated[int | None, typer.Option(**bounded("restart_after"), help=override_help("restart_after"))] = None,
     threads: Annotated[int | None, typer.Option(**bounded("threads"), help="Plans scored side by side (default: the cores this process may use); the front does not depend on it.")] = None,
-    cp_seed_s: Annotated[float | None, typer.Option(**bounded("cp_seed_s"), help="Override the coordinator's CP-SAT seeding budget (deterministic s; 0: off).")] = None,
+    cp_seed_s: Annotated[float | None, typer.Option(**bounded("cp_seed_s"), help=override_help("cp_seed_s"))] = None,
     archive_max_plans: Annotated[int | None, typer.Option(
-        **bounded("archive_max_plans"), help="Override the coordinator's cap on this island's epsilon archive (0: never widen).")] = None,
+        **bounded("archive_max_plans"), help=override_help("archive_max_plans"))] = None,
 ) -> None:
     """Join a run, search until the coordinator says stop, stream the front."""
     from island.worker import IslandError, IslandOptions, IslandOverrides, IslandWorker

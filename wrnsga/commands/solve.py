@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Annotated
 import numpy as np
 import typer
 
-from wrnsga.options import bounded
+from wrnsga.options import bounded, help_for
 from common.errors import InfeasibleMissionError, MissionError, Problem
 from common.reports.outputs import EXACT_HV_MAX_POINTS
 from common.search.plan_archive import DEFAULT_ARCHIVE_MAX_PLANS, ArchiveKind, parse_epsilon
@@ -23,7 +23,6 @@ from common.search.survival import ConstraintRule
 from common.bus.wire import DEFAULT_ADAPT_EVERY, DEFAULT_CP_SEED_S, DEFAULT_SYNC_TIMEOUT_S, MixMode, TopologyKind
 from wrnsga.cli import app
 from wrnsga.commands.mission_checks import warn_crossings
-from wrnsga.commands.search_options import CONSTRAINTS_HELP, RESTART_AFTER_HELP
 
 if TYPE_CHECKING:
     from island.engine import Engine, EngineReport
@@ -82,16 +81,16 @@ def solve(
     dus: Annotated[StrategyKind | None, typer.Option(rich_help_panel="Search", help="DUS strategy (which UAVs, by distance); default harmonic.")] = None,
     dgs: Annotated[StrategyKind | None, typer.Option(rich_help_panel="Search", help="DGS strategy (which GCS, by distance); default harmonic.")] = None,
     seed: Annotated[int, typer.Option(rich_help_panel="Search", help="Random seed: same seed, same front.")] = 0,
-    max_generations: Annotated[int, typer.Option(rich_help_panel="Archive and stopping", **bounded("max_generations"), help="Stop after this many generations.")] = 1000,
+    max_generations: Annotated[int, typer.Option(rich_help_panel="Archive and stopping", **bounded("max_generations"), help=help_for("max_generations"))] = 1000,
     stall_generations: Annotated[int, typer.Option(rich_help_panel="Archive and stopping", **bounded("stall_generations"), help="Stop after this many generations without progress of the archive (island model: rounds of the global archive).")] = 10,
-    archive: Annotated[ArchiveKind, typer.Option(rich_help_panel="Archive and stopping", help="epsilon: at most one plan per box of --epsilon, progress = a new box (default); full: every non-dominated plan, the paper's rule.")] = ArchiveKind.EPSILON,
-    epsilon: Annotated[str | None, typer.Option(rich_help_panel="Archive and stopping", help="Box sizes of the epsilon archive, e.g. makespan_s=300,fuel_kg=20 (names as in front.csv; others keep the mission's defaults, written to summary.json).")] = None,
-    archive_max_plans: Annotated[int, typer.Option(rich_help_panel="Archive and stopping", **bounded("archive_max_plans"), help="The epsilon archive doubles every box size whenever it holds more plans than this (0: never; summary.json lists each widening).")] = DEFAULT_ARCHIVE_MAX_PLANS,
-    population_size: Annotated[int, typer.Option(rich_help_panel="Search", **bounded("population_size"), help="mu: plans kept per generation.")] = 30,
-    offspring_size: Annotated[int, typer.Option(rich_help_panel="Search", **bounded("offspring_size"), help="lambda: children per generation.")] = 300,
-    mutation_rate: Annotated[float, typer.Option(rich_help_panel="Search", **bounded("mutation_rate"), help="Per-gene mutation probability.")] = 0.1,
-    constraints: Annotated[ConstraintRule, typer.Option(rich_help_panel="Search", help=CONSTRAINTS_HELP)] = ConstraintRule.COUNT,
-    restart_after: Annotated[int, typer.Option(rich_help_panel="Search", **bounded("restart_after"), help=RESTART_AFTER_HELP)] = 0,
+    archive: Annotated[ArchiveKind, typer.Option(rich_help_panel="Archive and stopping", help=help_for("archive"))] = ArchiveKind.EPSILON,
+    epsilon: Annotated[str | None, typer.Option(rich_help_panel="Archive and stopping", help=help_for("epsilon"))] = None,
+    archive_max_plans: Annotated[int, typer.Option(rich_help_panel="Archive and stopping", **bounded("archive_max_plans"), help=help_for("archive_max_plans"))] = DEFAULT_ARCHIVE_MAX_PLANS,
+    population_size: Annotated[int, typer.Option(rich_help_panel="Search", **bounded("population_size"), help=help_for("population_size"))] = 30,
+    offspring_size: Annotated[int, typer.Option(rich_help_panel="Search", **bounded("offspring_size"), help=help_for("offspring_size"))] = 300,
+    mutation_rate: Annotated[float, typer.Option(rich_help_panel="Search", **bounded("mutation_rate"), help=help_for("mutation_rate"))] = 0.1,
+    constraints: Annotated[ConstraintRule, typer.Option(rich_help_panel="Search", help=help_for("constraints"))] = ConstraintRule.COUNT,
+    restart_after: Annotated[int, typer.Option(rich_help_panel="Search", **bounded("restart_after"), help=help_for("restart_after"))] = 0,
     exact_hypervolume: Annotated[
         bool,
         typer.Option(rich_help_panel="Output",
@@ -99,17 +98,17 @@ def solve(
     ] = False,
     threads: Annotated[int | None, typer.Option(rich_help_panel="Search", **bounded("threads"), help="Plans scored side by side by each island (default: the cores this process may use, divided among the islands); the front does not depend on it.")] = None,
     in_process: Annotated[bool, typer.Option(rich_help_panel="Island model", help="With --islands > 1: islands as threads of this process.")] = False,
-    migration_interval: Annotated[int, typer.Option(rich_help_panel="Island model", **bounded("migration_interval"), help="With --islands > 1: generations between migrations.")] = 5,
-    migrants: Annotated[int, typer.Option(rich_help_panel="Island model", **bounded("migrants"), help="With --islands > 1: plans sent to each neighbour.")] = 3,
-    report_interval: Annotated[int, typer.Option(rich_help_panel="Island model", **bounded("report_interval"), help="With --islands > 1: generations between an island's report ticks (it reports at a tick only if its front changed, else a heartbeat every 5th; --stall-generations counts ticks; ignored with --sync).")] = 1,
-    topology: Annotated[TopologyKind, typer.Option(rich_help_panel="Island model", help="With --islands > 1: who sends migrants to whom.")] = TopologyKind.RING,
-    sync: Annotated[bool, typer.Option("--sync/--no-sync", rich_help_panel="Island model", help="With --islands > 1: reproducible mode: migrants and fronts at fixed epochs, used in slot order (same seed, same front; --stall-generations counts epochs).")] = False,
-    sync_timeout: Annotated[float, typer.Option(rich_help_panel="Island model", **bounded("sync_timeout_s"), help="With --sync: seconds an epoch waits for a lost or slow island before the run goes on, no longer reproducible.")] = DEFAULT_SYNC_TIMEOUT_S,
-    mixes: Annotated[MixMode, typer.Option(rich_help_panel="Island model", help="With --islands > 1: fixed (each island keeps its mix) or adaptive (every --adapt-every rounds the least-credited island switches to a mix drawn by credit; summary.json's mix_history).")] = MixMode.FIXED,
-    adapt_every: Annotated[int, typer.Option(rich_help_panel="Island model", **bounded("adapt_every"), help="With --mixes adaptive: rounds (--sync: epochs) between switches.")] = DEFAULT_ADAPT_EVERY,
+    migration_interval: Annotated[int, typer.Option(rich_help_panel="Island model", **bounded("migration_interval"), help=help_for("migration_interval", before="With --islands > 1: "))] = 5,
+    migrants: Annotated[int, typer.Option(rich_help_panel="Island model", **bounded("migrants"), help=help_for("migrants", before="With --islands > 1: "))] = 3,
+    report_interval: Annotated[int, typer.Option(rich_help_panel="Island model", **bounded("report_interval"), help=help_for("report_interval", before="With --islands > 1: ", stall="--stall-generations"))] = 1,
+    topology: Annotated[TopologyKind, typer.Option(rich_help_panel="Island model", help=help_for("topology", before="With --islands > 1: "))] = TopologyKind.RING,
+    sync: Annotated[bool, typer.Option("--sync/--no-sync", rich_help_panel="Island model", help=help_for("sync", before="With --islands > 1: ", stall="--stall-generations"))] = False,
+    sync_timeout: Annotated[float, typer.Option(rich_help_panel="Island model", **bounded("sync_timeout_s"), help=help_for("sync_timeout_s"))] = DEFAULT_SYNC_TIMEOUT_S,
+    mixes: Annotated[MixMode, typer.Option(rich_help_panel="Island model", help=help_for("mixes", before="With --islands > 1: "))] = MixMode.FIXED,
+    adapt_every: Annotated[int, typer.Option(rich_help_panel="Island model", **bounded("adapt_every"), help=help_for("adapt_every"))] = DEFAULT_ADAPT_EVERY,
     time_limit: Annotated[float | None, typer.Option(rich_help_panel="Archive and stopping", **bounded("time_limit_s"), help="Stop after this many seconds of wall time, mission precompute included, on one island or many; the run keeps what it found.")] = None,
     restart: Annotated[bool, typer.Option("--restart/--no-restart", rich_help_panel="Island model", help="With --islands > 1: replace island processes that die.")] = True,
-    cp_seed_s: Annotated[float, typer.Option(rich_help_panel="Search", **bounded("cp_seed_s"), help="Deterministic seconds of CP-SAT: a check that some plan can be valid (an impossible mission stops here, exit 3, naming the constraints in conflict), then seed plans for generation 0 (each island its own). 0: off, the paper's random start.")] = DEFAULT_CP_SEED_S,
+    cp_seed_s: Annotated[float, typer.Option(rich_help_panel="Search", **bounded("cp_seed_s"), help=help_for("cp_seed_s"))] = DEFAULT_CP_SEED_S,
 ) -> None:
     """Search MISSION for non-dominated plans with WRNSGA-II and write them to --out."""
     # Imported here, not at the top: a refused option (exit 2) must not wait for numba.
