@@ -2,7 +2,8 @@
 (the engine's elitist archive, and the coordinator's merge of island fronts).
 
 A "front" here is the non-dominated set of the valid plans (all objectives minimised). When a
-batch holds no valid plan at all, its front is the set of plans with the fewest violations.
+batch holds no valid plan at all, its front is the set of least-violating plans by the run's
+rule (`ConstraintRule`): the fewest violations, or the least total violation cv.
 """
 from __future__ import annotations
 
@@ -13,8 +14,10 @@ import moocore
 import numpy as np
 
 from common.mission.encoding import PROFILE_MIN, Genomes, PlanBatch
+from common.search.survival import ConstraintRule
 
-__all__ = ["non_dominated", "plan_keys", "unique_rows", "dominance_update", "front_of", "merge_fronts"]
+__all__ = ["non_dominated", "plan_keys", "unique_rows", "dominance_update", "least_violating", "front_of",
+           "merge_fronts"]
 
 
 def non_dominated(objectives: np.ndarray) -> np.ndarray:
@@ -96,12 +99,23 @@ def dominance_update(front: np.ndarray, newcomers: np.ndarray) -> tuple[np.ndarr
     return enter, leave
 
 
-def front_of(batch: PlanBatch, *, one_per_objective_vector: bool = False) -> PlanBatch:
+def least_violating(batch: PlanBatch, rule: ConstraintRule = ConstraintRule.COUNT) -> np.ndarray:
+    """Indices (K,) ascending of the plans of `batch` best by `rule`: the fewest violations
+    (COUNT, the paper's), or the least cv (CV), as the engine ranks invalid plans."""
+    if len(batch) == 0:
+        return np.zeros(0, dtype=np.int64)
+    measure = batch.cv if rule is ConstraintRule.CV else batch.violations
+    return np.flatnonzero(measure == measure.min())
+
+
+def front_of(batch: PlanBatch, *, one_per_objective_vector: bool = False,
+             rule: ConstraintRule = ConstraintRule.COUNT) -> PlanBatch:
     """The front of one batch, deduplicated by plan key (earlier rows win), in batch order.
 
-    Valid plans present: their non-dominated set. None valid: the plans with the fewest
-    violations. With `one_per_objective_vector`, plans whose seven objectives are all equal to
-    those of an earlier plan are dropped too (plans that fly the same figures count once).
+    Valid plans present: their non-dominated set. None valid: the least-violating plans by
+    `rule` (`least_violating`). With `one_per_objective_vector`, plans whose seven objectives
+    are all equal to those of an earlier plan are dropped too (plans that fly the same figures
+    count once).
     """
     if len(batch) == 0:
         return batch
@@ -109,7 +123,7 @@ def front_of(batch: PlanBatch, *, one_per_objective_vector: bool = False) -> Pla
     batch = batch.take(keep)
     valid = np.flatnonzero(batch.violations == 0)
     if valid.size == 0:
-        return batch.take(np.flatnonzero(batch.violations == batch.violations.min()))
+        return batch.take(least_violating(batch, rule))
     batch = batch.take(valid)
     if one_per_objective_vector:
         keep = moocore.is_nondominated(batch.objectives, keep_weakly=False)  # first of equals
@@ -118,13 +132,14 @@ def front_of(batch: PlanBatch, *, one_per_objective_vector: bool = False) -> Pla
     return batch.take(np.flatnonzero(keep))
 
 
-def merge_fronts(a: PlanBatch, b: PlanBatch, *, one_per_objective_vector: bool = False) -> PlanBatch:
+def merge_fronts(a: PlanBatch, b: PlanBatch, *, one_per_objective_vector: bool = False,
+                 rule: ConstraintRule = ConstraintRule.COUNT) -> PlanBatch:
     """The front of the union of `a` and `b` (both usually fronts already), deduplicated by
     `Genomes.keys()`; rows of `a` come first and win ties, so merging incrementally keeps the
     incumbents: `merge_fronts(merge_fronts(a, b), c)` has the same plans as the front of a + b + c.
     """
     if len(a) == 0:
-        return front_of(b, one_per_objective_vector=one_per_objective_vector)
+        return front_of(b, one_per_objective_vector=one_per_objective_vector, rule=rule)
     if len(b) == 0:
-        return front_of(a, one_per_objective_vector=one_per_objective_vector)
-    return front_of(PlanBatch.concat([a, b]), one_per_objective_vector=one_per_objective_vector)
+        return front_of(a, one_per_objective_vector=one_per_objective_vector, rule=rule)
+    return front_of(PlanBatch.concat([a, b]), one_per_objective_vector=one_per_objective_vector, rule=rule)

@@ -245,3 +245,21 @@ def test_report_runs_as_a_process(run_dir: Path, tmp_path: Path) -> None:
                              capture_output=True, text=True, timeout=120)
     assert missing.returncode == 2
     assert "no such directory" in missing.stderr
+
+
+def test_the_least_violating_plan_a_report_names_follows_the_runs_rule(tmp_path: Path) -> None:
+    """Of a front without a valid plan, the report names the plan of fewest violations under
+    the count rule and the plan of least cv under the cv rule (summary.json's settings)."""
+    import json
+
+    from wrnsga.report.data import _least_violating
+
+    def plan(index: int, total: int, cv: float, family: str) -> dict[str, object]:
+        return {"index": index, "violations": {"total": total, "cv": cv,
+                                               "instances": [{"family": family, "message": f"m{index}"}]}}
+
+    front = tmp_path / "front.json"
+    front.write_text(json.dumps({"plans": [plan(0, 1, 40.0, "temporal"), plan(1, 2, 1.5, "fuel")]}))
+    assert "its plan 0 breaks" in _least_violating(front, {"settings": {"constraints": "count"}})
+    assert "its plan 0 breaks" in _least_violating(front, None)
+    assert "its plan 1 breaks" in _least_violating(front, {"settings": {"constraints": "cv"}})

@@ -174,6 +174,12 @@ def test_no_valid_plan_names_what_the_least_violating_plan_breaks(tmp_path: Path
         assert len(violations["instances"]) == violations["total"]
         late = [i for i in violations["instances"] if i["tasks"] == [task_id] and i["family"] == "temporal"]
         assert late and late[0]["bound"] == 10.0 and late[0]["unit"] == "s"
+    # Under cv the outcome speaks of cv and names the plan of least cv (the run's rule), not
+    # the fewest violations.
+    least = min(range(len(front["plans"])), key=lambda i: (front["plans"][i]["violations"]["cv"],
+                                                           front["plans"][i]["violations"]["total"]))
+    assert "least-violating plans (cv " in result.output and "violations each" not in result.output
+    assert f"front.json plan {least} (cv " in result.output
     summary = json.loads((out / "summary.json").read_text())
     assert summary["settings"]["constraints"] == "cv" and summary["settings"]["restart_after"] == 1
     assert summary["restarts"] >= 1  # a tiny population on a plateau from the start

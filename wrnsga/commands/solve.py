@@ -214,21 +214,35 @@ def _outcome(result: "SolveResult", out: Path, crossings: list[Problem] | None =
                 f"({summary['evaluations']} evaluations, {summary['wall_time_s']:.1f} s, {stopped}{_seeding(summary)}); "
                 f"hypervolume {hv['value']:.4f}{'' if hv['exact'] else ' (estimate)'} on the front's own bounds, "
                 f"reference point {_reference_point(hv)}; written to {out}")
-    fewest = int(result.batch.violations.min()) if len(result.batch) else 0
+    rule = _constraint_rule(summary)
+    if not len(result.batch):
+        least = "0 violations each"
+    elif rule is ConstraintRule.CV:
+        least = f"cv {float(result.batch.cv.min()):.3g} each"
+    else:
+        least = f"{int(result.batch.violations.min())} violations each"
     seeded = f" ({_seeding(summary)[2:]})" if "seeding" in summary else ""
     return (f"no valid plan found in {summary['generations']} generations{seeded}; wrote the {len(result.batch)} "
-            f"least-violating plans ({fewest} violations each) with their violations to {out}"
+            f"least-violating plans ({least}) with their violations to {out}"
             f"{_breaks(result, crossings or []) if len(result.batch) else ''}"
-            + _least_violating(result))
+            + _least_violating(result, rule))
 
 
-def _least_violating(result: SolveResult) -> str:
-    """The instances of the front's plan with the least total violation, one per line."""
+def _constraint_rule(summary: dict[str, object]) -> ConstraintRule:
+    """The run's ranking of invalid plans, as summary.json's settings say (absent: count)."""
+    settings = summary.get("settings")
+    return ConstraintRule(settings.get("constraints", "count") if isinstance(settings, dict) else "count")
+
+
+def _least_violating(result: SolveResult, rule: ConstraintRule) -> str:
+    """The instances of the front's least-violating plan by the run's rule (count: the fewest
+    violations, then the least cv; cv: the least cv, then the fewest), one per line."""
     batch = result.batch
     if not len(batch):
         return ""
     cv = result.fitness.evaluate(batch.genomes).cv
-    best = int(np.lexsort((cv, batch.violations))[0])
+    keys = (batch.violations, cv) if rule is ConstraintRule.CV else (cv, batch.violations)
+    best = int(np.lexsort(keys)[0])  # the last key sorts first
     flown = result.fitness.timeline(batch.genomes, best)["violations"]
     assert isinstance(flown, dict)
     lines = [f"\nfront.json plan {best} (cv {flown['cv']:.3g}) breaks:"]

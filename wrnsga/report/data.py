@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Mapping, Sequence
+from typing import Any
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -172,9 +173,11 @@ def _read_summary(run_dir: Path) -> Mapping[str, object] | None:
     return data if isinstance(data, dict) else None
 
 
-def _least_violating(front_path: Path) -> str:
-    """What the front's least-violating plan breaks, from front.json's instances (files written
-    before instances existed have none: nothing is added)."""
+def _least_violating(front_path: Path, summary: Mapping[str, object] | None) -> str:
+    """What the front's least-violating plan breaks by the run's rule (summary.json's
+    settings.constraints: count, the fewest violations then the least cv, or cv, the least cv
+    then the fewest), from front.json's instances (files written before instances existed
+    have none: nothing is added)."""
     try:
         plans = json.loads(front_path.read_text(encoding="utf-8")).get("plans", [])
     except (OSError, json.JSONDecodeError, AttributeError):
@@ -183,7 +186,14 @@ def _least_violating(front_path: Path) -> str:
              and isinstance(p["violations"].get("instances"), list)]
     if not named:
         return ""
-    best = min(named, key=lambda p: (p["violations"].get("total", 0), p["violations"].get("cv", 0.0)))
+    settings = summary.get("settings") if summary is not None else None
+    by_cv = isinstance(settings, Mapping) and settings.get("constraints") == "cv"
+
+    def badness(plan: dict[str, Any]) -> tuple[float, float]:
+        total, cv = float(plan["violations"].get("total", 0)), float(plan["violations"].get("cv", 0.0))
+        return (cv, total) if by_cv else (total, cv)
+
+    best = min(named, key=badness)
     lines = [f"; its plan {best.get('index')} breaks:"]
     lines += [f"  {i.get('family')}: {i.get('message')}" for i in best["violations"]["instances"] if isinstance(i, dict)]
     return "\n".join(lines)
@@ -201,7 +211,7 @@ def collect_report(run_dir: Path, mission: Path | None = None, extra_plans: Sequ
     run = read_run(run_dir, mission)
     if not len(run.front):
         raise NothingToReportError(f"error: {run.front_path}: the front has no valid plan: nothing to compare or "
-                                   "pick from (a longer run may find one)" + _least_violating(run.front_path))
+                                   "pick from (a longer run may find one)" + _least_violating(run.front_path, _read_summary(run_dir)))
     unknown = [i for i in extra_plans if i not in run.entries]
     if unknown:
         raise RunDirectoryError(f"error: {run.front_path}: no plan with index {', '.join(map(str, unknown))} "

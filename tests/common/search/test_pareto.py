@@ -7,6 +7,7 @@ import pytest
 
 from common.mission.encoding import Genomes, PlanBatch
 from common.search.pareto import dominance_update, front_of, merge_fronts, non_dominated, plan_keys
+from common.search.survival import ConstraintRule
 
 
 def _batch(objectives: list[list[float]], violations: list[int], ids: list[int]) -> PlanBatch:
@@ -104,3 +105,16 @@ def test_dominance_update_equals_front_of_union(seed: int) -> None:
     union = np.concatenate([front, new])
     expected = union[moocore.is_nondominated(union, keep_weakly=False)]
     assert sorted(map(tuple, updated)) == sorted(map(tuple, expected))
+
+
+def test_front_without_valid_plans_follows_the_runs_rule() -> None:
+    """Under the cv rule an invalid front is the plans of least cv, whatever their count (a
+    plan breaking two constraints by a hair beats one breaking one by far); the count rule
+    keeps the fewest violations, as before."""
+    a = _batch([[0, 0]] * 3, [2, 1, 1], [1, 2, 3])
+    a = PlanBatch(a.genomes, a.objectives, a.violations, np.array([1.5, 40.0, 9.0]))
+    b = _batch([[0, 0]] * 2, [1, 3], [4, 5])
+    b = PlanBatch(b.genomes, b.objectives, b.violations, np.array([12.0, 1.5]))
+    assert _ids(merge_fronts(a, b, rule=ConstraintRule.CV)) == [1, 5]
+    assert sorted(_ids(merge_fronts(a, b))) == [2, 3, 4]
+    assert _ids(front_of(a, rule=ConstraintRule.CV)) == [1]
