@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import threading
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from wrnsga.options import bounded
-from common.errors import MissionError, ProtocolError
+from wrnsga.options import bounded, help_for
+from common.errors import InfeasibleMissionError, MissionError, ProtocolError
 from common.bus.keys import check_id, new_run_id
 from common.search.plan_archive import DEFAULT_ARCHIVE_MAX_PLANS, ArchiveKind, parse_epsilon
 from common.search.strategies import StrategyMix
@@ -17,11 +17,15 @@ from common.bus.wire import DEFAULT_ADAPT_EVERY, DEFAULT_CP_SEED_S, DEFAULT_SYNC
 from common.bus.zenoh_config import Mode, ZenohSettings
 from common.search.survival import ConstraintRule
 from wrnsga.cli import app
-from wrnsga.commands.search_options import CONSTRAINTS_HELP, RESTART_AFTER_HELP
+from wrnsga.commands.mission_checks import warn_crossings
+
+if TYPE_CHECKING:
+    from common.fitness.evaluator import Fitness
 
 __all__ = ["coordinator"]
 
 EXIT_INVALID_INPUT = 2
+EXIT_INFEASIBLE = 3  # as `wrnsga solve` and `wrnsga validate --feasibility`
 DEFAULT_ISLANDS = 2
 DEFAULT_STALL_ROUNDS = 10
 DEFAULT_GRACE_S = 60.0
@@ -50,6 +54,23 @@ def _resolutions(mission: Path, archive: ArchiveKind, epsilon: str | None) -> tu
     return archive_spec_with(Fitness.of(load_mission(mission)), archive, overrides).epsilon
 
 
+def _checked_mission(mission: Path, cp_seed_s: float) -> "Fitness":
+    """MISSION's fitness, read and checked before it is published, as `solve` checks it: a
+    warning for each task that crosses a no-fly zone whatever the plan (the islands get the
+    mission from here, so this is the run's one warning), and with `cp_seed_s` > 0 the CP-SAT
+    feasibility check (InfeasibleMissionError: no plan can be valid)."""
+    from common.fitness.evaluator import Fitness
+    from common.files.mission_file import load_mission
+    from wrnsga.api import refuse_infeasible
+
+    loaded = load_mission(mission)
+    warn_crossings(mission, loaded)
+    fitness = Fitness.of(loaded)
+    if cp_seed_s > 0:
+        refuse_infeasible(fitness, cp_seed_s, str(mission))
+    return fitness
+
+
 @app.command()
 def coordinator(
     mission: Annotated[Path, typer.Argument(help="Mission file (wrnsga-mission/1).")],
@@ -58,34 +79,34 @@ def coordinator(
     connect: Annotated[list[str] | None, typer.Option("--connect", help="Zenoh endpoint to connect to, e.g. a router.")] = None,
     islands: Annotated[int | None, typer.Option(**bounded("islands"), help="Islands to wait for before the stopping rule starts [2; on --resume: as checkpointed].")] = None,
     seed: Annotated[int, typer.Option(help="Run seed: island seeds derive from it and their slot.")] = 0,
-    max_generations: Annotated[int, typer.Option(**bounded("max_generations"), help="Each island stops after this many generations.")] = 1000,
+    max_generations: Annotated[int, typer.Option(**bounded("max_generations"), help=help_for("max_generations"))] = 1000,
     run_id: Annotated[str | None, typer.Option(help="Run id (namespace wrnsga/<run>/); random if not given.")] = None,
     mix: Annotated[str | None, typer.Option(help="One mix nus,dus,dgs for every island (default: distinct mixes; on --resume: as checkpointed).")] = None,
-    migration_interval: Annotated[int, typer.Option(**bounded("migration_interval"), help="Generations between migrations.")] = 5,
-    migrants: Annotated[int, typer.Option(**bounded("migrants"), help="Best plans sent to each neighbour per migration.")] = 3,
-    report_interval: Annotated[int, typer.Option(**bounded("report_interval"), help="Generations between an island's report ticks (at a tick it reports only if its front changed, else a heartbeat every 5th): larger means fewer messages for the coordinator of many islands, and --stall-rounds counts ticks of as many generations; ignored with --sync.")] = 1,
-    topology: Annotated[TopologyKind, typer.Option(help="Migration topology.")] = TopologyKind.RING,
-    sync: Annotated[bool, typer.Option("--sync/--no-sync", help="Reproducible mode: islands migrate and report at fixed epochs, migrants and fronts are used in slot order (same seed and islands, same front; --stall-rounds counts epochs). Islands learn it from the run settings.")] = False,
-    sync_timeout: Annotated[float, typer.Option(**bounded("sync_timeout_s"), help="With --sync: seconds an epoch waits for a lost or slow island before the run goes on, no longer reproducible.")] = DEFAULT_SYNC_TIMEOUT_S,
-    mixes: Annotated[MixMode, typer.Option(help="fixed: each island keeps its slot's mix; adaptive: every --adapt-every rounds (--sync: epochs) the least-credited island switches to a mix drawn by credit.")] = MixMode.FIXED,
-    adapt_every: Annotated[int, typer.Option(**bounded("adapt_every"), help="With --mixes adaptive: rounds (--sync: epochs) between switches.")] = DEFAULT_ADAPT_EVERY,
+    migration_interval: Annotated[int, typer.Option(**bounded("migration_interval"), help=help_for("migration_interval"))] = 5,
+    migrants: Annotated[int, typer.Option(**bounded("migrants"), help=help_for("migrants"))] = 3,
+    report_interval: Annotated[int, typer.Option(**bounded("report_interval"), help=help_for("report_interval", stall="--stall-rounds"))] = 1,
+    topology: Annotated[TopologyKind, typer.Option(help=help_for("topology"))] = TopologyKind.RING,
+    sync: Annotated[bool, typer.Option("--sync/--no-sync", help=help_for("sync", stall="--stall-rounds", after=" Islands learn it from the run settings."))] = False,
+    sync_timeout: Annotated[float, typer.Option(**bounded("sync_timeout_s"), help=help_for("sync_timeout_s"))] = DEFAULT_SYNC_TIMEOUT_S,
+    mixes: Annotated[MixMode, typer.Option(help=help_for("mixes"))] = MixMode.FIXED,
+    adapt_every: Annotated[int, typer.Option(**bounded("adapt_every"), help=help_for("adapt_every"))] = DEFAULT_ADAPT_EVERY,
     stall_rounds: Annotated[int | None, typer.Option(**bounded("stall_rounds"), help="Stop after this many rounds without progress of the global archive [10].")] = None,
-    archive: Annotated[ArchiveKind, typer.Option(help="epsilon: at most one plan per box of --epsilon, progress = a new box (default); full: every non-dominated plan, the paper's rule. Islands use the same.")] = ArchiveKind.EPSILON,
-    epsilon: Annotated[str | None, typer.Option(help="Box sizes of the epsilon archive, e.g. makespan_s=300,fuel_kg=20 (names as in front.csv; others: the mission's defaults).")] = None,
-    archive_max_plans: Annotated[int, typer.Option(**bounded("archive_max_plans"), help="The epsilon archives (every island's and the global one) doubles every box size whenever it holds more plans than this (0: never; summary.json lists each widening).")] = DEFAULT_ARCHIVE_MAX_PLANS,
+    archive: Annotated[ArchiveKind, typer.Option(help=help_for("archive", after=" Islands use the same."))] = ArchiveKind.EPSILON,
+    epsilon: Annotated[str | None, typer.Option(help=help_for("epsilon"))] = None,
+    archive_max_plans: Annotated[int, typer.Option(**bounded("archive_max_plans"), help=help_for("archive_max_plans"))] = DEFAULT_ARCHIVE_MAX_PLANS,
     time_limit: Annotated[float | None, typer.Option(**bounded("time_limit_s"), help="Stop after this many seconds of search (a resumed run counts the time before the crash).")] = None,
     grace: Annotated[float | None, typer.Option(**bounded("grace_s"), help="Start with the islands present after this many seconds [60].")] = None,
-    population_size: Annotated[int, typer.Option(**bounded("population_size"), help="mu: plans kept per generation.")] = 30,
-    offspring_size: Annotated[int, typer.Option(**bounded("offspring_size"), help="lambda: children per generation.")] = 300,
-    mutation_rate: Annotated[float, typer.Option(**bounded("mutation_rate"), help="Per-gene mutation probability.")] = 0.1,
-    constraints: Annotated[ConstraintRule, typer.Option(help=CONSTRAINTS_HELP + " Islands use the same.")] = ConstraintRule.COUNT,
-    restart_after: Annotated[int, typer.Option(**bounded("restart_after"), help=RESTART_AFTER_HELP)] = 0,
+    population_size: Annotated[int, typer.Option(**bounded("population_size"), help=help_for("population_size"))] = 30,
+    offspring_size: Annotated[int, typer.Option(**bounded("offspring_size"), help=help_for("offspring_size"))] = 300,
+    mutation_rate: Annotated[float, typer.Option(**bounded("mutation_rate"), help=help_for("mutation_rate"))] = 0.1,
+    constraints: Annotated[ConstraintRule, typer.Option(help=help_for("constraints", after=" Islands use the same."))] = ConstraintRule.COUNT,
+    restart_after: Annotated[int, typer.Option(**bounded("restart_after"), help=help_for("restart_after"))] = 0,
     mode: Annotated[Mode, typer.Option(help="Zenoh mode of the coordinator.")] = Mode.PEER,
     zenoh_config: Annotated[Path | None, typer.Option(help="A whole Zenoh JSON5 config (deploy/); --listen/--connect override its endpoints.")] = None,
     resume: Annotated[Path | None, typer.Option(help="Continue the run checkpointed in this directory (same run id, settings, seed and stopping options unless given again; islands that kept running reconnect).")] = None,
     resume_if_present: Annotated[bool, typer.Option("--resume-if-present", help="Resume from --out if it holds a checkpoint, else start afresh (for service managers that restart on failure).")] = False,
     checkpoint_every: Annotated[int, typer.Option(**bounded("checkpoint_every"), help="Checkpoint every this many rounds (and whenever the global front changed, at most once a second).")] = 3,
-    cp_seed_s: Annotated[float, typer.Option(**bounded("cp_seed_s"), help="Deterministic seconds of CP-SAT each island spends on seed plans for its generation 0, with its own seed (0: off, the paper's random start).")] = DEFAULT_CP_SEED_S,
+    cp_seed_s: Annotated[float, typer.Option(**bounded("cp_seed_s"), help=help_for("cp_seed_s", after=" The check runs before the mission is published, not again on --resume."))] = DEFAULT_CP_SEED_S,
 ) -> None:
     """Publish MISSION, hand out strategy mixes, merge the islands' fronts, stop by the rule, write --out.
 
@@ -164,10 +185,20 @@ def coordinator(
         typer.echo(f"run {run}: waiting for {islands} islands on {', '.join(locators)}; "
                    f"start them with: wrnsga island --connect <endpoint> --run-id {run}", err=True)
 
+    try:
+        # A resumed run's mission was checked when the run began.
+        fitness = _checked_mission(mission, run_settings.cp_seed_s if checkpoint is None else 0.0)
+    except InfeasibleMissionError as error:
+        typer.echo(str(error), err=True)
+        raise typer.Exit(EXIT_INFEASIBLE) from None
+    except MissionError as error:
+        typer.echo(str(error), err=True)
+        raise typer.Exit(EXIT_INVALID_INPUT) from None
+
     stop = threading.Event()
     try:
         with stop_on_signals(stop):
-            outcome = coordinate(mission, out, options, stop, on_ready=announce)
+            outcome = coordinate(mission, out, options, stop, on_ready=announce, fitness=fitness)
     except (MissionError, CheckpointError) as error:
         typer.echo(str(error), err=True)
         raise typer.Exit(EXIT_INVALID_INPUT) from None

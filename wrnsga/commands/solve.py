@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Annotated
 import numpy as np
 import typer
 
-from wrnsga.options import bounded
+from wrnsga.options import bounded, help_for
 from common.errors import InfeasibleMissionError, MissionError, Problem
 from common.reports.outputs import EXACT_HV_MAX_POINTS
 from common.search.plan_archive import DEFAULT_ARCHIVE_MAX_PLANS, ArchiveKind, parse_epsilon
@@ -22,7 +22,7 @@ from common.search.strategies import StrategyKind, StrategyMix
 from common.search.survival import ConstraintRule
 from common.bus.wire import DEFAULT_ADAPT_EVERY, DEFAULT_CP_SEED_S, DEFAULT_SYNC_TIMEOUT_S, MixMode, TopologyKind
 from wrnsga.cli import app
-from wrnsga.commands.search_options import CONSTRAINTS_HELP, RESTART_AFTER_HELP
+from wrnsga.commands.mission_checks import warn_crossings
 
 if TYPE_CHECKING:
     from island.engine import Engine, EngineReport
@@ -81,16 +81,16 @@ def solve(
     dus: Annotated[StrategyKind | None, typer.Option(rich_help_panel="Search", help="DUS strategy (which UAVs, by distance); default harmonic.")] = None,
     dgs: Annotated[StrategyKind | None, typer.Option(rich_help_panel="Search", help="DGS strategy (which GCS, by distance); default harmonic.")] = None,
     seed: Annotated[int, typer.Option(rich_help_panel="Search", help="Random seed: same seed, same front.")] = 0,
-    max_generations: Annotated[int, typer.Option(rich_help_panel="Archive and stopping", **bounded("max_generations"), help="Stop after this many generations.")] = 1000,
+    max_generations: Annotated[int, typer.Option(rich_help_panel="Archive and stopping", **bounded("max_generations"), help=help_for("max_generations"))] = 1000,
     stall_generations: Annotated[int, typer.Option(rich_help_panel="Archive and stopping", **bounded("stall_generations"), help="Stop after this many generations without progress of the archive (island model: rounds of the global archive).")] = 10,
-    archive: Annotated[ArchiveKind, typer.Option(rich_help_panel="Archive and stopping", help="epsilon: at most one plan per box of --epsilon, progress = a new box (default); full: every non-dominated plan, the paper's rule.")] = ArchiveKind.EPSILON,
-    epsilon: Annotated[str | None, typer.Option(rich_help_panel="Archive and stopping", help="Box sizes of the epsilon archive, e.g. makespan_s=300,fuel_kg=20 (names as in front.csv; others keep the mission's defaults, written to summary.json).")] = None,
-    archive_max_plans: Annotated[int, typer.Option(rich_help_panel="Archive and stopping", **bounded("archive_max_plans"), help="The epsilon archive doubles every box size whenever it holds more plans than this (0: never; summary.json lists each widening).")] = DEFAULT_ARCHIVE_MAX_PLANS,
-    population_size: Annotated[int, typer.Option(rich_help_panel="Search", **bounded("population_size"), help="mu: plans kept per generation.")] = 30,
-    offspring_size: Annotated[int, typer.Option(rich_help_panel="Search", **bounded("offspring_size"), help="lambda: children per generation.")] = 300,
-    mutation_rate: Annotated[float, typer.Option(rich_help_panel="Search", **bounded("mutation_rate"), help="Per-gene mutation probability.")] = 0.1,
-    constraints: Annotated[ConstraintRule, typer.Option(rich_help_panel="Search", help=CONSTRAINTS_HELP)] = ConstraintRule.COUNT,
-    restart_after: Annotated[int, typer.Option(rich_help_panel="Search", **bounded("restart_after"), help=RESTART_AFTER_HELP)] = 0,
+    archive: Annotated[ArchiveKind, typer.Option(rich_help_panel="Archive and stopping", help=help_for("archive"))] = ArchiveKind.EPSILON,
+    epsilon: Annotated[str | None, typer.Option(rich_help_panel="Archive and stopping", help=help_for("epsilon"))] = None,
+    archive_max_plans: Annotated[int, typer.Option(rich_help_panel="Archive and stopping", **bounded("archive_max_plans"), help=help_for("archive_max_plans"))] = DEFAULT_ARCHIVE_MAX_PLANS,
+    population_size: Annotated[int, typer.Option(rich_help_panel="Search", **bounded("population_size"), help=help_for("population_size"))] = 30,
+    offspring_size: Annotated[int, typer.Option(rich_help_panel="Search", **bounded("offspring_size"), help=help_for("offspring_size"))] = 300,
+    mutation_rate: Annotated[float, typer.Option(rich_help_panel="Search", **bounded("mutation_rate"), help=help_for("mutation_rate"))] = 0.1,
+    constraints: Annotated[ConstraintRule, typer.Option(rich_help_panel="Search", help=help_for("constraints"))] = ConstraintRule.COUNT,
+    restart_after: Annotated[int, typer.Option(rich_help_panel="Search", **bounded("restart_after"), help=help_for("restart_after"))] = 0,
     exact_hypervolume: Annotated[
         bool,
         typer.Option(rich_help_panel="Output",
@@ -98,21 +98,21 @@ def solve(
     ] = False,
     threads: Annotated[int | None, typer.Option(rich_help_panel="Search", **bounded("threads"), help="Plans scored side by side by each island (default: the cores this process may use, divided among the islands); the front does not depend on it.")] = None,
     in_process: Annotated[bool, typer.Option(rich_help_panel="Island model", help="With --islands > 1: islands as threads of this process.")] = False,
-    migration_interval: Annotated[int, typer.Option(rich_help_panel="Island model", **bounded("migration_interval"), help="With --islands > 1: generations between migrations.")] = 5,
-    migrants: Annotated[int, typer.Option(rich_help_panel="Island model", **bounded("migrants"), help="With --islands > 1: plans sent to each neighbour.")] = 3,
-    report_interval: Annotated[int, typer.Option(rich_help_panel="Island model", **bounded("report_interval"), help="With --islands > 1: generations between an island's report ticks (it reports at a tick only if its front changed, else a heartbeat every 5th; --stall-generations counts ticks; ignored with --sync).")] = 1,
-    topology: Annotated[TopologyKind, typer.Option(rich_help_panel="Island model", help="With --islands > 1: who sends migrants to whom.")] = TopologyKind.RING,
-    sync: Annotated[bool, typer.Option("--sync/--no-sync", rich_help_panel="Island model", help="With --islands > 1: reproducible mode: migrants and fronts at fixed epochs, used in slot order (same seed, same front; --stall-generations counts epochs).")] = False,
-    sync_timeout: Annotated[float, typer.Option(rich_help_panel="Island model", **bounded("sync_timeout_s"), help="With --sync: seconds an epoch waits for a lost or slow island before the run goes on, no longer reproducible.")] = DEFAULT_SYNC_TIMEOUT_S,
-    mixes: Annotated[MixMode, typer.Option(rich_help_panel="Island model", help="With --islands > 1: fixed (each island keeps its mix) or adaptive (every --adapt-every rounds the least-credited island switches to a mix drawn by credit; summary.json's mix_history).")] = MixMode.FIXED,
-    adapt_every: Annotated[int, typer.Option(rich_help_panel="Island model", **bounded("adapt_every"), help="With --mixes adaptive: rounds (--sync: epochs) between switches.")] = DEFAULT_ADAPT_EVERY,
+    migration_interval: Annotated[int, typer.Option(rich_help_panel="Island model", **bounded("migration_interval"), help=help_for("migration_interval", before="With --islands > 1: "))] = 5,
+    migrants: Annotated[int, typer.Option(rich_help_panel="Island model", **bounded("migrants"), help=help_for("migrants", before="With --islands > 1: "))] = 3,
+    report_interval: Annotated[int, typer.Option(rich_help_panel="Island model", **bounded("report_interval"), help=help_for("report_interval", before="With --islands > 1: ", stall="--stall-generations"))] = 1,
+    topology: Annotated[TopologyKind, typer.Option(rich_help_panel="Island model", help=help_for("topology", before="With --islands > 1: "))] = TopologyKind.RING,
+    sync: Annotated[bool, typer.Option("--sync/--no-sync", rich_help_panel="Island model", help=help_for("sync", before="With --islands > 1: ", stall="--stall-generations"))] = False,
+    sync_timeout: Annotated[float, typer.Option(rich_help_panel="Island model", **bounded("sync_timeout_s"), help=help_for("sync_timeout_s"))] = DEFAULT_SYNC_TIMEOUT_S,
+    mixes: Annotated[MixMode, typer.Option(rich_help_panel="Island model", help=help_for("mixes", before="With --islands > 1: "))] = MixMode.FIXED,
+    adapt_every: Annotated[int, typer.Option(rich_help_panel="Island model", **bounded("adapt_every"), help=help_for("adapt_every"))] = DEFAULT_ADAPT_EVERY,
     time_limit: Annotated[float | None, typer.Option(rich_help_panel="Archive and stopping", **bounded("time_limit_s"), help="Stop after this many seconds of wall time, mission precompute included, on one island or many; the run keeps what it found.")] = None,
     restart: Annotated[bool, typer.Option("--restart/--no-restart", rich_help_panel="Island model", help="With --islands > 1: replace island processes that die.")] = True,
-    cp_seed_s: Annotated[float, typer.Option(rich_help_panel="Search", **bounded("cp_seed_s"), help="Deterministic seconds of CP-SAT: a check that some plan can be valid (an impossible mission stops here, exit 3, naming the constraints in conflict), then seed plans for generation 0 (each island its own). 0: off, the paper's random start.")] = DEFAULT_CP_SEED_S,
+    cp_seed_s: Annotated[float, typer.Option(rich_help_panel="Search", **bounded("cp_seed_s"), help=help_for("cp_seed_s"))] = DEFAULT_CP_SEED_S,
 ) -> None:
     """Search MISSION for non-dominated plans with WRNSGA-II and write them to --out."""
     # Imported here, not at the top: a refused option (exit 2) must not wait for numba.
-    from common.files.mission_file import crossing_problems, load_mission
+    from common.files.mission_file import load_mission
     from common.fitness.evaluator import OBJECTIVES
     from wrnsga.api import solve as solve_mission
 
@@ -123,9 +123,7 @@ def solve(
     stop: Callable[[], None] = lambda: None  # noqa: E731
     try:
         loaded = load_mission(mission)
-        crossings = crossing_problems(loaded)
-        for problem in crossings:
-            typer.echo(f"warning: {mission}: {problem}; every plan will break `path`", err=True)
+        crossings = warn_crossings(mission, loaded)
         if islands == 1 and sys.stderr.isatty():
             callback, stop = _progress_callback(max_generations, stall_generations)
         result = solve_mission(
@@ -216,21 +214,35 @@ def _outcome(result: "SolveResult", out: Path, crossings: list[Problem] | None =
                 f"({summary['evaluations']} evaluations, {summary['wall_time_s']:.1f} s, {stopped}{_seeding(summary)}); "
                 f"hypervolume {hv['value']:.4f}{'' if hv['exact'] else ' (estimate)'} on the front's own bounds, "
                 f"reference point {_reference_point(hv)}; written to {out}")
-    fewest = int(result.batch.violations.min()) if len(result.batch) else 0
+    rule = _constraint_rule(summary)
+    if not len(result.batch):
+        least = "0 violations each"
+    elif rule is ConstraintRule.CV:
+        least = f"cv {float(result.batch.cv.min()):.3g} each"
+    else:
+        least = f"{int(result.batch.violations.min())} violations each"
     seeded = f" ({_seeding(summary)[2:]})" if "seeding" in summary else ""
     return (f"no valid plan found in {summary['generations']} generations{seeded}; wrote the {len(result.batch)} "
-            f"least-violating plans ({fewest} violations each) with their violations to {out}"
+            f"least-violating plans ({least}) with their violations to {out}"
             f"{_breaks(result, crossings or []) if len(result.batch) else ''}"
-            + _least_violating(result))
+            + _least_violating(result, rule))
 
 
-def _least_violating(result: SolveResult) -> str:
-    """The instances of the front's plan with the least total violation, one per line."""
+def _constraint_rule(summary: dict[str, object]) -> ConstraintRule:
+    """The run's ranking of invalid plans, as summary.json's settings say (absent: count)."""
+    settings = summary.get("settings")
+    return ConstraintRule(settings.get("constraints", "count") if isinstance(settings, dict) else "count")
+
+
+def _least_violating(result: SolveResult, rule: ConstraintRule) -> str:
+    """The instances of the front's least-violating plan by the run's rule (count: the fewest
+    violations, then the least cv; cv: the least cv, then the fewest), one per line."""
     batch = result.batch
     if not len(batch):
         return ""
     cv = result.fitness.evaluate(batch.genomes).cv
-    best = int(np.lexsort((cv, batch.violations))[0])
+    keys = (batch.violations, cv) if rule is ConstraintRule.CV else (cv, batch.violations)
+    best = int(np.lexsort(keys)[0])  # the last key sorts first
     flown = result.fitness.timeline(batch.genomes, best)["violations"]
     assert isinstance(flown, dict)
     lines = [f"\nfront.json plan {best} (cv {flown['cv']:.3g}) breaks:"]
