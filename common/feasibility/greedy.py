@@ -50,97 +50,284 @@ def _task_sequence(core: Core, rng: np.random.Generator) -> list[int]:
     return sequence
 
 
-def _dependency_bound(core: Core, t: int, duration: int, start: np.ndarray, end: np.ndarray, placed: np.ndarray) -> int:
-    """The latest start that a dependency with an already placed task asks of t."""
-    bound = 0
+def _dependency_edges(core: Core, duration: np.ndarray) -> list[tuple[int, int, int]]:
+    """The kernel's difference constraints of every time dependency, (from, to, weight) with
+    s_to >= s_from + weight (common.fitness.kernel.schedule), for the durations chosen."""
+    edges: list[tuple[int, int, int]] = []
+    gap = GAP_TICKS
     for a, code, b in core.deps:
         a, b = int(a), int(b)
+        da, db = int(duration[a]), int(duration[b])
         relation = RELATIONS[int(code)]
-        if b == t and placed[a]:
-            sa, ea = int(start[a]), int(end[a])
-            bound = max(bound, {
-                Relation.BEFORE: ea, Relation.MEETS: ea, Relation.OVERLAPS: sa + GAP_TICKS,
-                Relation.STARTS: sa, Relation.DURING: ea - duration, Relation.FINISHES: ea - duration,
-                Relation.EQUALS: sa,
-            }[relation])
-        elif a == t and placed[b]:
-            sb, eb = int(start[b]), int(end[b])
-            bound = max(bound, {
-                Relation.BEFORE: 0, Relation.MEETS: sb - duration, Relation.OVERLAPS: 0,
-                Relation.STARTS: sb, Relation.DURING: sb, Relation.FINISHES: eb - duration,
-                Relation.EQUALS: sb,
-            }[relation])
-    return bound
+        edges += {
+            Relation.BEFORE: [(a, b, da)],
+            Relation.MEETS: [(a, b, da), (b, a, -da)],
+            Relation.OVERLAPS: [(a, b, gap), (b, a, gap - da), (a, b, da - db + gap)],
+            Relation.STARTS: [(a, b, 0), (b, a, 0)],
+            Relation.DURING: [(b, a, 0), (a, b, da - db)],
+            Relation.FINISHES: [(a, b, da - db), (b, a, db - da)],
+            Relation.EQUALS: [(a, b, 0), (b, a, 0), (a, b, da - db), (b, a, db - da)],
+        }[relation]
+    return edges
+
+
+class _Schedule:
+    """The placed tasks' earliest schedule as the kernel flies it: window openings, arrivals
+    over each UAV's sequence and every dependency between placed tasks, propagated to a fixed
+    point. Without it a later task's dependency pushes an earlier one (and all that follows it
+    on its UAVs) by hours that the greedy never sees: on generated 32-task missions its plans
+    then broke 30-40 windows and relations each."""
+
+    def __init__(self, core: Core) -> None:
+        self.core = core
+        n_t, n_u = core.n_tasks, core.n_uavs
+        self.duration = core.duration_ticks[:, 1].copy()
+        self.placed = np.zeros(n_t, bool)
+        self.assign = np.zeros((n_t, n_u), bool)
+        self.sequences: list[list[int]] = [[] for _ in range(n_u)]
+        self.start = np.zeros(n_t, np.int64)
+
+    def propagate(self, assign: np.ndarray, sequences: list[list[int]], placed: np.ndarray,
+                  duration: np.ndarray) -> tuple[np.ndarray, bool]:
+        """Earliest starts of the placed tasks under `assign`/`sequences`; whether they settle."""
+        core = self.core
+        n_t = core.n_tasks
+        start = np.maximum(core.window_lo_ticks, 0).astype(np.int64)
+        froms, tos, weights = [], [], []
+        for u, sequence in enumerate(sequences):
+            if not sequence:
+                continue
+            first = sequence[0]
+            start[first] = max(start[first], int(core.leg_ticks[u, n_t, first]))
+            for a, b in itertools.pairwise(sequence):
+                froms.append(a)
+                tos.append(b)
+                weights.append(int(duration[a]) + int(core.leg_ticks[u, a, b]))
+        for a, b, w in _dependency_edges(core, duration):
+            if placed[a] and placed[b]:
+                froms.append(a)
+                tos.append(b)
+                weights.append(w)
+        if not froms:
+            return start, True
+        f, t, w = np.array(froms), np.array(tos), np.array(weights, np.int64)
+        for _ in range(n_t + 1):
+            candidate = start[f] + w
+            before = start.copy()
+            np.maximum.at(start, t, candidate)
+            if np.array_equal(before, start):
+                return start, True
+        return start, False
+
+
+def _late_ticks(core: Core, start: np.ndarray, duration: np.ndarray, placed: np.ndarray) -> int:
+    """How far the placed tasks end past their windows, summed."""
+    hi = core.window_hi_ticks
+    late = np.where(placed & (hi >= 0), start + duration - hi, 0)
+    return int(np.maximum(late, 0).sum())
+
+
+_MARGIN = 0.995  # as the seed model: fuel, range and flight time kept this far inside their limits
+
+
+def _overflow(core: Core, u: int, sequence: list[int], start: np.ndarray, duration: np.ndarray) -> float:
+    """How far UAV u's flight over `sequence` (earliest schedule `start`) goes past its
+    endurance, fuel or range, as a sum of fractions of each limit (0: within all three)."""
+    if not sequence:
+        return 0.0
+    base = core.n_tasks
+    nodes = [base, *sequence, base]
+    legs = list(itertools.pairwise(nodes))
+    takeoff = int(start[sequence[0]]) - int(core.leg_ticks[u, base, sequence[0]])
+    landing = int(start[sequence[-1]] + duration[sequence[-1]]) + int(core.leg_ticks[u, sequence[-1], base])
+    flight = landing - takeoff
+    wait = int(core.wait_burn_mg_tick[u])
+    fuel = wait * flight + sum(int(core.leg_fuel_mg[u, a, b]) - wait * int(core.leg_ticks[u, a, b]) for a, b in legs)
+    fuel += sum(int(core.sensor_burn_mg_tick[t, u]) * int(duration[t]) for t in sequence)
+    distance = sum(int(core.leg_dist_e4nm[u, a, b]) for a, b in legs)
+    distance += sum(int(core.task_dist_e4nm_tick[u]) * int(duration[t]) for t in sequence)
+    over = 0.0
+    for used, limit in ((flight, core.max_flight_ticks[u]), (fuel, core.fuel_mg[u]), (distance, core.range_e4nm[u])):
+        bound = float(limit) * _MARGIN
+        if bound > 0 and used > bound:
+            over += (used - bound) / bound
+    return over
+
+
+def _covered(core: Core, u: int, sequence: list[int]) -> bool:
+    """Some GCS that accepts u's type has all of its flight over `sequence` in range."""
+    nodes = [core.n_tasks, *sequence, core.n_tasks]
+    froms, tos = nodes[:-1], nodes[1:]
+    return any(core.leg_in_reach[u, froms, tos, g].all() and core.task_in_reach[sequence, g].all()
+               for g in range(core.n_gcs) if core.gcs_accepts[u, g])
+
+
+def _same_groups(core: Core) -> list[list[int]]:
+    """Each task's group under the `same` vehicle dependencies (their transitive closure)."""
+    root = list(range(core.n_tasks))
+
+    def find(t: int) -> int:
+        while root[t] != t:
+            t = root[t]
+        return t
+
+    for a, code, b in core.vdeps:
+        if int(code) == 0:
+            root[find(int(a))] = find(int(b))
+    members: dict[int, list[int]] = {}
+    for t in range(core.n_tasks):
+        members.setdefault(find(t), []).append(t)
+    return [members[find(t)] for t in range(core.n_tasks)]
 
 
 def _one_plan(core: Core, rng: np.random.Generator) -> tuple[Genomes, Hint]:
     n_t, n_u = core.n_tasks, core.n_uavs
     base = n_t
-    last = np.full(n_u, base, np.int64)  # each UAV's last task (base: none yet)
-    free_at = np.zeros(n_u, np.int64)  # when it ends
-    start = np.zeros(n_t, np.int64)
-    end = np.zeros(n_t, np.int64)
-    placed = np.zeros(n_t, bool)
-    assign = np.zeros((n_t, n_u), bool)
-    sequences: list[list[int]] = [[] for _ in range(n_u)]
-    capacity = int(sum(min(int(m), int(core.gcs_accepts[:, g].sum())) for g, m in enumerate(core.gcs_max_uavs)))
+    book = _Schedule(core)
+    assign, sequences, placed, duration = book.assign, book.sequences, book.placed, book.duration
+    start = book.start
+    gcs = _GcsMatching(core)
+    groups = _same_groups(core)
     for t in _task_sequence(core, rng):
         candidates = [u for u in range(n_u) if core.eligible[t, u]]
-        for a, code, b in core.vdeps:  # respect vehicle dependencies with placed tasks
+        # `same` vehicle dependencies: one UAV for the whole group they join (a UAV that does
+        # all of the group placed so far, and can do the rest); `different`: not a partner's.
+        group = groups[t]
+        done = [m for m in group if placed[m]]
+        shared = [u for u in candidates if all(assign[m, u] for m in done) and core.eligible[group, u].all()]
+        shared = shared or [u for u in candidates if all(assign[m, u] for m in done)]
+        candidates = shared or candidates
+        for a, code, b in core.vdeps:
             partner = int(b) if int(a) == t else int(a) if int(b) == t else -1
-            if partner < 0 or not placed[partner]:
-                continue
-            theirs = [u for u in candidates if assign[partner, u]]
-            if int(code) == 0 and theirs:
-                candidates = theirs
-            elif int(code) == 1:
+            if int(code) == 1 and partner >= 0 and placed[partner]:
                 candidates = [u for u in candidates if not assign[partner, u]] or candidates
-        if int((assign.any(axis=0)).sum()) >= capacity:  # no GCS room for another UAV
-            candidates = [u for u in candidates if assign[:, u].any()] or candidates
+        # A UAV not yet flying needs a GCS of its type with room (others may move to make it).
+        candidates = [u for u in candidates if gcs.has(u) or gcs.can_add(u)] or candidates
         if not candidates:
             candidates = [int(rng.integers(n_u))]
+        end = start + duration
         arrival = {}
         for u in candidates:
-            leg = int(core.leg_ticks[u, last[u], t])
-            arrival[u] = free_at[u] + (leg if leg >= 0 else core.horizon_ticks // 4)
-        by_arrival = sorted(candidates, key=lambda u: (arrival[u] + rng.uniform(0.0, 0.05) * (1 + arrival[u]), u))
-        best: tuple[float, int, list[int]] | None = None
+            last = sequences[u][-1] if sequences[u] else base
+            leg = int(core.leg_ticks[u, last, t])
+            origin = int(end[last]) if last != base else 0
+            arrival[u] = origin + (leg if leg >= 0 else core.horizon_ticks // 4)
+        # The earliest begin (arrival or window opening) first; among equal begins a UAV already
+        # flying, so that fresh ones are left for the later tasks (a UAV takes off once).
+        lo = int(core.window_lo_ticks[t])
+        noise = rng.uniform(0.0, 0.05, n_u)
+        by_arrival = sorted(candidates, key=lambda u: (max(arrival[u], lo), not sequences[u],
+                                                       arrival[u] * (1 + noise[u]), u))
+        # UAVs that could fly t (alone, started on arrival or at its window) within their
+        # endurance, fuel and range come first: the earliest arrival is often a UAV that has
+        # waited airborne for hours.
+        estimate = start.copy()
+        fits = []
+        for u in by_arrival:
+            estimate[t] = max(arrival[u], int(core.window_lo_ticks[t]))
+            route = [*sequences[u], t]
+            fits.append(_overflow(core, u, route, estimate, duration) == 0.0 and _covered(core, u, route))
+        by_arrival = [u for u, ok in zip(by_arrival, fits) if ok] + [u for u, ok in zip(by_arrival, fits) if not ok]
+        best: tuple[tuple[int, float, int, int], list[int], np.ndarray, np.ndarray] | None = None
+        placed[t] = True
         for k in range(1, min(int(core.k_max[t]), len(by_arrival)) + 1):
             team = by_arrival[:k]
-            duration = int(core.duration_ticks[t, k])
-            begin = max(max(arrival[u] for u in team), int(core.window_lo_ticks[t]),
-                        _dependency_bound(core, t, duration, start, end, placed))
-            finish = begin + duration
-            if best is None or finish < best[0]:
-                best = (finish, begin, team)
+            trial_duration = duration.copy()
+            trial_duration[t] = int(core.duration_ticks[t, k])
+            trial_assign = assign.copy()
+            trial_assign[t, team] = True
+            trial_sequences = [[*s, t] if u in team else s for u, s in enumerate(sequences)]
+            trial_start, settled = book.propagate(trial_assign, trial_sequences, placed, trial_duration)
+            # Least lateness over all placed tasks first (a push that breaks an earlier window
+            # counts), then the earliest finish of t.
+            # Then what the team's flights go past their endurance, fuel and range, then the
+            # fewest UAVs (a large team ends t early but leaves every other task waiting).
+            late = _late_ticks(core, trial_start, trial_duration, placed) + (0 if settled else core.horizon_ticks)
+            over = sum(_overflow(core, u, trial_sequences[u], trial_start, trial_duration) for u in team)
+            score = (late, over, k, int(trial_start[t] + trial_duration[t]))
+            if best is None or score < best[0]:
+                best = (score, team, trial_start, trial_duration)
         assert best is not None
-        finish, begin, team = best
-        start[t], end[t], placed[t] = begin, finish, True
+        _, team, new_start, new_duration = best
+        start[:] = new_start
+        duration[:] = new_duration
         for u in team:
+            if not gcs.has(u):
+                gcs.add(u)
             assign[t, u] = True
             sequences[u].append(t)
-            last[u] = t
-            free_at[u] = finish
-    return _genomes(core, assign, sequences, start), Hint(assign, tuple(tuple(s) for s in sequences), start, _gcs(core, assign))
+    chosen = _GcsMatching(core, sequences).chosen_for(sorted(gcs.of))
+    return _genomes(core, assign, sequences, start, chosen), Hint(assign, tuple(tuple(s) for s in sequences), start, chosen)
 
 
-def _gcs(core: Core, assign: np.ndarray) -> np.ndarray:
-    """Each used UAV to the nearest accepting GCS with room, the others to the nearest accepting."""
-    load = np.zeros(core.n_gcs, np.int64)
-    chosen = np.zeros(core.n_uavs, np.int64)
-    for u in range(core.n_uavs):
-        pool = [g for g in range(core.n_gcs) if core.gcs_accepts[u, g]] or list(range(core.n_gcs))
-        pool.sort(key=lambda g: core.gcs_distance[u, g])
-        if assign[:, u].any():
-            roomy = [g for g in pool if load[g] < core.gcs_max_uavs[g]]
-            chosen[u] = (roomy or pool)[0]
-            load[chosen[u]] += 1
-        else:
-            chosen[u] = pool[0]
-    return chosen
+class _GcsMatching:
+    """Flying UAVs matched to GCSs that accept their type, at most max_uavs each (augmenting
+    paths, Kuhn's algorithm): a UAV joins only if a matching with it exists."""
+
+    def __init__(self, core: Core, sequences: list[list[int]] | None = None) -> None:
+        self.core = core
+        self.of: dict[int, int] = {}  # UAV -> GCS
+        self.load = np.zeros(core.n_gcs, np.int64)
+        self.sequences = sequences  # given: GCSs whose range covers the UAV's whole flight first
+
+    def has(self, u: int) -> bool:
+        return u in self.of
+
+    def _pool(self, u: int) -> list[int]:
+        core = self.core
+        pool = sorted((g for g in range(core.n_gcs) if core.gcs_accepts[u, g]), key=lambda g: core.gcs_distance[u, g])
+        if self.sequences is None or not self.sequences[u]:
+            return pool
+        sequence = self.sequences[u]
+        nodes = [core.n_tasks, *sequence, core.n_tasks]
+        froms, tos = nodes[:-1], nodes[1:]
+        covers = [g for g in pool if core.leg_in_reach[u, froms, tos, g].all() and core.task_in_reach[sequence, g].all()]
+        return covers + [g for g in pool if g not in covers]
+
+    def _augment(self, u: int, of: dict[int, int], load: np.ndarray, seen: set[int]) -> bool:
+        for g in self._pool(u):
+            if g in seen:
+                continue
+            seen.add(g)
+            if load[g] < self.core.gcs_max_uavs[g]:
+                of[u] = g
+                load[g] += 1
+                return True
+            for v in [v for v, h in of.items() if h == g]:
+                if v == u:
+                    continue
+                del of[v]
+                load[g] -= 1
+                if self._augment(v, of, load, seen):
+                    of[u] = g
+                    load[g] += 1
+                    return True
+                of[v] = g
+                load[g] += 1
+        return False
+
+    def can_add(self, u: int) -> bool:
+        return self._augment(u, dict(self.of), self.load.copy(), set())
+
+    def add(self, u: int) -> None:
+        if not self._augment(u, self.of, self.load, set()):  # no room anywhere: the nearest (a violation)
+            pool = self._pool(u) or list(range(self.core.n_gcs))
+            self.of[u] = pool[0] if pool else 0
+            self.load[self.of[u]] += 1
+
+    def chosen_for(self, flying: list[int]) -> np.ndarray:
+        """Each flying UAV's GCS (matched in turn); the others the nearest accepting one."""
+        for u in flying:
+            self.add(u)
+        chosen = np.zeros(self.core.n_uavs, np.int64)
+        for u in range(self.core.n_uavs):
+            pool = self._pool(u) or list(range(self.core.n_gcs))
+            chosen[u] = self.of.get(u, pool[0])
+        return chosen
 
 
-def _genomes(core: Core, assign: np.ndarray, sequences: list[list[int]], start: np.ndarray) -> Genomes:
+def _genomes(core: Core, assign: np.ndarray, sequences: list[list[int]], start: np.ndarray,
+             gcs: np.ndarray) -> Genomes:
     n_t, n_u = core.n_tasks, core.n_uavs
     base = n_t
     genomes = Genomes.empty(1, n_t, n_u)
@@ -155,7 +342,7 @@ def _genomes(core: Core, assign: np.ndarray, sequences: list[list[int]], start: 
             else:
                 genomes.path_profile[0, b, u] = profile
                 genomes.sensor[0, b, u] = max(int(core.sensor[b, u]), 0)
-    genomes.gcs[0] = _gcs(core, assign)
+    genomes.gcs[0] = gcs
     return genomes
 
 
