@@ -30,6 +30,11 @@ def _task_sequence(core: Core, rng: np.random.Generator) -> list[int]:
             successors[int(a)].add(int(b))
         elif relation in _B_FIRST:
             successors[int(b)].add(int(a))
+    partners: list[set[int]] = [set() for _ in range(n_t)]
+    for a, code, b in core.deps:
+        if RELATIONS[int(code)] is not Relation.BEFORE:
+            partners[int(a)].add(int(b))
+            partners[int(b)].add(int(a))
     indegree = np.zeros(n_t, np.int64)
     for t in range(n_t):
         for s in successors[t]:
@@ -47,6 +52,8 @@ def _task_sequence(core: Core, rng: np.random.Generator) -> list[int]:
         sequence.append(t)
         for s in successors[t]:
             indegree[s] -= 1
+        for s in partners[t]:  # a synchronised partner next, while t's UAVs are still near it
+            priority[s] = min(priority[s], -1.0 - len(sequence))
     return sequence
 
 
@@ -127,6 +134,7 @@ def _late_ticks(core: Core, start: np.ndarray, duration: np.ndarray, placed: np.
     return int(np.maximum(late, 0).sum())
 
 
+_ALTERNATIVES = 3  # UAVs tried alone for each task (the earliest and the next ones)
 _MARGIN = 0.995  # as the seed model: fuel, range and flight time kept this far inside their limits
 
 
@@ -230,8 +238,13 @@ def _one_plan(core: Core, rng: np.random.Generator) -> tuple[Genomes, Hint]:
         by_arrival = [u for u, ok in zip(by_arrival, fits) if ok] + [u for u, ok in zip(by_arrival, fits) if not ok]
         best: tuple[tuple[int, float, int, int], list[int], np.ndarray, np.ndarray] | None = None
         placed[t] = True
-        for k in range(1, min(int(core.k_max[t]), len(by_arrival)) + 1):
-            team = by_arrival[:k]
+        teams = [by_arrival[:k] for k in range(1, min(int(core.k_max[t]), len(by_arrival)) + 1)]
+        teams += [[u] for u in by_arrival[1:_ALTERNATIVES]]  # the next UAVs alone, if the first pushes a window
+        tried = 0
+        while tried < len(teams):
+            team = teams[tried]
+            tried += 1
+            k = len(team)
             trial_duration = duration.copy()
             trial_duration[t] = int(core.duration_ticks[t, k])
             trial_assign = assign.copy()
@@ -247,6 +260,10 @@ def _one_plan(core: Core, rng: np.random.Generator) -> tuple[Genomes, Hint]:
             score = (late, over, k, int(trial_start[t] + trial_duration[t]))
             if best is None or score < best[0]:
                 best = (score, team, trial_start, trial_duration)
+            if tried == len(teams) and best[0][0] >= core.horizon_ticks and len(teams) < len(by_arrival) + 1:
+                # Every team so far closes a cycle (t's dependency pushes a task that precedes
+                # t on its UAV): try every other UAV alone before accepting one.
+                teams += [[u] for u in by_arrival if [u] not in teams]
         assert best is not None
         _, team, new_start, new_duration = best
         start[:] = new_start
