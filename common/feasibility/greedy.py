@@ -196,6 +196,10 @@ def _one_plan(core: Core, rng: np.random.Generator) -> tuple[Genomes, Hint]:
     start = book.start
     gcs = _GcsMatching(core)
     groups = _same_groups(core)
+    # Half the plans let near-equal begins trade places (diversity); the others keep the rule
+    # exact (on generated 32-task missions the exact rule gave plans with fewer violations).
+    jitter = float(rng.choice([0.0, 0.05]))
+    fewest = bool(rng.random() < 0.5)  # multi-UAV tasks: the fewest UAVs, or the earliest end
     for t in _task_sequence(core, rng):
         candidates = [u for u in range(n_u) if core.eligible[t, u]]
         # `same` vehicle dependencies: one UAV for the whole group they join (a UAV that does
@@ -224,7 +228,7 @@ def _one_plan(core: Core, rng: np.random.Generator) -> tuple[Genomes, Hint]:
         # flying, so that fresh ones are left for the later tasks (a UAV takes off once).
         lo = int(core.window_lo_ticks[t])
         noise = rng.uniform(0.0, 0.05, n_u)
-        by_arrival = sorted(candidates, key=lambda u: (max(arrival[u], lo), not sequences[u],
+        by_arrival = sorted(candidates, key=lambda u: (max(arrival[u], lo) * (1 + jitter * noise[u]), not sequences[u],
                                                        arrival[u] * (1 + noise[u]), u))
         # UAVs that could fly t (alone, started on arrival or at its window) within their
         # endurance, fuel and range come first: the earliest arrival is often a UAV that has
@@ -253,11 +257,11 @@ def _one_plan(core: Core, rng: np.random.Generator) -> tuple[Genomes, Hint]:
             trial_start, settled = book.propagate(trial_assign, trial_sequences, placed, trial_duration)
             # Least lateness over all placed tasks first (a push that breaks an earlier window
             # counts), then the earliest finish of t.
-            # Then what the team's flights go past their endurance, fuel and range, then the
-            # fewest UAVs (a large team ends t early but leaves every other task waiting).
+            # Then what the team's flights go past their endurance, fuel and range, then (half the
+            # plans) the fewest UAVs: a large team ends t early but leaves other tasks waiting.
             late = _late_ticks(core, trial_start, trial_duration, placed) + (0 if settled else core.horizon_ticks)
             over = sum(_overflow(core, u, trial_sequences[u], trial_start, trial_duration) for u in team)
-            score = (late, over, k, int(trial_start[t] + trial_duration[t]))
+            score = (late, over, k if fewest else 0, int(trial_start[t] + trial_duration[t]))
             if best is None or score < best[0]:
                 best = (score, team, trial_start, trial_duration)
             if tried == len(teams) and best[0][0] >= core.horizon_ticks and len(teams) < len(by_arrival) + 1:
