@@ -35,7 +35,8 @@ class Core:
     hi rounded up (hi -1: no window); deps (D, 3): (a, relation index, b); vdeps (V, 3):
     (a, 0 same / 1 different, b); gcs_accepts (U, G); gcs_max_uavs (G,); sensor (T, U): the
     cheapest accepted sensor of u for t (-1 if none); horizon_ticks: an upper bound of any
-    start time of the model.
+    start time of the model; leg_proved_clear (U, T + 1, T + 1): the chosen profile is proved
+    clear of the terrain (all True for the check).
     """
 
     n_tasks: int
@@ -56,6 +57,7 @@ class Core:
     sensor: np.ndarray
     max_flight_ticks: np.ndarray
     horizon_ticks: int
+    leg_proved_clear: np.ndarray
     leg_in_reach: np.ndarray
     task_in_reach: np.ndarray
     leg_fuel_mg: np.ndarray
@@ -107,6 +109,7 @@ class Core:
             gcs_distance=np.asarray(space.gcs_distance), sensor=sensor,
             max_flight_ticks=np.floor(np.asarray(tb.uav_max_flight_time_s) * TICKS_PER_S).astype(np.int64),
             horizon_ticks=horizon,
+            leg_proved_clear=np.take_along_axis(np.asarray(tb.leg_clear), profile[..., None], axis=3)[..., 0] | (not flown),
             **_flown(fitness, profile, sensor),
         )
 

@@ -117,11 +117,11 @@ class _Schedule:
                 weights.append(w)
         if not froms:
             return start, True
-        f, t, w = np.array(froms), np.array(tos), np.array(weights, np.int64)
+        edge_from, edge_to, edge_weight = np.array(froms), np.array(tos), np.array(weights, np.int64)
         for _ in range(n_t + 1):
-            candidate = start[f] + w
+            candidate = start[edge_from] + edge_weight
             before = start.copy()
-            np.maximum.at(start, t, candidate)
+            np.maximum.at(start, edge_to, candidate)
             if np.array_equal(before, start):
                 return start, True
         return start, False

@@ -108,6 +108,8 @@ class CoreModel:
                 for b in [base, *tasks]:
                     if a == b or core.leg_ticks[u, a, b] < 0:
                         continue
+                    if not named and not _order_allowed(core, u, a, b):
+                        continue
                     literal = model.new_bool_var(f"arc_{u}_{a}_{b}")
                     arcs[a, b] = literal
                     circuit.append((0 if a == base else a + 1, 0 if b == base else b + 1, literal))
@@ -300,6 +302,16 @@ class CoreModel:
     def taken_arcs(self, value: cp_model.CpSolver | cp_model.CpSolverSolutionCallback) -> list[cp_model.IntVar]:
         return [var for arcs in self.arcs for var in arcs.values() if value.boolean_value(var)]
 
+    def unclear_arcs(self, value: cp_model.CpSolver | cp_model.CpSolverSolutionCallback) -> list[cp_model.IntVar]:
+        """The legs of a solution that are not proved clear of the terrain."""
+        return [var for u, arcs in enumerate(self.arcs) for (a, b), var in arcs.items()
+                if value.boolean_value(var) and not self.core.leg_proved_clear[u, a, b]]
+
+    def forbid_each(self, arcs: list[cp_model.IntVar]) -> None:
+        """No later solution flies any of these arcs."""
+        for arc in arcs:
+            self.model.add(arc == 0)
+
     def forbid(self, arcs: list[cp_model.IntVar]) -> None:
         """No later solution flies all of these arcs (a plan the real fitness refused)."""
         if arcs:
@@ -344,6 +356,22 @@ class CoreModel:
                 pool = accepting or list(range(core.n_gcs))
                 genomes.gcs[0, u] = min(pool, key=lambda g: core.gcs_distance[u, g])
         return genomes
+
+
+def _order_allowed(core: Core, u: int, a: int, b: int) -> bool:
+    """Whether u can fly task b right after a as the windows allow: a's earliest end (its
+    window's opening, its shortest duration) plus the leg, no later than b's latest start.
+    Only the seed model drops the other arcs (the check's windows are assumptions that may be
+    switched off); on generated 48-task missions this keeps about a third of the arcs."""
+    base = core.n_tasks
+    if a == base or b == base:
+        return True
+    hi = int(core.window_hi_ticks[b])
+    if hi < 0:
+        return True
+    earliest_end = int(core.window_lo_ticks[a]) + int(core.duration_ticks[a, int(core.k_max[a])])
+    latest_start = hi - int(core.duration_ticks[b, int(core.k_max[b])])
+    return earliest_end + int(core.leg_ticks[u, a, b]) <= latest_start
 
 
 def _relation(relation: Relation, sa: LinearExpr, ea: LinearExpr, sb: LinearExpr, eb: LinearExpr) -> list[cp_model.BoundedLinearExpression | bool]:

@@ -24,17 +24,22 @@ from common.mission.encoding import Genomes
 from common.search.pareto import plan_keys, unique_rows
 
 if TYPE_CHECKING:
+    from ortools.sat.python import cp_model
+
     from common.feasibility.model import CoreModel
 
-__all__ = ["N_GREEDY", "OBJECTIVE_KINDS", "SeedResult", "seed_plans"]
+__all__ = ["N_GREEDY", "OBJECTIVE_KINDS", "SeedResult", "scaled_budget", "seed_plans", "seed_solver"]
 
 N_GREEDY = 16
+FIRST_SHARE = 2 / 3  # of the budget, for the first solve
+TASKS_PER_BUDGET = 16  # --cp-seed-s is per this many tasks (scaled_budget)
 #: What the successive CP solves minimise: the latest landing, the UAVs' total flight time, and
 #: the number of UAVs used (then the latest landing): three corners of the front.
 OBJECTIVE_KINDS = ("makespan", "flight_time", "uavs")
 _MAX_RETRIES = 4  # re-solves after a refused plan, per objective
 _MAX_SOLUTIONS = 6  # solutions kept per solve (the improving ones, last first)
 SEPARATION = FAMILIES.index("separation")
+GROUND = FAMILIES.index("ground")
 
 
 @dataclass(frozen=True, slots=True)
@@ -73,9 +78,12 @@ def seed_plans(fitness: Fitness, budget_s: float, seed: int) -> SeedResult:
     plans = [greedy]
     statuses: list[str] = []
     spent = 0.0
-    per_solve = budget_s / len(OBJECTIVE_KINDS)
+    budget_s = scaled_budget(budget_s, core.n_tasks)
     hint = hints[int(np.argmin(scored))]
     for i, kind in enumerate(OBJECTIVE_KINDS):
+        # The first solve, from the greedy hint, gets two thirds: the later ones start from a CP
+        # solution and need little. What a solve leaves, the next may use.
+        per_solve = (budget_s - spent) * (FIRST_SHARE if i == 0 else 1.0 / (len(OBJECTIVE_KINDS) - i))
         built = CoreModel.build(core, fitness.mission, named=False, earliest=True)
         _objective(built, kind)
         built.hint(hint)
@@ -84,7 +92,7 @@ def seed_plans(fitness: Fitness, budget_s: float, seed: int) -> SeedResult:
             if left <= 0.01:
                 break
             collector = _Collector(built)
-            solver = solver_for(left, int(seed) * 7919 + i)
+            solver = seed_solver(left, int(seed) * 7919 + i)
             status = solver.solve(built.model, collector.callback)
             used = float(solver.deterministic_time)
             spent += used
@@ -101,14 +109,38 @@ def seed_plans(fitness: Fitness, budget_s: float, seed: int) -> SeedResult:
                 break
             for k, arcs in enumerate(collector.arcs):
                 pairs = too_close_arcs(fitness, found.take([k])) if scores.violations[k, SEPARATION] else []
-                if pairs and scores.total[k] == scores.violations[k, SEPARATION]:
-                    built.forbid_pairs(pairs)  # only separation: those legs may not be flown together
+                unclear = collector.unclear[k] if scores.violations[k, GROUND] else []
+                targeted = scores.violations[k, SEPARATION] + scores.violations[k, GROUND]
+                if (pairs or unclear) and scores.total[k] == targeted:
+                    # only separation and terrain: those legs may not be flown together, and the
+                    # legs not proved clear of the terrain not at all (generated 48-task missions:
+                    # the first CP plans broke nothing else)
+                    built.forbid_pairs(pairs)
+                    built.forbid_each(unclear)
                 else:
                     built.forbid(arcs)
     genomes = Genomes.concat(plans)
     genomes = genomes.take(unique_rows(plan_keys(genomes)))
     valid = int((fitness.evaluate(genomes).total == 0).sum())
     return SeedResult(genomes, valid, greedy_valid, tuple(statuses), time.perf_counter() - began, spent)
+
+
+def scaled_budget(budget_s: float, n_tasks: int) -> float:
+    """The seed's deterministic budget: `budget_s` per 16 tasks (the paper's largest mission),
+    never less than `budget_s`. The seed model grows as UAVs x tasks squared; on generated
+    48-task, 20-UAV missions a first solution took 2.5 deterministic s, more than the whole
+    default 2 s (docs/MODEL.md section 12)."""
+    return float(budget_s) * max(1.0, n_tasks / TASKS_PER_BUDGET)
+
+
+def seed_solver(budget_s: float, seed: int) -> cp_model.CpSolver:
+    """The check's solver (one worker, fixed seed, deterministic time) without the LP
+    relaxation and probing: on the seed model they took the budget without a first solution
+    (generated 32-task mission: UNKNOWN after 2 s with them, OPTIMAL in 1.7 s without the LP)."""
+    solver = solver_for(budget_s, seed)
+    solver.parameters.linearization_level = 0
+    solver.parameters.cp_model_probing_level = 0
+    return solver
 
 
 def _objective(built: CoreModel, kind: str) -> None:
@@ -137,11 +169,13 @@ class _Collector:
             def on_solution_callback(self) -> None:
                 outer.plans.append(built.decode(self))
                 outer.arcs.append(built.taken_arcs(self))
+                outer.unclear.append(built.unclear_arcs(self))
                 outer.hint = built.hint_of(self)
                 if len(outer.plans) > _MAX_SOLUTIONS:
-                    del outer.plans[0], outer.arcs[0]
+                    del outer.plans[0], outer.arcs[0], outer.unclear[0]
 
         self.hint: Hint | None = None
         self.plans: list[Genomes] = []
         self.arcs: list[list[cp_model.IntVar]] = []
+        self.unclear: list[list[cp_model.IntVar]] = []
         self.callback = Callback()
