@@ -299,23 +299,25 @@ class CoreModel:
         starts = np.array([value.value(s) for s in self.start], np.int64)
         return Hint(assign, tuple(sequences), starts, gcs)
 
-    def taken_arcs(self, value: cp_model.CpSolver | cp_model.CpSolverSolutionCallback) -> list[cp_model.IntVar]:
-        return [var for arcs in self.arcs for var in arcs.values() if value.boolean_value(var)]
+    def taken_arcs(self, value: cp_model.CpSolver | cp_model.CpSolverSolutionCallback) -> list[tuple[int, int, int]]:
+        """The solution's legs as (UAV, from node, to node)."""
+        return [(u, a, b) for u, arcs in enumerate(self.arcs) for (a, b), var in arcs.items() if value.boolean_value(var)]
 
-    def unclear_arcs(self, value: cp_model.CpSolver | cp_model.CpSolverSolutionCallback) -> list[cp_model.IntVar]:
-        """The legs of a solution that are not proved clear of the terrain."""
-        return [var for u, arcs in enumerate(self.arcs) for (a, b), var in arcs.items()
-                if value.boolean_value(var) and not self.core.leg_proved_clear[u, a, b]]
+    def unclear_arcs(self, value: cp_model.CpSolver | cp_model.CpSolverSolutionCallback) -> list[tuple[int, int, int]]:
+        """The solution's legs that are not proved clear of the terrain."""
+        return [(u, a, b) for u, a, b in self.taken_arcs(value) if not self.core.leg_proved_clear[u, a, b]]
 
-    def forbid_each(self, arcs: list[cp_model.IntVar]) -> None:
-        """No later solution flies any of these arcs."""
-        for arc in arcs:
-            self.model.add(arc == 0)
+    def forbid_each(self, arcs: list[tuple[int, int, int]]) -> None:
+        """No later solution flies any of these legs ((UAV, from, to) each)."""
+        for u, a, b in arcs:
+            if (a, b) in self.arcs[u]:
+                self.model.add(self.arcs[u][a, b] == 0)
 
-    def forbid(self, arcs: list[cp_model.IntVar]) -> None:
-        """No later solution flies all of these arcs (a plan the real fitness refused)."""
-        if arcs:
-            self.model.add_bool_or([~arc for arc in arcs])
+    def forbid(self, arcs: list[tuple[int, int, int]]) -> None:
+        """No later solution flies all of these legs (a plan the real fitness refused)."""
+        literals = [~self.arcs[u][a, b] for u, a, b in arcs if (a, b) in self.arcs[u]]
+        if literals and len(literals) == len(arcs):
+            self.model.add_bool_or(literals)
 
     def forbid_pairs(self, pairs: list[tuple[tuple[int, int, int], tuple[int, int, int]]]) -> None:
         """No later solution flies both arcs of any of these pairs ((UAV, from, to) each)."""

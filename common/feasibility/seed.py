@@ -10,7 +10,7 @@ same mission, budget and seed give the same seed plans on any machine under any 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -80,6 +80,7 @@ def seed_plans(fitness: Fitness, budget_s: float, seed: int) -> SeedResult:
     spent = 0.0
     budget_s = scaled_budget(budget_s, core.n_tasks)
     hint = hints[int(np.argmin(scored))]
+    bans = _Bans()  # what the real fitness refused, for every later model (each objective builds its own)
     for i, kind in enumerate(OBJECTIVE_KINDS):
         # The first solve, from the greedy hint, gets two thirds: the later ones start from a CP
         # solution and need little. What a solve leaves, the next may use.
@@ -87,6 +88,7 @@ def seed_plans(fitness: Fitness, budget_s: float, seed: int) -> SeedResult:
         built = CoreModel.build(core, fitness.mission, named=False, earliest=True)
         _objective(built, kind)
         built.hint(hint)
+        bans.apply(built)
         left = per_solve
         for _ in range(_MAX_RETRIES + 1):
             if left <= 0.01:
@@ -115,9 +117,12 @@ def seed_plans(fitness: Fitness, budget_s: float, seed: int) -> SeedResult:
                     # only separation and terrain: those legs may not be flown together, and the
                     # legs not proved clear of the terrain not at all (generated 48-task missions:
                     # the first CP plans broke nothing else)
+                    bans.pairs += pairs
+                    bans.legs += unclear
                     built.forbid_pairs(pairs)
                     built.forbid_each(unclear)
                 else:
+                    bans.routes.append(arcs)
                     built.forbid(arcs)
     genomes = Genomes.concat(plans)
     genomes = genomes.take(unique_rows(plan_keys(genomes)))
@@ -157,6 +162,22 @@ def _objective(built: CoreModel, kind: str) -> None:
         model.minimize(2 * built.core.horizon_ticks * cp_model.LinearExpr.sum(built.used) + makespan)
 
 
+@dataclass(slots=True)
+class _Bans:
+    """Legs refused by the real fitness, as (UAV, from, to): pairs not to be flown together,
+    legs not to be flown, routes not to be flown whole."""
+
+    pairs: list[tuple[tuple[int, int, int], tuple[int, int, int]]] = field(default_factory=list)
+    legs: list[tuple[int, int, int]] = field(default_factory=list)
+    routes: list[list[tuple[int, int, int]]] = field(default_factory=list)
+
+    def apply(self, built: CoreModel) -> None:
+        built.forbid_pairs(self.pairs)
+        built.forbid_each(self.legs)
+        for route in self.routes:
+            built.forbid(route)
+
+
 class _Collector:
     """Keeps each improving solution's plan and its routes (one worker: always in the same order)."""
 
@@ -176,6 +197,6 @@ class _Collector:
 
         self.hint: Hint | None = None
         self.plans: list[Genomes] = []
-        self.arcs: list[list[cp_model.IntVar]] = []
-        self.unclear: list[list[cp_model.IntVar]] = []
+        self.arcs: list[list[tuple[int, int, int]]] = []
+        self.unclear: list[list[tuple[int, int, int]]] = []
         self.callback = Callback()
