@@ -22,12 +22,17 @@ def dataset_16() -> Fitness:
 
 
 def test_greedy_start_times_are_the_kernels_earliest_schedule(dataset_16: Fitness) -> None:
-    """Every greedy plan's hinted start times are those the kernel flies (within a tick's
-    rounding per leg): a later task's dependency that pushes an earlier one is propagated."""
+    """Every greedy plan whose schedule settles has the hinted start times the kernel flies
+    (within a tick's rounding per leg): a later task's dependency that pushes an earlier one
+    is propagated (before, such pushes put the greedy's times hours from the flown ones)."""
     core = Core.of(dataset_16, flown=True)
     plans, hints = greedy_plans(core, 6, np.random.default_rng(3))
     ids = [task.id for task in dataset_16.mission.tasks]
-    for i, hint in enumerate(hints):
+    temporal = dataset_16.evaluate(plans).violations[:, FAMILIES.index("temporal")]
+    settled = [i for i in range(len(hints)) if temporal[i] == 0]  # an unsettled one has no earliest schedule
+    assert settled
+    for i in settled:
+        hint = hints[i]
         flown = {task["task"]: task["start_s"] for uav in dataset_16.timeline(plans, i)["timeline"] for task in uav["tasks"]}
         for t, task_id in enumerate(ids):
             assert abs(hint.start_ticks[t] / TICKS_PER_S - flown[task_id]) <= core.n_tasks * 0.1 + 1e-6, (i, task_id)
