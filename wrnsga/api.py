@@ -280,7 +280,7 @@ def solve(
     cp_seed_s: deterministic seconds of CP-SAT (docs/MODEL.md, "The constraint-programming
     seed"): first a check that some plan can be valid at all (if not, `InfeasibleMissionError`
     names the constraints in conflict, before any search), then seed plans put into generation 0
-    (each island seeds itself, with its own seed). 0 turns both off: the paper's random start.
+    (each island seeds itself, with its own seed; the seed gets cp_seed_s per 16 tasks). 0 turns both off: the paper's random start.
     Raises `MissionError` for a bad mission file (a task line through a no-fly zone included,
     as `load_mission`; a `Mission` object that has one is solved, every plan breaking `path`),
     ValueError for bad settings.
