@@ -56,8 +56,8 @@ OPTION_TEXTS: dict[str, OptionText] = {
     "cp_seed_s": OptionText(
         "Deterministic seconds of CP-SAT: a check, before the search, that some plan can be valid (an "
         "impossible mission stops here, exit 3, naming the constraints in conflict), then seed plans for "
-        "generation 0 when its random plans are all invalid (each island its own, with its own seed). "
-        "0: off, the paper's random start.",
+        "generation 0 when its random plans are all invalid (each island its own, with its own seed; the "
+        "seed gets this per 16 tasks of the mission). 0: off, the paper's random start.",
         override="Override the coordinator's CP-SAT seeding budget (deterministic s; 0: off)."),
     "archive": OptionText(
         "epsilon: at most one plan per box of --epsilon, progress = a new box (default); full: every "

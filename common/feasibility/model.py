@@ -108,6 +108,8 @@ class CoreModel:
                 for b in [base, *tasks]:
                     if a == b or core.leg_ticks[u, a, b] < 0:
                         continue
+                    if not named and not _order_allowed(core, u, a, b):
+                        continue
                     literal = model.new_bool_var(f"arc_{u}_{a}_{b}")
                     arcs[a, b] = literal
                     circuit.append((0 if a == base else a + 1, 0 if b == base else b + 1, literal))
@@ -297,13 +299,25 @@ class CoreModel:
         starts = np.array([value.value(s) for s in self.start], np.int64)
         return Hint(assign, tuple(sequences), starts, gcs)
 
-    def taken_arcs(self, value: cp_model.CpSolver | cp_model.CpSolverSolutionCallback) -> list[cp_model.IntVar]:
-        return [var for arcs in self.arcs for var in arcs.values() if value.boolean_value(var)]
+    def taken_arcs(self, value: cp_model.CpSolver | cp_model.CpSolverSolutionCallback) -> list[tuple[int, int, int]]:
+        """The solution's legs as (UAV, from node, to node)."""
+        return [(u, a, b) for u, arcs in enumerate(self.arcs) for (a, b), var in arcs.items() if value.boolean_value(var)]
 
-    def forbid(self, arcs: list[cp_model.IntVar]) -> None:
-        """No later solution flies all of these arcs (a plan the real fitness refused)."""
-        if arcs:
-            self.model.add_bool_or([~arc for arc in arcs])
+    def unclear_arcs(self, value: cp_model.CpSolver | cp_model.CpSolverSolutionCallback) -> list[tuple[int, int, int]]:
+        """The solution's legs that are not proved clear of the terrain."""
+        return [(u, a, b) for u, a, b in self.taken_arcs(value) if not self.core.leg_proved_clear[u, a, b]]
+
+    def forbid_each(self, arcs: list[tuple[int, int, int]]) -> None:
+        """No later solution flies any of these legs ((UAV, from, to) each)."""
+        for u, a, b in arcs:
+            if (a, b) in self.arcs[u]:
+                self.model.add(self.arcs[u][a, b] == 0)
+
+    def forbid(self, arcs: list[tuple[int, int, int]]) -> None:
+        """No later solution flies all of these legs (a plan the real fitness refused)."""
+        literals = [~self.arcs[u][a, b] for u, a, b in arcs if (a, b) in self.arcs[u]]
+        if literals and len(literals) == len(arcs):
+            self.model.add_bool_or(literals)
 
     def forbid_pairs(self, pairs: list[tuple[tuple[int, int, int], tuple[int, int, int]]]) -> None:
         """No later solution flies both arcs of any of these pairs ((UAV, from, to) each)."""
@@ -344,6 +358,22 @@ class CoreModel:
                 pool = accepting or list(range(core.n_gcs))
                 genomes.gcs[0, u] = min(pool, key=lambda g: core.gcs_distance[u, g])
         return genomes
+
+
+def _order_allowed(core: Core, u: int, a: int, b: int) -> bool:
+    """Whether u can fly task b right after a as the windows allow: a's earliest end (its
+    window's opening, its shortest duration) plus the leg, no later than b's latest start.
+    Only the seed model drops the other arcs (the check's windows are assumptions that may be
+    switched off); on generated 48-task missions this keeps about a third of the arcs."""
+    base = core.n_tasks
+    if a == base or b == base:
+        return True
+    hi = int(core.window_hi_ticks[b])
+    if hi < 0:
+        return True
+    earliest_end = int(core.window_lo_ticks[a]) + int(core.duration_ticks[a, int(core.k_max[a])])
+    latest_start = hi - int(core.duration_ticks[b, int(core.k_max[b])])
+    return earliest_end + int(core.leg_ticks[u, a, b]) <= latest_start
 
 
 def _relation(relation: Relation, sa: LinearExpr, ea: LinearExpr, sb: LinearExpr, eb: LinearExpr) -> list[cp_model.BoundedLinearExpression | bool]:
