@@ -33,8 +33,9 @@ import numpy as np
 from common.mission.encoding import PlanBatch
 from common.reports.outputs import RunningHypervolume, history_document
 from common.search.bounds import field_problems
-from common.search.pareto import dominance_update, merge_fronts, plan_keys
+from common.search.pareto import merge_fronts, plan_keys
 from common.search.plan_archive import ArchiveKind, ArchiveLog, ArchiveSpec, PlanArchive, Widening
+from common.search.stall import StallRule
 from common.search.strategies import StrategyMix
 from common.search.strategies import StrategyMix as _Mix
 from common.bus.wire import Assignment, Dims, FrontMessage, MixOrder, IslandProgress, IslandStatus, pack_plans, unpack_plans, unpack_progress
@@ -229,16 +230,16 @@ class RunState:
         self.archive_spec = archive or ArchiveSpec.full()
         #: The global archive's cap: it widens its boxes past it, as every island's does.
         self.archive_max_plans = archive_max_plans
-        #: The global archive of an epsilon run (None: the full archive, kept in `front`).
-        self._archive = (PlanArchive(self.archive_spec, archive_max_plans)
-                         if self.archive_spec.kind is ArchiveKind.EPSILON else None)
+        #: The global archive once it holds valid plans (`front` is its front then; before,
+        #: `front` holds the least-violating plans received).
+        self._archive = PlanArchive(self.archive_spec, archive_max_plans)
         self.book = MixBook(run_seed, mix)
         self.islands: dict[str, IslandRecord] = {}
         self.front: PlanBatch | None = None
         self.began_at = began_at
         self.started_at: float | None = None
         self.rounds = 0
-        self.stalled_rounds = 0
+        self._stall = StallRule(rule.stall_rounds)
         self.topology_epoch = 0
         self._front_keys: frozenset[bytes] = frozenset()
         self._pending: set[str] = set()
@@ -260,6 +261,19 @@ class RunState:
         #: Islands whose token went without a last report yet: lost only once the report is
         #: `last_report_grace_s` late (a finishing island's token often goes first).
         self._unconfirmed_losses: set[str] = set()
+
+    @property
+    def stalled_rounds(self) -> int:
+        """Consecutive rounds (in report intervals) without progress of the global archive."""
+        return self._stall.stalled
+
+    @stalled_rounds.setter
+    def stalled_rounds(self, value: int) -> None:
+        self._stall.stalled = value
+
+    @property
+    def _epsilon(self) -> bool:
+        return self.archive_spec.kind is ArchiveKind.EPSILON
 
     # -- checkpoints ---------------------------------------------------------------------------
     def snapshot(self, now: float) -> dict[str, object]:
@@ -285,7 +299,7 @@ class RunState:
             "book": self.book.snapshot(),
             "history": self.history.rows,
             "archive_log": self.history.archive_log.to_plain(),
-            "archive_widenings": [] if self._archive is None else [w.as_summary() for w in self._archive.widenings],
+            "archive_widenings": [w.as_summary() for w in self._archive.widenings],
             **({"sync": self.sync.snapshot()} if self.sync is not None else {}),
             **({"adaptive": self.adapter.snapshot()} if self.adapter is not None else {}),
         }
@@ -309,13 +323,12 @@ class RunState:
             self.islands[record.id] = record
         front = data["front"]
         self.front = unpack_plans(front, dims, "checkpoint.front") if front is not None else None
-        if self._archive is not None:
-            self._archive = PlanArchive(self.archive_spec, self.archive_max_plans)
-            widenings = [Widening.from_summary(w) for w in data.get("archive_widenings") or ()]  # type: ignore[attr-defined]
-            if self.front_is_valid:
-                assert self.front is not None
-                self._archive.restore(self.front, widenings)
-                self.front = self._archive.front()
+        self._archive = PlanArchive(self.archive_spec, self.archive_max_plans)
+        widenings = [Widening.from_summary(w) for w in data.get("archive_widenings") or ()]  # type: ignore[attr-defined]
+        if self.front_is_valid:
+            assert self.front is not None
+            self._archive.restore(self.front, widenings)  # full: re-entered in their order
+            self.front = self._archive.front()
         self._front_keys = _key_set(self.front)
         self.rounds = int(data["rounds"])  # type: ignore[call-overload]
         self.stalled_rounds = int(data["stalled_rounds"])  # type: ignore[call-overload]
@@ -516,12 +529,7 @@ class RunState:
             return candidates
         if self.front_is_valid:
             candidates = candidates.take(np.flatnonzero(candidates.violations == 0))
-            if self._archive is not None:
-                return candidates.take(np.flatnonzero(self._archive.would_enter(candidates)))
-            # Those that would enter: not weakly dominated by the front nor by another
-            # candidate (a candidate dominated by another could not enter the merge either).
-            enter, _ = dominance_update(current.objectives, candidates.objectives)
-            return candidates.take(np.flatnonzero(enter))
+            return candidates.take(np.flatnonzero(self._archive.would_enter(candidates)))
         return candidates.take(np.flatnonzero(candidates.violations <= current.violations.min()))
 
     def merge(self, batch: PlanBatch, contributor: tuple[int, StrategyMix] | None = None, step: int | None = None) -> bool:
@@ -539,7 +547,7 @@ class RunState:
         return changed
 
     def _merge(self, batch: PlanBatch) -> bool:
-        if self._archive is not None:
+        if self._epsilon:
             valid = batch.take(np.flatnonzero(batch.violations == 0))
             if len(valid) or self.front_is_valid:
                 return self._merge_epsilon(valid)
@@ -550,6 +558,10 @@ class RunState:
         keys = _key_set(merged)
         changed = keys != self._front_keys
         self.front, self._front_keys = merged, keys
+        if not self._epsilon and self.front_is_valid:
+            # The full archive takes over from this front, in its order (no widening: full).
+            self._archive = PlanArchive(self.archive_spec, self.archive_max_plans)
+            self._archive.restore(merged)
         if changed:
             self._round_changed = True
             self.front_version += 1
@@ -559,7 +571,6 @@ class RunState:
     def _merge_epsilon(self, valid: PlanBatch) -> bool:
         """Valid plans into the global epsilon archive; a round counts as progress when a
         plan entered a new box (docs/MODEL.md). Returns whether the front changed."""
-        assert self._archive is not None
         change = self._archive.offer(valid, self.rounds + 1)
         if not change.entered and self.front_is_valid:
             return False
@@ -577,14 +588,11 @@ class RunState:
         are compared with the front (O(front x newcomers)), and only the keys of plans that
         enter or leave are computed; the result equals `merge_fronts` with one plan per
         objective vector (an equal vector never displaces the incumbent)."""
-        assert self.front is not None
-        enter, leave = dominance_update(self.front.objectives, batch.objectives)
-        if not enter.any():
+        change = self._archive.offer(batch, self.rounds + 1)
+        if not change.entered:
             return False
-        entering = batch.take(np.flatnonzero(enter))
-        left = _key_set(self.front.take(np.flatnonzero(leave))) if leave.any() else frozenset()
-        self.front = PlanBatch.concat([self.front.take(np.flatnonzero(~leave)), entering])
-        self._front_keys = (self._front_keys - left) | _key_set(entering)
+        self.front = self._archive.front()
+        self._front_keys = (self._front_keys - _key_set(change.leaving)) | _key_set(change.entering)
         self._round_changed = True
         self.front_version += 1
         self.progress_version += 1
@@ -592,9 +600,7 @@ class RunState:
 
     def archive_summary(self, names: Sequence[str]) -> dict[str, object]:
         """summary.json's `archive` for the global archive (its widenings by round)."""
-        if self._archive is not None:
-            return self._archive.as_summary(names)
-        return self.archive_spec.as_summary(names)
+        return self._archive.as_summary(names)
 
     @property
     def front_is_valid(self) -> bool:
@@ -629,10 +635,7 @@ class RunState:
         covered = [r.round_ticks for r in self.islands.values() if r.round_ticks > 0]
         for record in self.islands.values():
             record.round_ticks = 0
-        if self._round_changed or not self.front_is_valid:
-            self.stalled_rounds = 0
-        else:
-            self.stalled_rounds += max(1, min(covered, default=1))
+        self._stall.update(self.rounds, self.front_is_valid, self._round_changed, max(1, min(covered, default=1)))
         self._round_changed = False
         self._round_archive_changed = False
         self._round_reports = 0
@@ -684,8 +687,8 @@ class RunState:
                 return sync.stop_reason
             if not sync.degraded:
                 return None  # the epochs decide (`EpochSync.epoch_merged`)
-        if self.stalled_rounds >= rule.stall_rounds:
-            what = "epsilon-progress" if self._archive is not None else "change"
+        if self._stall.exhausted:
+            what = "epsilon-progress" if self._epsilon else "change"
             return f"global archive without {what} for {self.stalled_rounds} rounds"
         records = list(self.islands.values())
         if self.resumed_at is not None and now - self.resumed_at < rule.resume_grace_s:

@@ -21,6 +21,7 @@ from typing import cast
 
 from common.bus.wire import SyncBreak
 from common.mission.encoding import PlanBatch
+from common.search.stall import StallRule
 from common.search.strategies import StrategyMix
 
 __all__ = ["ASYNC_REPRODUCIBILITY", "EpochReport", "EpochSync"]
@@ -82,7 +83,7 @@ class EpochSync:
         self.members: tuple[Member, ...] = ()
         self.started = False
         self.closed = 0
-        self.stalled = 0
+        self._stall = StallRule(stall_epochs)
         self.stop_epoch: int | None = None
         self.stop_reason: str | None = None
         self.done = False
@@ -93,6 +94,15 @@ class EpochSync:
         self._final: dict[Member, int] = {}
         self._finished: set[Member] = set()
         self._lost_at: dict[Member, float] = {}
+
+    @property
+    def stalled(self) -> int:
+        """Merged epochs in a row without progress of the global archive."""
+        return self._stall.stalled
+
+    @stalled.setter
+    def stalled(self, value: int) -> None:
+        self._stall.stalled = value
 
     # -- faults --------------------------------------------------------------------------------
     @property
@@ -194,14 +204,14 @@ class EpochSync:
         """The caller merged `epoch`'s reports: count the stall and decide whether to stop."""
         self.closed = epoch
         self._closed_at = now
-        self.stalled = 0 if progressed or not has_valid else self.stalled + 1
+        self._stall.update(epoch, has_valid, progressed)
         if self.members and all(self._final.get(m, epoch + 1) <= epoch for m in self.members):
             self.done = True
             if all(m in self._finished for m in self.members):
                 self.stop_reason = "every island reached the generation limit"
             elif self.stop_reason is None:
                 self.stop_reason = "every island stopped"
-        elif self.stop_epoch is None and self.stalled >= self.stall_epochs:
+        elif self.stop_epoch is None and self._stall.exhausted:
             self.stop_epoch = epoch
             self.stop_reason = f"global archive without {self.progress_word} for {self.stalled} epochs"
 

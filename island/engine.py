@@ -62,7 +62,7 @@ from common.mission.encoding import Genomes, PlanBatch
 from common.errors import WrnsgaError
 from common.search.bounds import field_problems
 from common.search.nsga2 import tournament
-from common.search.pareto import dominance_update, plan_keys, unique_rows
+from common.search.pareto import plan_keys, unique_rows
 from common.search.plan_archive import (
     DEFAULT_ARCHIVE_MAX_PLANS,
     ArchiveKind,
@@ -71,6 +71,7 @@ from common.search.plan_archive import (
     PlanArchive,
     Widening,
 )
+from common.search.stall import StallRule
 from common.search.strategies import StrategyKind, StrategyMix
 from common.search.survival import ConstraintRule, Survival, nsga2_survival
 from common.search.variation import OPERATORS, random_population, vary
@@ -170,30 +171,6 @@ class EngineReport:
     restarts: int = 0
 
 
-@dataclass(slots=True)
-class StallRule:
-    """The stopping rule, fed once per generation with whether the archive holds a valid plan
-    and whether the generation made progress (see the module docstring)."""
-
-    stall_generations: int
-    stalled: int = 0
-    first_valid_generation: int | None = None
-    changed: bool = False
-
-    def update(self, generation: int, has_front: bool, progressed: bool) -> None:
-        self.changed = progressed
-        if has_front and self.first_valid_generation is None:
-            self.first_valid_generation = generation
-        if progressed or not has_front:
-            self.stalled = 0
-        else:
-            self.stalled += 1
-
-    @property
-    def converged(self) -> bool:
-        return self.first_valid_generation is not None and self.stalled >= self.stall_generations
-
-
 class Engine:
     """WRNSGA-II on one island: `step()` in a loop until `finished`; `front()`, `emigrants(k)`,
     `immigrate(genomes)`, `report()` between steps; `snapshot()` / `restore()` for checkpoints.
@@ -221,10 +198,7 @@ class Engine:
         self._rank = np.zeros(0, dtype=np.int64)
         self._crowding = np.zeros(0)
         self._archive_spec = archive_spec_for(fitness, settings.archive, settings.epsilon)
-        self._archive: PlanBatch | None = None  # the full archive's plans so far
-        self._archive_keys: list[bytes] = []  # aligned with the archive's rows
-        self._epsilon_archive = (PlanArchive(self._archive_spec, settings.archive_max_plans)
-                                 if settings.archive is ArchiveKind.EPSILON else None)
+        self._archive = PlanArchive(self._archive_spec, settings.archive_max_plans)
         self._log = ArchiveLog()
         self._population_keys: list[bytes] = []  # aligned with the population's rows
         self._immigrants: list[Genomes] = []
@@ -260,9 +234,7 @@ class Engine:
     def archive_summary(self, names: Sequence[str]) -> dict[str, object]:
         """summary.json's `archive`: kind, resolutions, and for an epsilon archive its cap, final
         resolutions and widenings (docs/MODEL.md, "Archives and stopping")."""
-        if self._epsilon_archive is not None:
-            return self._epsilon_archive.as_summary(names)
-        return self._archive_spec.as_summary(names)
+        return self._archive.as_summary(names)
 
     @property
     def seed(self) -> int:
@@ -350,7 +322,6 @@ class Engine:
             if settings.cp_seed_s > 0 and not (fresh.violations == 0).any():
                 fresh = PlanBatch.concat([fresh, self._evaluate(self._seed_plans())])
             pool, pool_keys = fresh, plan_keys(fresh.genomes)
-            fresh_keys = pool_keys
         elif self._restart_due():
             elites, drawn = self._restart_children(self._population)
             elite_keys = self._population_keys[: len(elites)]
@@ -387,44 +358,26 @@ class Engine:
         self._population_keys = [pool_keys[i] for i in keep]
         self._rank, self._crowding = survivors.rank, survivors.crowding
         self._generation += 1
-        self._update_archive(fresh, fresh_keys)
+        self._update_archive(fresh)
         self._track_best()
         return self.report()
 
-    def _update_archive(self, fresh: PlanBatch, fresh_keys: list[bytes]) -> None:
+    def _update_archive(self, fresh: PlanBatch) -> None:
         """Archive update of either kind (see the module docstring); feeds the stopping rule."""
         valid = np.flatnonzero(fresh.violations == 0)
-        if self._epsilon_archive is not None:
-            change = self._epsilon_archive.offer(fresh.take(valid), self._generation) if valid.size else None
-            front = self._epsilon_archive.front()
-            self._stall.update(self._generation, front is not None, change is not None and change.progress)
-            if change is not None and (change.entered or change.progress or change.widened):
-                assert front is not None
-                self._log.record(self._generation, self._evaluations, front.objectives, plan_keys(front.genomes))
+        change = self._archive.offer(fresh.take(valid), self._generation) if valid.size else None
+        front = self._archive.front()
+        self._stall.update(self._generation, front is not None, change is not None and change.progress)
+        if change is None or not (change.entered or change.progress or change.widened):
             return
-        changed = False
-        if valid.size:
-            if self._archive is None:
-                front_objectives = np.zeros((0, fresh.objectives.shape[1]))
-            else:
-                front_objectives = self._archive.objectives
-            enter, leave = dominance_update(front_objectives, fresh.objectives[valid])
-            if enter.any():
-                incoming = valid[enter]
-                entering = fresh.take(incoming)
-                entering_keys = [fresh_keys[i] for i in incoming]
-                changed = True
-                if self._archive is None:
-                    self._archive, self._archive_keys = entering, entering_keys
-                    left_keys: list[bytes] = []
-                else:
-                    stay = np.flatnonzero(~leave)
-                    left_keys = [self._archive_keys[i] for i in np.flatnonzero(leave)]
-                    self._archive = PlanBatch.concat([self._archive.take(stay), entering])
-                    self._archive_keys = [self._archive_keys[i] for i in stay] + entering_keys
-                self._log.record_change(self._generation, self._evaluations, entering.objectives, entering_keys,
-                                        left_keys)
-        self._stall.update(self._generation, bool(self._archive_keys), changed)
+        assert front is not None
+        if self._archive.spec.kind is ArchiveKind.FULL:  # its change, not the whole front
+            assert change.entering is not None
+            left = [] if change.leaving is None else plan_keys(change.leaving.genomes)
+            self._log.record_change(self._generation, self._evaluations, change.entering.objectives,
+                                    plan_keys(change.entering.genomes), left)
+        else:
+            self._log.record(self._generation, self._evaluations, front.objectives, plan_keys(front.genomes))
 
     def archive_log(self) -> dict[str, object]:
         """Every plan that entered the archive: objectives (n, 7), the generation it entered and
@@ -443,8 +396,8 @@ class Engine:
         boxes); with no valid plan yet, the current population's least-violating plans by the
         run's rule: the fewest violations, or the least cv (objectives of those mean nothing)."""
         population = self._require_started("front")
-        archive = self._epsilon_archive.front() if self._epsilon_archive is not None else self._archive
-        if archive is not None and len(archive):
+        archive = self._archive.front()
+        if archive is not None:
             return archive
         ranking = self._ranking(population)
         return population.take(np.flatnonzero(ranking == ranking.min()))
@@ -476,7 +429,7 @@ class Engine:
             evaluations=self._evaluations,
             front_size=len(self.front()),
             valid_plans=int((population.violations == 0).sum()),
-            first_valid_generation=self._stall.first_valid_generation,
+            first_valid_generation=self._stall.first_valid_step,
             stalled_generations=self._stall.stalled,
             converged=self._stall.converged,
             front_changed=self._stall.changed,
@@ -504,7 +457,7 @@ class Engine:
             "evaluations": self._evaluations,
             "stall": {
                 "stalled": self._stall.stalled,
-                "first_valid_generation": self._stall.first_valid_generation,
+                "first_valid_generation": self._stall.first_valid_step,
                 "changed": self._stall.changed,
             },
             "restart": {
@@ -517,15 +470,12 @@ class Engine:
             "crowding": _array_to_plain(self._crowding),
             "archive": None if archived is None else _batch_to_plain(archived),
             "archive_log": self._log.to_plain(),
-            "archive_widenings": [] if self._epsilon_archive is None else
-            [w.as_summary() for w in self._epsilon_archive.widenings],
+            "archive_widenings": [w.as_summary() for w in self._archive.widenings],
             "immigrants": None if pending is None else _genomes_to_plain(pending),
         }
 
     def _archive_front(self) -> PlanBatch | None:
-        if self._epsilon_archive is not None:
-            return self._epsilon_archive.front()
-        return self._archive
+        return self._archive.front()
 
     @classmethod
     def restore(cls, fitness: "Fitness", snapshot: dict[str, object]) -> "Engine":
@@ -542,7 +492,7 @@ class Engine:
         stall = snapshot["stall"]
         assert isinstance(stall, dict)
         engine._stall.stalled = int(stall["stalled"])
-        engine._stall.first_valid_generation = stall["first_valid_generation"]
+        engine._stall.first_valid_step = stall["first_valid_generation"]
         engine._stall.changed = bool(stall["changed"])
         restart = snapshot.get("restart")  # absent from snapshots before restarts: none yet
         if isinstance(restart, dict):
@@ -563,12 +513,8 @@ class Engine:
         engine._crowding = _array_from_plain(snapshot["crowding"])  # type: ignore[arg-type]
         if snapshot["archive"] is not None:
             archived = _batch_from_plain(snapshot["archive"])  # type: ignore[arg-type]
-            if engine._epsilon_archive is not None:
-                widenings = [Widening.from_summary(w) for w in snapshot.get("archive_widenings") or ()]  # type: ignore[attr-defined]
-                engine._epsilon_archive.restore(archived, widenings)
-            else:
-                engine._archive = archived
-                engine._archive_keys = plan_keys(archived.genomes)
+            widenings = [Widening.from_summary(w) for w in snapshot.get("archive_widenings") or ()]  # type: ignore[attr-defined]
+            engine._archive.restore(archived, widenings)  # full: re-entered in their order
         if snapshot.get("archive_log") is not None:
             engine._log = ArchiveLog.from_plain(snapshot["archive_log"])  # type: ignore[arg-type]
         if snapshot["immigrants"] is not None:

@@ -134,11 +134,15 @@ def parse_epsilon(text: str, names: Sequence[str]) -> dict[str, float]:
 @dataclass(frozen=True, slots=True)
 class ArchiveChange:
     """What one offer did: plans that entered (0 if none), whether it was progress, and how
-    many times the archive widened after it."""
+    many times the archive widened after it. A `full` archive also gives the plans that
+    entered and the ones they pushed out (None: none), so that an archive of thousands of
+    plans logs its change without comparing whole fronts (`ArchiveLog.record_change`)."""
 
     entered: int
     progress: bool
     widened: int = 0
+    entering: PlanBatch | None = None
+    leaving: PlanBatch | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -252,11 +256,14 @@ class PlanArchive:
         if not enter.any():
             return ArchiveChange(0, False)
         entering = batch.take(np.flatnonzero(enter))
+        leaving = None
         if self._plans is None:
             self._plans = entering
         else:
+            if leave.any():
+                leaving = self._plans.take(np.flatnonzero(leave))
             self._plans = PlanBatch.concat([self._plans.take(np.flatnonzero(~leave)), entering])
-        return ArchiveChange(len(entering), True)
+        return ArchiveChange(len(entering), True, entering=entering, leaving=leaving)
 
     def _offer_epsilon(self, batch: PlanBatch) -> ArchiveChange:
         assert self._boxes is not None

@@ -10,7 +10,7 @@ import pytest
 from common.mission.encoding import Genomes, PlanBatch
 from common.search.pareto import non_dominated, plan_keys
 from common.search.strategies import StrategyMix
-from island.engine import Engine, EngineOrderError, EngineSettings, StallRule
+from island.engine import Engine, EngineOrderError, EngineSettings
 
 TINY = Path(__file__).resolve().parents[1] / "data" / "tiny.json"
 
@@ -28,23 +28,6 @@ SMALL = EngineSettings(population_size=12, offspring_size=40, stall_generations=
 
 def _keys(batch: PlanBatch) -> frozenset[bytes]:
     return frozenset(bytes(k) for k in plan_keys(batch.genomes))
-
-
-def test_stall_rule_fires_exactly_after_s_generations_without_progress() -> None:
-    """Fed generations: nothing valid for 3 generations (never counts), a front at generation 3
-    (progress), progress again at 5, then none: converged first at generation 5 + S, not before."""
-    s = 3
-    rule = StallRule(s)
-    has_front = [False, False, False, True, True, True, True, True, True, True]
-    progressed = [False, False, False, True, False, True, False, False, False, False]
-    seen = []
-    for generation, (front, progress) in enumerate(zip(has_front, progressed)):
-        rule.update(generation, front, progress)
-        seen.append((rule.changed, rule.stalled, rule.converged))
-    assert rule.first_valid_generation == 3
-    assert [c for c, _, _ in seen] == progressed
-    assert [n for _, n, _ in seen] == [0, 0, 0, 0, 1, 0, 1, 2, 3, 4]
-    assert [v for _, _, v in seen] == [False] * 8 + [True, True]
 
 
 def test_the_epsilon_archive_stops_a_real_run_the_full_one_does_not() -> None:
@@ -71,14 +54,6 @@ def test_the_epsilon_archive_stops_a_real_run_the_full_one_does_not() -> None:
     spec = epsilon.archive_spec
     boxes = np.floor((front.objectives - np.asarray(spec.anchors)) / np.asarray(spec.epsilon)).astype(np.int64)
     assert len(np.unique(boxes, axis=0)) == len(front) < len(full.front())
-
-
-def test_stall_rule_never_converges_without_valid_plans() -> None:
-    """No valid plan forever never stalls: a run without valid plans runs to max_generations."""
-    rule = StallRule(2)
-    for generation in range(20):
-        rule.update(generation, False, False)
-    assert not rule.converged and rule.stalled == 0
 
 
 def test_calls_out_of_order_raise(fitness) -> None:  # type: ignore[no-untyped-def]
@@ -254,3 +229,54 @@ def test_set_mix_keeps_population_and_archive_and_changes_only_the_breeding(fitn
     assert a.generation == b.generation == 4 and b.evaluations == a.evaluations
     assert _keys(switched.population()) != _keys(kept.population())
     assert _keys(restored.population()) == _keys(switched.population()) and c == b
+
+
+class _Recorded:
+    """The real fitness, keeping every batch the engine evaluated (in order)."""
+
+    def __init__(self, fitness) -> None:  # type: ignore[no-untyped-def]
+        self.fitness, self.space, self.batches = fitness, fitness.space, []
+
+    def evaluate(self, genomes: Genomes, threads: int = 1):  # type: ignore[no-untyped-def]
+        evaluation = self.fitness.evaluate(genomes, threads)
+        self.batches.append(PlanBatch(genomes.copy(), np.asarray(evaluation.objectives, dtype=np.float64),
+                                      np.asarray(evaluation.total, dtype=np.int32)))
+        return evaluation
+
+
+def test_the_full_archive_is_the_paper_s_incremental_set_in_entry_order(fitness) -> None:  # type: ignore[no-untyped-def]
+    """The engine's full archive (`PlanArchive` of the full kind) equals the paper's archive
+    built by hand from every valid plan it evaluated, generation by generation (newcomers
+    dominating archived plans push them out; the rest stay in the order they entered); its
+    log's open rows are that archive, and a restored engine goes on with the same archive."""
+    from common.search.pareto import dominance_update
+
+    recorded = _Recorded(fitness)
+    settings = EngineSettings(**{**SMALL.as_dict(), "archive": "full", "max_generations": 25, "stall_generations": 25})
+    engine = Engine(recorded, StrategyMix.paper_best(), settings, seed=8)  # type: ignore[arg-type]
+    objectives = np.zeros((0, 7))
+    keys: list[bytes] = []
+    changes = 0
+    for _ in range(12):
+        report = engine.step()
+        fresh = PlanBatch.concat(recorded.batches)
+        recorded.batches.clear()
+        valid = fresh.take(np.flatnonzero(fresh.violations == 0))
+        enter, leave = dominance_update(objectives, valid.objectives)
+        changes += int(enter.any())
+        assert report.front_changed == bool(enter.any())
+        objectives = np.concatenate([objectives[~leave], valid.objectives[enter]])
+        keys = [k for k, gone in zip(keys, leave) if not gone] + [plan_keys(valid.genomes)[i] for i in np.flatnonzero(enter)]
+        if keys:
+            front = engine.front()
+            np.testing.assert_array_equal(front.objectives, objectives)
+            assert [bytes(k) for k in plan_keys(front.genomes)] == keys
+    assert changes >= 3 and len(keys) >= 3
+    log = engine.archive_log()
+    open_rows = np.asarray(log["objectives"])[np.asarray(log["left"]) == -1]
+    assert sorted(map(tuple, open_rows)) == sorted(map(tuple, objectives))
+    twin = Engine.restore(fitness, msgpack.unpackb(msgpack.packb(engine.snapshot(), use_bin_type=True), raw=False))
+    np.testing.assert_array_equal(twin.front().objectives, engine.front().objectives)
+    for _ in range(5):
+        assert twin.step() == engine.step()
+        np.testing.assert_array_equal(twin.front().objectives, engine.front().objectives)

@@ -168,3 +168,29 @@ def test_a_log_of_changes_equals_a_log_of_whole_archives() -> None:
                               leaving)
     assert changes.document() == whole.document()
     assert len(whole.document()["entered"]) > 30 and -1 in whole.document()["left"]
+
+
+def test_the_full_kind_reports_the_plans_that_entered_and_left() -> None:
+    """Each offer to a full archive names the plans it let in and those they pushed out:
+    the front before, less those that left, plus those that entered (last, in offer order),
+    is the front after; an offer that changes nothing reports neither."""
+    plans = _valid(120, 5)
+    archive = PlanArchive(ArchiveSpec.full())
+    left_total = 0
+    for part in range(6):
+        before = archive.front()
+        offered = plans.take(np.arange(20 * part, 20 * part + 20))
+        change = archive.offer(offered)
+        after = archive.front()
+        assert after is not None
+        if not change.entered:
+            assert change.entering is None and change.leaving is None
+            continue
+        assert change.entering is not None and change.entered == len(change.entering)
+        gone = set() if change.leaving is None else set(plan_keys(change.leaving.genomes))
+        left_total += len(gone)
+        kept = [] if before is None else [k for k in plan_keys(before.genomes) if k not in gone]
+        assert plan_keys(after.genomes) == kept + plan_keys(change.entering.genomes)
+    assert left_total > 0
+    again = archive.offer(archive.front())  # type: ignore[arg-type]
+    assert again.entered == 0 and again.entering is None and again.leaving is None
