@@ -7,7 +7,7 @@ import pytest
 from samples import DIMS, random_plans
 
 from common.mission.encoding import PlanBatch
-from common.search.epsilon_archive import epsilon_nondominated
+from epsilon_oracle import epsilon_nondominated
 from common.search.plan_archive import (
     WIDEN_FACTOR,
     ArchiveKind,
