@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import Enum
 
 import numpy as np
@@ -141,8 +141,9 @@ class ArchiveChange:
     entered: int
     progress: bool
     widened: int = 0
-    entering: PlanBatch | None = None
-    leaving: PlanBatch | None = None
+    # Not compared: two changes are equal when they did the same (arrays have no single truth).
+    entering: PlanBatch | None = field(default=None, compare=False)
+    leaving: PlanBatch | None = field(default=None, compare=False)
 
 
 @dataclass(frozen=True, slots=True)

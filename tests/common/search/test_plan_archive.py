@@ -194,3 +194,11 @@ def test_the_full_kind_reports_the_plans_that_entered_and_left() -> None:
     assert left_total > 0
     again = archive.offer(archive.front())  # type: ignore[arg-type]
     assert again.entered == 0 and again.entering is None and again.leaving is None
+
+
+def test_full_changes_compare_by_what_they_did() -> None:
+    """Two full archives fed the same plans report equal changes (the plans they carry are
+    not compared: arrays have no single truth value)."""
+    plans = _valid(40, 9)
+    a, b = PlanArchive(ArchiveSpec.full()), PlanArchive(ArchiveSpec.full())
+    assert a.offer(plans) == b.offer(plans)
