@@ -288,3 +288,37 @@ def test_the_fixed_order_puts_the_study_s_strong_mixes_first_and_arithmetic_dist
                          "harmonic,harmonic,harmonic"]
     arithmetic = [i for i, m in enumerate(fixed_order()) if "arithmetic" in (m.dus.value, m.dgs.value)]
     assert arithmetic == list(range(64 - len(arithmetic), 64)) and len(arithmetic) == 28
+
+
+def test_the_full_global_front_is_the_paper_s_incremental_set() -> None:
+    """The coordinator's full global archive (a `PlanArchive`): from invalid fronts to valid
+    ones and on, batches of valid plans give the hand-built paper's archive in entry order,
+    and `entering` predicts exactly the plans a merge lets in."""
+    from common.search.pareto import dominance_update, plan_keys
+
+    state = RunState(StopRule(expected_islands=1), run_seed=1, mix=None, began_at=0.0, archive=ArchiveSpec.full())
+    invalid = random_plans(10, DIMS, 40)
+    invalid = PlanBatch(invalid.genomes, invalid.objectives, np.ones(10, np.int32))
+    state.merge(invalid)
+    assert not state.front_is_valid
+    first = valid_plans(30, 41)
+    state.merge(PlanBatch.concat([first, invalid]))  # mixed: the merge of whole fronts
+    assert state.front_is_valid
+    objectives = np.zeros((0, 7))
+    enter, leave = dominance_update(objectives, first.objectives)
+    objectives = first.objectives[enter]
+    keys = [plan_keys(first.genomes)[i] for i in np.flatnonzero(enter)]
+    assert sorted(map(bytes, plan_keys(state.front.genomes))) == sorted(map(bytes, keys))  # type: ignore[union-attr]
+    keys = [bytes(k) for k in plan_keys(state.front.genomes)]  # type: ignore[union-attr]
+    objectives = state.front.objectives.copy()  # type: ignore[union-attr]
+    for seed in range(42, 50):
+        batch = valid_plans(25, seed)
+        predicted = {bytes(k) for k in plan_keys(state.entering(batch).genomes)}
+        enter, leave = dominance_update(objectives, batch.objectives)
+        assert state.merge(batch) == bool(enter.any())
+        assert predicted == {bytes(plan_keys(batch.genomes)[i]) for i in np.flatnonzero(enter)}
+        objectives = np.concatenate([objectives[~leave], batch.objectives[enter]])
+        keys = [k for k, gone in zip(keys, leave) if not gone] + [bytes(plan_keys(batch.genomes)[i])
+                                                                  for i in np.flatnonzero(enter)]
+        np.testing.assert_array_equal(state.front.objectives, objectives)  # type: ignore[union-attr]
+        assert [bytes(k) for k in plan_keys(state.front.genomes)] == keys  # type: ignore[union-attr]
