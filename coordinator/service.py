@@ -28,6 +28,7 @@ from common.fitness.scales import archive_spec_for
 from common.bus.keys import RunKeys, is_valid_id
 from common.files.mission_file import mission_to_dict
 from common.mission.model import Mission
+from common.search.survival import ConstraintRule
 from common.search.plan_archive import ArchiveKind
 from common.search.strategies import StrategyMix
 from common.bus.wire import (
@@ -127,7 +128,8 @@ class Coordinator:
         adapter = MixAdapter(options.seed, settings.adapt_every) if settings.mixes is MixMode.ADAPTIVE else None
         self.state = RunState(options.rule, options.seed, options.mix, time.monotonic(), spec, sync, adapter,
                               report_interval=settings.report_interval,
-                              archive_max_plans=settings.archive_max_plans)
+                              archive_max_plans=settings.archive_max_plans,
+                              constraints=ConstraintRule(settings.constraints))
         self._sync_degraded_seen = False
         self.ready = threading.Event()
         self._mission_dict = mission_to_dict(mission)

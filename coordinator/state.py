@@ -34,6 +34,7 @@ from common.mission.encoding import PlanBatch
 from common.reports.outputs import RunningHypervolume, history_document
 from common.search.bounds import field_problems
 from common.search.pareto import merge_fronts, plan_keys
+from common.search.survival import ConstraintRule
 from common.search.plan_archive import ArchiveKind, ArchiveLog, ArchiveSpec, PlanArchive, Widening
 from common.search.stall import StallRule
 from common.search.strategies import StrategyMix
@@ -223,8 +224,11 @@ class RunState:
     def __init__(self, rule: StopRule, run_seed: int, mix: StrategyMix | None, began_at: float,
                  archive: ArchiveSpec | None = None, sync: EpochSync | None = None,
                  adapter: MixAdapter | None = None, report_interval: int = 1,
-                 archive_max_plans: int = 0) -> None:
+                 archive_max_plans: int = 0, constraints: ConstraintRule = ConstraintRule.COUNT) -> None:
         self.rule = rule
+        #: How invalid plans rank (RunSettings.constraints): the global front of a run without a
+        #: valid plan holds the least-violating plans by this rule, as each island's does.
+        self.constraints = ConstraintRule(constraints)
         #: Generations between an island's report ticks (RunSettings.report_interval).
         self.report_interval = report_interval
         self.archive_spec = archive or ArchiveSpec.full()
@@ -530,6 +534,8 @@ class RunState:
         if self.front_is_valid:
             candidates = candidates.take(np.flatnonzero(candidates.violations == 0))
             return candidates.take(np.flatnonzero(self._archive.would_enter(candidates)))
+        if self.constraints is ConstraintRule.CV:
+            return candidates.take(np.flatnonzero(candidates.cv <= current.cv.min()))
         return candidates.take(np.flatnonzero(candidates.violations <= current.violations.min()))
 
     def merge(self, batch: PlanBatch, contributor: tuple[int, StrategyMix] | None = None, step: int | None = None) -> bool:
@@ -554,7 +560,7 @@ class RunState:
         elif self.front_is_valid and bool((batch.violations == 0).all()):
             return self._merge_valid(batch)
         base = self.front if self.front is not None else batch.take(slice(0, 0))
-        merged = merge_fronts(base, batch, one_per_objective_vector=True)
+        merged = merge_fronts(base, batch, one_per_objective_vector=True, rule=self.constraints)
         keys = _key_set(merged)
         changed = keys != self._front_keys
         self.front, self._front_keys = merged, keys

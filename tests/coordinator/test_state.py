@@ -322,3 +322,26 @@ def test_the_full_global_front_is_the_paper_s_incremental_set() -> None:
                                                                   for i in np.flatnonzero(enter)]
         np.testing.assert_array_equal(state.front.objectives, objectives)  # type: ignore[union-attr]
         assert [bytes(k) for k in plan_keys(state.front.genomes)] == keys  # type: ignore[union-attr]
+
+
+@pytest.mark.parametrize("constraints", ["count", "cv"])
+def test_a_global_front_without_valid_plans_follows_the_runs_ranking(constraints: str) -> None:
+    """No valid plan yet: under count the global front keeps the plans with the fewest
+    violations, under cv those with the least cv (as each island's engine does), whichever
+    island sent them first; `entering` predicts the same."""
+    from common.search.survival import ConstraintRule
+
+    plans = random_plans(2, DIMS, seed=5)
+    few_but_far = PlanBatch(plans.genomes.take(np.array([0])), plans.objectives[:1], np.array([1], np.int32),
+                            np.array([9.0]))
+    many_but_near = PlanBatch(plans.genomes.take(np.array([1])), plans.objectives[1:], np.array([3], np.int32),
+                              np.array([0.5]))
+    rule = ConstraintRule(constraints)
+    state = RunState(StopRule(expected_islands=2, grace_s=100.0), 1, None, began_at=0.0, constraints=rule)
+    state.merge(few_but_far)
+    assert len(state.entering(many_but_near)) == (1 if rule is ConstraintRule.CV else 0)
+    state.merge(many_but_near)
+    assert state.front is not None and len(state.front) == 1
+    expected = many_but_near if rule is ConstraintRule.CV else few_but_far
+    assert state.front.violations.tolist() == expected.violations.tolist()
+    assert state.front.cv.tolist() == expected.cv.tolist()
