@@ -517,62 +517,9 @@ def _state(wt_u, wx_u, wy_u, wz_u, wk_u, wtask_u, ptr, tau):
 
 
 @njit
-def _below_terrain(tb, x, y, z):
-    if z >= tb.terrain_max_ft:
-        return False
-    return z < grid_elevation_ft(tb.terrain_grid_ft, tb.terrain_x0, tb.terrain_y0, tb.terrain_dx,
-                                 tb.terrain_dy, x, y) - 1e-6
-
-
-@njit
-def _uav_sample_checks(tb, g, wt_u, wx_u, wy_u, wz_u, wk_u, wtask_u, wg_u, n_wp, k0, k1, dt):
-    """(GCS range broken, ground broken) over the airborne samples k0..k1 of one UAV.
-
-    Works segment by segment: the distance to the GCS along a straight segment is convex, so
-    its largest value over the segment's samples is at the first or the last of them; a
-    horizontally still segment needs one terrain look-up; a segment that the tables proved
-    clear of the terrain (`leg_clear`, `task_clear`) or that lies above the highest terrain
-    needs none.
-    """
-    range_broken = False
-    ground_broken = False
-    gx = tb.gcs_x[g]
-    gy = tb.gcs_y[g]
-    reach = tb.gcs_range_nm[g]
-    for i in range(n_wp - 1):
-        if range_broken and ground_broken:
-            break
-        t0 = wt_u[i]
-        t1 = wt_u[i + 1]
-        if t1 <= t0:
-            continue
-        ka = max(k0, int(math.ceil(t0 / dt)))
-        if i == n_wp - 2:
-            kb = min(k1, int(math.floor(t1 / dt)))
-        else:
-            kb = min(k1, int(math.ceil(t1 / dt)) - 1)
-        if ka > kb:
-            continue
-        if not range_broken:
-            for k in (ka, kb):
-                x, y, z, _, _ = _state(wt_u, wx_u, wy_u, wz_u, wk_u, wtask_u, i, k * dt)
-                if math.hypot(x - gx, y - gy) > reach:
-                    range_broken = True
-        if not ground_broken and wg_u[i] and min(wz_u[i], wz_u[i + 1]) < tb.terrain_max_ft:
-            still = wx_u[i] == wx_u[i + 1] and wy_u[i] == wy_u[i + 1] and wz_u[i] == wz_u[i + 1]
-            last = ka if still else kb
-            for k in range(ka, last + 1):
-                x, y, z, _, _ = _state(wt_u, wx_u, wy_u, wz_u, wk_u, wtask_u, i, k * dt)
-                if _below_terrain(tb, x, y, z):
-                    ground_broken = True
-                    break
-    return range_broken, ground_broken
-
-
-@njit
 def _sample_span(wt_u, n_wp, i, k0, k1, dt):
-    """The samples ka..kb that segment i of a trajectory owns (as `_uav_sample_checks` reads them)."""
-    # int(): the same integer types as `_uav_sample_checks` under numba
+    """The samples ka..kb that segment i of a trajectory owns (none when ka > kb)."""
+    # int(): integer types fixed under numba
     ka = max(k0, int(math.ceil(wt_u[i] / dt)))  # noqa: RUF046
     if i == n_wp - 2:
         kb = min(k1, int(math.floor(wt_u[i + 1] / dt)))  # noqa: RUF046
@@ -582,56 +529,66 @@ def _sample_span(wt_u, n_wp, i, k0, k1, dt):
 
 
 @njit
-def _gcs_range_worst(tb, g, wt_u, wx_u, wy_u, wz_u, wk_u, wtask_u, n_wp, k0, k1, dt):
-    """(NM beyond the range, distance NM, instant s) at the airborne sample furthest from GCS g
-    (on a straight segment the furthest sample is its first or last)."""
+def _uav_sample_worst(tb, g, wt_u, wx_u, wy_u, wz_u, wk_u, wtask_u, wg_u, n_wp, k0, k1, dt, worst):
+    """GCS range and ground over the airborne samples k0..k1 of one UAV, decided and measured
+    in one walk of its segments: into worst (7,) the GCS range's (broken 0/1, furthest
+    distance NM, its instant s) and the ground's (broken 0/1, ft below the terrain at the
+    deepest sample, terrain ft, altitude ft); returns the deepest sample's instant s.
+
+    The distance to the GCS along a straight segment is convex, so its largest value over the
+    segment's samples is at the first or the last of them; the range is broken when that
+    furthest sample is beyond it. A segment not checked for the ground (`wg_u`), or lying above
+    the highest terrain, needs no terrain look-up; once the ground is broken, neither does one
+    that cannot hold a deeper sample than the deepest so far. A horizontally still segment is
+    read at one sample; when it owns none (ka > kb) that sample, its next segment's, counts
+    for the depth only (as the kernel has always measured it), not for the count.
+    """
     gx = tb.gcs_x[g]
     gy = tb.gcs_y[g]
     far = -1.0
-    at_s = -1.0
-    for i in range(n_wp - 1):
-        if wt_u[i + 1] <= wt_u[i]:
-            continue
-        ka, kb = _sample_span(wt_u, n_wp, i, k0, k1, dt)
-        if ka > kb:
-            continue
-        for k in (ka, kb):
-            x, y, _, _, _ = _state(wt_u, wx_u, wy_u, wz_u, wk_u, wtask_u, i, k * dt)
-            distance = math.hypot(x - gx, y - gy)
-            if distance > far:
-                far = distance
-                at_s = k * dt
-    return max(0.0, far - tb.gcs_range_nm[g]), far, at_s
-
-
-@njit
-def _ground_worst(tb, wt_u, wx_u, wy_u, wz_u, wk_u, wtask_u, wg_u, n_wp, k0, k1, dt):
-    """(ft below the terrain, terrain ft, altitude ft, instant s) at the airborne sample deepest
-    under the terrain, over the samples `_uav_sample_checks` reads."""
+    far_s = -1.0
+    ground_broken = False
     deepest = 0.0
     terrain_at = 0.0
     z_at = 0.0
-    at_s = -1.0
+    deep_s = -1.0
     for i in range(n_wp - 1):
         if wt_u[i + 1] <= wt_u[i]:
             continue
-        # No sample of the segment lies deeper than the highest terrain over its lowest end.
-        if not wg_u[i] or tb.terrain_max_ft - min(wz_u[i], wz_u[i + 1]) <= deepest:
-            continue
         ka, kb = _sample_span(wt_u, n_wp, i, k0, k1, dt)
+        if ka <= kb:
+            for k in (ka, kb):
+                x, y, _, _, _ = _state(wt_u, wx_u, wy_u, wz_u, wk_u, wtask_u, i, k * dt)
+                distance = math.hypot(x - gx, y - gy)
+                if distance > far:
+                    far = distance
+                    far_s = k * dt
+        if not wg_u[i] or tb.terrain_max_ft - min(wz_u[i], wz_u[i + 1]) <= (deepest if ground_broken else 0.0):
+            continue
         still = wx_u[i] == wx_u[i + 1] and wy_u[i] == wy_u[i + 1] and wz_u[i] == wz_u[i + 1]
         last = ka if still else kb
         for k in range(ka, last + 1):
             x, y, z, _, _ = _state(wt_u, wx_u, wy_u, wz_u, wk_u, wtask_u, i, k * dt)
-            if _below_terrain(tb, x, y, z):
-                terrain = grid_elevation_ft(tb.terrain_grid_ft, tb.terrain_x0, tb.terrain_y0, tb.terrain_dx,
-                                            tb.terrain_dy, x, y)
+            if z >= tb.terrain_max_ft:
+                continue
+            terrain = grid_elevation_ft(tb.terrain_grid_ft, tb.terrain_x0, tb.terrain_y0, tb.terrain_dx,
+                                        tb.terrain_dy, x, y)
+            if z < terrain - 1e-6:
+                if ka <= kb:
+                    ground_broken = True
                 if terrain - z > deepest:
                     deepest = terrain - z
                     terrain_at = terrain
                     z_at = z
-                    at_s = k * dt
-    return deepest, terrain_at, z_at, at_s
+                    deep_s = k * dt
+    worst[0] = 1.0 if far > tb.gcs_range_nm[g] else 0.0
+    worst[1] = far
+    worst[2] = far_s
+    worst[3] = 1.0 if ground_broken else 0.0
+    worst[4] = deepest
+    worst[5] = terrain_at
+    worst[6] = z_at
+    return deep_s
 
 
 @njit
@@ -673,115 +630,18 @@ def _chunk_boxes(wt_u, wx_u, wy_u, n_wp, boxes):
 
 
 @njit
-def _pair_too_close(threshold_nm, dt, k_start, k_end, boxes_i, n_ci, boxes_j, n_cj,
-                    wt_i, wx_i, wy_i, wz_i, wk_i, wtask_i, n_i, wt_j, wx_j, wy_j, wz_j, wk_j, wtask_j, n_j):
-    """Whether two UAVs come closer than `threshold_nm` (3-D) at a common airborne sample in
-    k_start..k_end, except when both perform, or both wait after, the same task.
-
-    Chunks of a few segments whose bounding boxes lie further apart than the threshold over
-    overlapping times are skipped whole; the rest go to `_windows_too_close`.
-    """
-    t_lo = k_start * dt
-    t_hi = k_end * dt
-    ci = 0
-    cj = 0
-    while ci < n_ci and cj < n_cj:
-        s0 = max(max(boxes_i[ci, 4], boxes_j[cj, 4]), t_lo)
-        s1 = min(min(boxes_i[ci, 5], boxes_j[cj, 5]), t_hi)
-        if s0 > t_hi:
-            return False
-        apart = (boxes_i[ci, 0] - boxes_j[cj, 1] >= threshold_nm or boxes_j[cj, 0] - boxes_i[ci, 1] >= threshold_nm
-                 or boxes_i[ci, 2] - boxes_j[cj, 3] >= threshold_nm or boxes_j[cj, 2] - boxes_i[ci, 3] >= threshold_nm)
-        if s0 <= s1 and not apart:
-            a = _locate(wt_i, n_i, ci * CHUNK_SEGMENTS, s0)
-            b = _locate(wt_j, n_j, cj * CHUNK_SEGMENTS, s0)
-            if _windows_too_close(threshold_nm, dt, s0, s1, a, b, wt_i, wx_i, wy_i, wz_i, wk_i, wtask_i, n_i,
-                                  wt_j, wx_j, wy_j, wz_j, wk_j, wtask_j, n_j):
-                return True
-        if boxes_i[ci, 5] <= boxes_j[cj, 5]:
-            ci += 1
-        else:
-            cj += 1
-    return False
-
-
-@njit
-def _windows_too_close(threshold_nm, dt, t_lo, t_hi, a, b, wt_i, wx_i, wy_i, wz_i, wk_i, wtask_i, n_i,
-                       wt_j, wx_j, wy_j, wz_j, wk_j, wtask_j, n_j):
-    """The check of `_pair_too_close` over the instants t_lo..t_hi, from segments a and b.
-
-    The two trajectories are walked segment against segment: on a time window where both move
-    along straight segments their offset moves along a straight line, so its smallest length
-    over the window's samples is found exactly; only windows where that length is under the
-    threshold have their samples checked one by one.
-    """
-    p_i = a
-    p_j = b
-    while True:
-        s0 = max(max(wt_i[a], wt_j[b]), t_lo)
-        s1 = min(min(wt_i[a + 1], wt_j[b + 1]), t_hi)
-        if s0 > t_hi:
-            return False
-        ka = int(math.ceil(s0 / dt))
-        kb = int(math.floor(s1 / dt))
-        if ka <= kb:
-            # Both doing the same task (or waiting after it) all along: exempt, but for an
-            # instant at a segment's very start, which may still belong to the previous one.
-            exempt = wk_i[a] != FLYING and wk_i[a] == wk_j[b] and wtask_i[a] == wtask_j[b]
-            if exempt:
-                if ka * dt != wt_i[a] and ka * dt != wt_j[b]:
-                    ka = kb + 1
-                else:
-                    kb = ka
-        if ka <= kb:
-            # The 3-D offset moves along a straight line over the window: its smallest length
-            # over the window's samples lies on that line between the first and last sample.
-            xa_i, ya_i, za_i = _position(wt_i, wx_i, wy_i, wz_i, a, ka * dt)
-            xa_j, ya_j, za_j = _position(wt_j, wx_j, wy_j, wz_j, b, ka * dt)
-            xb_i, yb_i, zb_i = _position(wt_i, wx_i, wy_i, wz_i, a, kb * dt)
-            xb_j, yb_j, zb_j = _position(wt_j, wx_j, wy_j, wz_j, b, kb * dt)
-            r0x, r0y, r0z = xa_i - xa_j, ya_i - ya_j, (za_i - za_j) / FEET_PER_NM
-            dx, dy = (xb_i - xb_j) - r0x, (yb_i - yb_j) - r0y
-            dz = (zb_i - zb_j) / FEET_PER_NM - r0z
-            length2 = dx * dx + dy * dy + dz * dz
-            f = 0.0
-            if length2 > 0.0:
-                f = min(1.0, max(0.0, -(r0x * dx + r0y * dy + r0z * dz) / length2))
-            gx, gy, gz = r0x + f * dx, r0y + f * dy, r0z + f * dz
-            if math.sqrt(gx * gx + gy * gy + gz * gz) < threshold_nm:
-                for k in range(ka, kb + 1):
-                    tau = k * dt
-                    p_i = _locate(wt_i, n_i, p_i, tau)
-                    p_j = _locate(wt_j, n_j, p_j, tau)
-                    xi, yi, zi, kind_i, task_i = _state(wt_i, wx_i, wy_i, wz_i, wk_i, wtask_i, p_i, tau)
-                    xj, yj, zj, kind_j, task_j = _state(wt_j, wx_j, wy_j, wz_j, wk_j, wtask_j, p_j, tau)
-                    dh = math.hypot(xi - xj, yi - yj)
-                    vz = (zi - zj) / FEET_PER_NM
-                    if math.sqrt(dh * dh + vz * vz) < threshold_nm:
-                        if not (kind_i != FLYING and kind_i == kind_j and task_i == task_j):
-                            return True
-        last_i = a >= n_i - 2
-        last_j = b >= n_j - 2
-        if last_i and last_j:
-            return False
-        if last_j or (not last_i and wt_i[a + 1] <= wt_j[b + 1]):
-            a += 1
-        else:
-            b += 1
-
-
-@njit
-def _pair_closest(threshold_nm, dt, k_start, k_end, boxes_i, n_ci, boxes_j, n_cj,
+def _pair_closest(closest, dt, k_start, k_end, boxes_i, n_ci, boxes_j, n_cj,
                   wt_i, wx_i, wy_i, wz_i, wk_i, wtask_i, n_i, wt_j, wx_j, wy_j, wz_j, wk_j, wtask_j, n_j):
-    """(3-D distance NM, instant s) of two UAVs at their closest common airborne sample in
-    k_start..k_end under `threshold_nm`, the exempt samples of `_pair_too_close` left out
-    ((threshold_nm, -1) if none is under it).
+    """Into closest (2,), set by the caller to (threshold NM, -1): the 3-D distance NM and
+    instant s of two UAVs at their closest common airborne sample in k_start..k_end under the
+    threshold (unchanged if none is under it), leaving out the samples at which both perform,
+    or both wait after, the same task.
 
-    The walk of `_pair_too_close` with a threshold that shrinks to the closest sample found so
-    far: chunks and windows that cannot hold a closer sample are skipped, so the result is the
-    smallest distance over every sample, each computed as `_windows_too_close` computes it.
+    Chunks of a few segments whose bounding boxes lie further apart than the closest distance
+    so far over overlapping times are skipped whole; the rest go to `_windows_closest`. The
+    threshold shrinks to the closest sample found so far, so the result is the smallest
+    distance over every sample, and the pair breaks the separation exactly when one is found.
     """
-    closest = np.array([threshold_nm, -1.0])
     t_lo = k_start * dt
     t_hi = k_end * dt
     ci = 0
@@ -803,14 +663,18 @@ def _pair_closest(threshold_nm, dt, k_start, k_end, boxes_i, n_ci, boxes_j, n_cj
             ci += 1
         else:
             cj += 1
-    return closest[0], closest[1]
 
 
 @njit
 def _windows_closest(closest, dt, t_lo, t_hi, a, b, wt_i, wx_i, wy_i, wz_i, wk_i, wtask_i, n_i,
                      wt_j, wx_j, wy_j, wz_j, wk_j, wtask_j, n_j):
-    """`_windows_too_close` that lowers closest[0] (NM) to every closer sample it meets, with
-    closest[1] its instant s, instead of stopping at the first one under the threshold."""
+    """`_pair_closest` over the instants t_lo..t_hi, from segments a and b: lowers closest[0]
+    (NM) to every closer sample it meets, with closest[1] its instant s.
+
+    The two trajectories are walked segment against segment: on a time window where both move
+    along straight segments their offset moves along a straight line, so its smallest length
+    over the window's samples is found exactly; only windows where that length is under
+    closest[0] have their samples checked one by one."""
     p_i = a
     p_j = b
     while True:
@@ -821,6 +685,8 @@ def _windows_closest(closest, dt, t_lo, t_hi, a, b, wt_i, wx_i, wy_i, wz_i, wk_i
         ka = int(math.ceil(s0 / dt))  # noqa: RUF046
         kb = int(math.floor(s1 / dt))  # noqa: RUF046
         if ka <= kb:
+            # Both doing the same task (or waiting after it) all along: exempt, but for an
+            # instant at a segment's very start, which may still belong to the previous one.
             exempt = wk_i[a] != FLYING and wk_i[a] == wk_j[b] and wtask_i[a] == wtask_j[b]
             if exempt:
                 if ka * dt != wt_i[a] and ka * dt != wt_j[b]:
@@ -869,8 +735,8 @@ def _sampled_checks(tb, gcs, seq_len, n_wp, wt, wx, wy, wz, wk, wtask, wg, takeo
                     objectives, risk_factors):
     """GCS range, ground and separation on the airborne samples; the risk of valid plans.
 
-    The checks stop at a UAV's (a pair's) first offending sample; only then is the worst
-    sample looked for, for the amount, so valid plans cost what they did."""
+    Each UAV (pair) is walked once: the walk that finds the worst sample, for the amount,
+    also decides the count, and skips what cannot hold a worse sample than the worst so far."""
     n_u = tb.n_uavs
     dt = tb.sample_s
     k_first = np.zeros(n_u, np.int64)
@@ -878,6 +744,8 @@ def _sampled_checks(tb, gcs, seq_len, n_wp, wt, wx, wy, wz, wk, wtask, wg, takeo
     v_max = np.zeros(n_u)
     boxes = np.empty((n_u, wt.shape[1] // CHUNK_SEGMENTS + 1, 6))
     n_chunks = np.zeros(n_u, np.int64)
+    worst = np.empty(7)
+    closest = np.empty(2)
     for u in range(n_u):
         if seq_len[u] == 0:
             continue
@@ -890,36 +758,37 @@ def _sampled_checks(tb, gcs, seq_len, n_wp, wt, wx, wy, wz, wk, wtask, wg, takeo
                 if speed > v_max[u]:
                     v_max[u] = speed
         k_first[u], k_last[u] = _airborne_samples(takeoff[u], landing[u], dt)
-        range_broken, ground_broken = _uav_sample_checks(
-            tb, gcs[u], wt[u], wx[u], wy[u], wz[u], wk[u], wtask[u], wg[u], nw, k_first[u], k_last[u], dt)
-        if range_broken:
+        deep_s = _uav_sample_worst(tb, gcs[u], wt[u], wx[u], wy[u], wz[u], wk[u], wtask[u], wg[u], nw,
+                                   k_first[u], k_last[u], dt, worst)
+        if worst[0] > 0.0:
             violations[GCS_RANGE] += 1
-            beyond, far, at_s = _gcs_range_worst(tb, gcs[u], wt[u], wx[u], wy[u], wz[u], wk[u], wtask[u], nw,
-                                                 k_first[u], k_last[u], dt)
+            beyond = max(0.0, worst[1] - tb.gcs_range_nm[gcs[u]])
             amounts[GCS_RANGE] += beyond
-            _log(log, n_log, GCS_RANGE, -1, -1, -1, u, -1, gcs[u], tb.gcs_range_nm[gcs[u]], far, beyond, at_s)
-        if ground_broken:
+            _log(log, n_log, GCS_RANGE, -1, -1, -1, u, -1, gcs[u], tb.gcs_range_nm[gcs[u]], worst[1], beyond,
+                 worst[2])
+        if worst[3] > 0.0:
             violations[GROUND] += 1
-            below, terrain, z, at_s = _ground_worst(tb, wt[u], wx[u], wy[u], wz[u], wk[u], wtask[u], wg[u], nw,
-                                                    k_first[u], k_last[u], dt)
-            amounts[GROUND] += below
-            _log(log, n_log, GROUND, -1, -1, -1, u, -1, -1, terrain, z, below, at_s)
+            amounts[GROUND] += worst[4]
+            _log(log, n_log, GROUND, -1, -1, -1, u, -1, -1, worst[5], worst[6], worst[4], deep_s)
     for i in range(n_u):
         for j in range(i + 1, n_u):
             k_start = max(k_first[i], k_first[j])
             k_end = min(k_last[i], k_last[j])
             if seq_len[i] == 0 or seq_len[j] == 0 or k_start > k_end:
                 continue
-            if _pair_too_close(tb.min_separation_nm, dt, k_start, k_end, boxes[i], n_chunks[i], boxes[j], n_chunks[j],
-                               wt[i], wx[i], wy[i], wz[i], wk[i], wtask[i], n_wp[i],
-                               wt[j], wx[j], wy[j], wz[j], wk[j], wtask[j], n_wp[j]):
+            # One walk decides and measures: a first-breach check and then this walk for the
+            # amount made random plans of dataset 16 0.85-0.9x as fast.
+            closest[0] = tb.min_separation_nm
+            closest[1] = -1.0
+            _pair_closest(closest, dt, k_start, k_end, boxes[i], n_chunks[i], boxes[j], n_chunks[j],
+                          wt[i], wx[i], wy[i], wz[i], wk[i], wtask[i], n_wp[i],
+                          wt[j], wx[j], wy[j], wz[j], wk[j], wtask[j], n_wp[j])
+            if closest[0] < tb.min_separation_nm:
                 violations[SEPARATION] += 1
-                closest, at_s = _pair_closest(tb.min_separation_nm, dt, k_start, k_end, boxes[i], n_chunks[i], boxes[j],
-                                              n_chunks[j], wt[i], wx[i], wy[i], wz[i], wk[i], wtask[i], n_wp[i],
-                                              wt[j], wx[j], wy[j], wz[j], wk[j], wtask[j], n_wp[j])
-                short = max(0.0, tb.min_separation_nm - closest)
+                short = max(0.0, tb.min_separation_nm - closest[0])
                 amounts[SEPARATION] += short
-                _log(log, n_log, SEPARATION, -1, -1, -1, i, j, -1, tb.min_separation_nm, closest, short, at_s)
+                _log(log, n_log, SEPARATION, -1, -1, -1, i, j, -1, tb.min_separation_nm, closest[0], short,
+                     closest[1])
 
     for f in range(4):
         risk_factors[f] = np.nan
@@ -1020,7 +889,7 @@ def _risk(tb, gcs, seq_len, n_wp, wt, wx, wy, wz, wk, wtask, k_first, k_last, v_
 @njit
 def _mark_close(threshold_nm, dt, i, j, k_first, k_last, v_max, px, py, pz, kind, task, close):
     """Flag in `close` every common airborne sample at which UAVs i and j are closer than
-    `threshold_nm` (3-D), with the exemption and the exact skips of `_pair_too_close`."""
+    `threshold_nm` (3-D), with the exemption of `_pair_closest`."""
     step = (v_max[i] + v_max[j]) * dt / 3600.0 + 1e-9
     k = max(k_first[i], k_first[j])
     k_end = min(k_last[i], k_last[j], px.shape[1] - 1)
