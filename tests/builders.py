@@ -88,6 +88,19 @@ def build(data: dict[str, object]) -> Mission:
     return mission_from_dict(data, "<test>")
 
 
+def walled_in_mission() -> Mission:
+    """The default task inside four thin no-fly zones (0.1 NM margin): no route reaches it, so
+    each of its two legs (from and to the base) breaks `path`."""
+    walls = [
+        [[-3.1, 40.4], [-2.9, 40.4], [-2.9, 40.42], [-3.1, 40.42], [-3.1, 40.4]],
+        [[-3.1, 40.58], [-2.9, 40.58], [-2.9, 40.6], [-3.1, 40.6], [-3.1, 40.58]],
+        [[-3.1, 40.4], [-3.08, 40.4], [-3.08, 40.6], [-3.1, 40.6], [-3.1, 40.4]],
+        [[-2.92, 40.4], [-2.9, 40.4], [-2.9, 40.6], [-2.92, 40.6], [-2.92, 40.4]],
+    ]
+    zones = [{"id": f"w{i}", "polygon": {"type": "Polygon", "coordinates": [ring]}} for i, ring in enumerate(walls)]
+    return build(mission_dict(no_fly_zones=zones, settings={"nfz_margin_nm": 0.1}))
+
+
 def plan(mission: Mission, tasks: dict[str, tuple[list[str], list[str], list[str]]], order: list[str],
          gcs: dict[str, str] | None = None, returns: dict[str, str] | None = None) -> Genomes:
     """A one-plan batch from task -> (uavs, profiles, sensors), the order and per-UAV genes."""

@@ -10,6 +10,7 @@ from common.fitness.evaluator import FAMILIES, Fitness
 from common.geometry.projection import LocalProjection
 
 from builders import (
+    walled_in_mission,
     CLIMB, DESCENT, EOIR, MAX_SPEED, MIN_CONSUMPTION, ONE_DEGREE_NM, build, mission_dict, plan, report,
     station, task, uav,
 )
@@ -276,14 +277,7 @@ def test_route_around_a_no_fly_zone():
 
 def test_enclosed_task_has_no_route():
     """A task walled in by no-fly zones cannot be reached: a path violation for each leg."""
-    walls = [
-        [[-3.1, 40.4], [-2.9, 40.4], [-2.9, 40.42], [-3.1, 40.42], [-3.1, 40.4]],
-        [[-3.1, 40.58], [-2.9, 40.58], [-2.9, 40.6], [-3.1, 40.6], [-3.1, 40.58]],
-        [[-3.1, 40.4], [-3.08, 40.4], [-3.08, 40.6], [-3.1, 40.6], [-3.1, 40.4]],
-        [[-2.92, 40.4], [-2.9, 40.4], [-2.9, 40.6], [-2.92, 40.6], [-2.92, 40.4]],
-    ]
-    zones = [{"id": f"w{i}", "polygon": {"type": "Polygon", "coordinates": [ring]}} for i, ring in enumerate(walls)]
-    mission = build(mission_dict(no_fly_zones=zones, settings={"nfz_margin_nm": 0.1}))
+    mission = walled_in_mission()
     out = report(mission, single(mission))
     assert out["violations"]["by_family"]["path"] == 2
 

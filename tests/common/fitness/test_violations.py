@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from builders import (
+    walled_in_mission,
     ONE_DEGREE_NM,
     build,
     mission_dict,
@@ -158,14 +159,7 @@ def test_vehicle_and_capacity_name_their_tasks_and_station():
 
 def test_walled_in_task_has_one_path_instance_per_leg():
     """A task walled in by no-fly zones: its two legs each an instance, from and to the base."""
-    walls = [
-        [[-3.1, 40.4], [-2.9, 40.4], [-2.9, 40.42], [-3.1, 40.42], [-3.1, 40.4]],
-        [[-3.1, 40.58], [-2.9, 40.58], [-2.9, 40.6], [-3.1, 40.6], [-3.1, 40.58]],
-        [[-3.1, 40.4], [-3.08, 40.4], [-3.08, 40.6], [-3.1, 40.6], [-3.1, 40.4]],
-        [[-2.92, 40.4], [-2.9, 40.4], [-2.9, 40.6], [-2.92, 40.6], [-2.92, 40.4]],
-    ]
-    zones = [{"id": f"w{i}", "polygon": {"type": "Polygon", "coordinates": [ring]}} for i, ring in enumerate(walls)]
-    mission = build(mission_dict(no_fly_zones=zones, settings={"nfz_margin_nm": 0.1}))
+    mission = walled_in_mission()
     out = report(mission, _single(mission))
     legs = _instances(out, "path")
     assert [leg["message"] for leg in legs] == ["u1's leg from its base to t1 crosses a no-fly zone",
