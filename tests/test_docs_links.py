@@ -1,5 +1,6 @@
 """No docstring, comment or document of the repository cites a `.md` file that is not in it: a
-clone is self-contained (it once cited ZENOH.md and CONVENTIONS.md, which lived outside).
+clone is self-contained (it once cited the shared Zenoh and conventions notes, which lived
+outside it; docs/ZENOH.md and CONTRIBUTING.md hold what the code relies on from them).
 
 A citation resolves when the path exists relative to the citing file or to the repository root;
 a bare name (`MODEL.md`) or a placeholder folder (`DIR/tables.md`) when a file of that name is
@@ -31,9 +32,8 @@ def _text_files(root: Path) -> list[Path]:
 
 
 def unresolved_citations(root: Path = ROOT) -> list[str]:
-    """'path:line cites NAME.md' for every citation that names no file of the repository."""
-    # This file's own synthetic trees (below) name files that exist only in a tmp dir.
-    files = [p for p in _text_files(root) if p != Path(__file__).resolve()]
+    """'path:line cites <file>' for every `.md` citation that names no file of the repository."""
+    files = _text_files(root)
     names = {p.name for p in root.rglob("*.md") if not (set(p.relative_to(root).parts) & SKIPPED_DIRS)}
     missing = []
     for path in files:
@@ -58,13 +58,18 @@ def test_the_docs_the_code_relies_on_are_here() -> None:
         assert (ROOT / name).is_file(), name
 
 
+# The synthetic trees below name files that exist only in a tmp dir: their names are spelled
+# through MD, so that this file cites nothing itself and is checked like every other.
+MD = ".md"
+
+
 @pytest.mark.parametrize(("files", "expected"), [
-    ({"island/worker.py": "# Subscribers first (ZENOH.md).\n"}, ["island/worker.py:1 cites ZENOH.md"]),
-    ({"common/arrays.py": '"""Read-only (CONVENTIONS.md)."""\n'}, ["common/arrays.py:1 cites CONVENTIONS.md"]),
-    ({"README.md": "See [the guide](docs/GUIDE.md).\n", "GUIDE.md": "x"}, ["README.md:1 cites docs/GUIDE.md"]),
-    ({"docs/A.md": "[b](B.md) and [c](../C.md)\n", "docs/B.md": "", "C.md": ""}, []),
-    ({"wrnsga/x.py": "# writes DIR/tables.md, see docs/MODEL.md\n", "results/tables.md": "", "docs/MODEL.md": ""}, []),
-    ({"wrnsga/x.py": "# https://example.org/guide/NOWHERE.md is a link, not ours\n"}, []),
+    ({"island/worker.py": f"# Subscribers first (ZENOH{MD}).\n"}, [f"island/worker.py:1 cites ZENOH{MD}"]),
+    ({"common/arrays.py": f'"""Read-only (CONVENTIONS{MD})."""\n'}, [f"common/arrays.py:1 cites CONVENTIONS{MD}"]),
+    ({"README.md": f"See [the guide](docs/GUIDE{MD}).\n", f"GUIDE{MD}": "x"}, [f"README.md:1 cites docs/GUIDE{MD}"]),
+    ({f"docs/A{MD}": f"[b](B{MD}) and [c](../C{MD})\n", f"docs/B{MD}": "", f"C{MD}": ""}, []),
+    ({"wrnsga/x.py": "# writes DIR/tables.md, see docs/MODEL.md\n", f"results/tables{MD}": "", "docs/MODEL.md": ""}, []),
+    ({"wrnsga/x.py": f"# https://example.org/guide/NOWHERE{MD} is a link, not ours\n"}, []),
 ])
 def test_the_check_finds_what_is_missing(tmp_path: Path, files: dict[str, str], expected: list[str]) -> None:
     """Synthetic trees: a citation of a file outside is found at its line; relative, root,
