@@ -33,6 +33,12 @@ def random_plans(n: int, dims: Dims = DIMS, seed: int = 0) -> PlanBatch:
     return PlanBatch(genomes, objectives, violations, cv)
 
 
+
+def valid_plans(n: int, seed: int = 0, dims: Dims = DIMS) -> PlanBatch:
+    """`random_plans`' genomes and objectives, every plan valid (no violation, cv 0)."""
+    plans = random_plans(n, dims, seed)
+    return PlanBatch(plans.genomes, plans.objectives, np.zeros(n, np.int32))
+
 def assert_same_plans(a: PlanBatch, b: PlanBatch) -> None:
     for name, array in a.genomes.as_arrays().items():
         other = b.genomes.as_arrays()[name]

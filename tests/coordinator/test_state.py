@@ -6,7 +6,7 @@ import logging
 import msgpack
 import numpy as np
 import pytest
-from samples import DIMS, random_plans
+from samples import DIMS, random_plans, valid_plans
 
 from common.mission.encoding import PlanBatch
 from common.search.pareto import front_of
@@ -22,11 +22,6 @@ def report(island: str, seq: int, status: IslandStatus = IslandStatus.RUNNING, f
            dropped: dict[str, int] | None = None) -> FrontMessage:
     progress = IslandProgress(generation=seq, evaluations=10 * seq, dropped=dropped or {})
     return FrontMessage("r", island, seq, status, StrategyMix.paper_best(), progress, front)
-
-
-def valid_plans(n: int, seed: int) -> PlanBatch:
-    plans = random_plans(n, DIMS, seed)
-    return PlanBatch(plans.genomes, plans.objectives, np.zeros(n, np.int32))
 
 
 def test_mixes_are_distinct_in_the_fixed_order_and_rejoin_keeps_the_slot() -> None:

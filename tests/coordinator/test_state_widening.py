@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-from samples import DIMS, random_plans
+from samples import DIMS, valid_plans
 
-from common.mission.encoding import PlanBatch
 from common.search.plan_archive import ArchiveKind, ArchiveSpec, PlanArchive
 from coordinator.state import RunState, StopRule
 
@@ -13,13 +12,8 @@ NAMES = ("cost", "makespan_s", "risk_pct", "uavs", "fuel_kg", "flight_time_s", "
 SPEC = ArchiveSpec(ArchiveKind.EPSILON, (0.02,) * 7, (0.0,) * 7)
 
 
-def _valid(n: int, seed: int) -> PlanBatch:
-    plans = random_plans(n, DIMS, seed)
-    return PlanBatch(plans.genomes, plans.objectives, np.zeros(n, np.int32))
-
-
 def test_the_global_archive_widens_like_a_plan_archive_and_a_checkpoint_keeps_it() -> None:
-    plans = _valid(300, 11)
+    plans = valid_plans(300, 11)
     state = RunState(StopRule(), 1, None, 0.0, SPEC, archive_max_plans=20)
     alone = PlanArchive(SPEC, 20)
     for part in np.array_split(np.arange(300), 3):
@@ -32,7 +26,7 @@ def test_the_global_archive_widens_like_a_plan_archive_and_a_checkpoint_keeps_it
     restored = RunState(StopRule(), 1, None, 0.0, SPEC, archive_max_plans=20)
     restored.restore(state.snapshot(1.0), DIMS, 1.0)
     assert restored.archive_summary(NAMES) == summary
-    more = _valid(100, 12)
+    more = valid_plans(100, 12)
     state.merge(more)
     restored.merge(more)
     np.testing.assert_array_equal(state.front.objectives, restored.front.objectives)  # type: ignore[union-attr]
@@ -40,5 +34,5 @@ def test_the_global_archive_widens_like_a_plan_archive_and_a_checkpoint_keeps_it
 
 def test_without_a_cap_the_global_archive_never_widens() -> None:
     state = RunState(StopRule(), 1, None, 0.0, SPEC)
-    state.merge(_valid(300, 11))
+    state.merge(valid_plans(300, 11))
     assert state.archive_summary(NAMES)["widenings"] == [] and len(state.front) > 20  # type: ignore[arg-type]

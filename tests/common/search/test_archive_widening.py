@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from samples import DIMS, random_plans
+from samples import valid_plans
 
 from common.mission.encoding import PlanBatch
 from epsilon_oracle import epsilon_nondominated
@@ -19,11 +19,6 @@ NAMES = ("cost", "makespan_s", "risk_pct", "uavs", "fuel_kg", "flight_time_s", "
 FINE = ArchiveSpec(ArchiveKind.EPSILON, (0.02,) * 7, (0.0,) * 7)
 
 
-def _valid(n: int, seed: int) -> PlanBatch:
-    plans = random_plans(n, DIMS, seed)
-    return PlanBatch(plans.genomes, plans.objectives, np.zeros(n, np.int32))
-
-
 def _fill(archive: PlanArchive, plans: PlanBatch, parts: int = 4) -> list[int]:
     widened = []
     for step, part in enumerate(np.array_split(np.arange(len(plans)), parts)):
@@ -35,7 +30,7 @@ def test_the_archive_widens_past_its_cap_and_records_each_widening() -> None:
     """400 random plans in 4 batches, capped at 20: the archive ends with at most 20 plans, each
     widening doubles every resolution, names its step and the sizes before and after, and the
     summary says so."""
-    plans = _valid(400, 3)
+    plans = valid_plans(400, 3)
     uncapped = PlanArchive(FINE)
     _fill(uncapped, plans)
     assert len(uncapped) > 20  # else the test proves nothing
@@ -55,7 +50,7 @@ def test_the_archive_widens_past_its_cap_and_records_each_widening() -> None:
 def test_a_widened_archive_is_the_epsilon_archive_of_its_plans_at_the_wider_boxes() -> None:
     """After the widening the archive holds what the brute-force filter keeps of the plans it
     held, at the final resolutions: one plan per box, no box dominating another."""
-    plans = _valid(300, 8)
+    plans = valid_plans(300, 8)
     archive = PlanArchive(FINE, max_plans=15)
     archive.offer(plans, 0)
     front = archive.front()
@@ -66,7 +61,7 @@ def test_a_widened_archive_is_the_epsilon_archive_of_its_plans_at_the_wider_boxe
 
 
 def test_widening_is_deterministic_and_a_cap_never_reached_changes_nothing() -> None:
-    plans = _valid(300, 5)
+    plans = valid_plans(300, 5)
     first, second = PlanArchive(FINE, max_plans=25), PlanArchive(FINE, max_plans=25)
     _fill(first, plans), _fill(second, plans)
     assert first.widenings == second.widenings
@@ -80,7 +75,7 @@ def test_widening_is_deterministic_and_a_cap_never_reached_changes_nothing() -> 
 def test_restore_keeps_the_widened_resolutions() -> None:
     """A checkpoint's plans and widenings restore an archive that boxes new plans as the
     widened one does."""
-    plans = _valid(300, 6)
+    plans = valid_plans(300, 6)
     archive = PlanArchive(FINE, max_plans=20)
     archive.offer(plans.take(np.arange(200)), 0)
     restored = PlanArchive(FINE, max_plans=20)

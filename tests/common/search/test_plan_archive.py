@@ -5,7 +5,7 @@ from __future__ import annotations
 import msgpack
 import numpy as np
 import pytest
-from samples import DIMS, random_plans
+from samples import valid_plans
 
 from common.mission.encoding import PlanBatch
 from epsilon_oracle import epsilon_nondominated
@@ -23,15 +23,10 @@ NAMES = ("cost", "makespan_s", "risk_pct", "uavs", "fuel_kg", "flight_time_s", "
 COARSE = ArchiveSpec(ArchiveKind.EPSILON, (0.25,) * 7, (0.0,) * 7)
 
 
-def _valid(n: int, seed: int) -> PlanBatch:
-    plans = random_plans(n, DIMS, seed)
-    return PlanBatch(plans.genomes, plans.objectives, np.zeros(n, np.int32))
-
-
 def test_the_epsilon_kind_keeps_the_brute_force_set_with_its_genomes() -> None:
     """Offered in three batches, the epsilon archive holds exactly the plans the brute-force
     sequential epsilon-non-dominated filter picks, each with its own genomes, in box order."""
-    plans = _valid(120, 4)
+    plans = valid_plans(120, 4)
     archive = PlanArchive(COARSE)
     for part in (slice(0, 40), slice(40, 80), slice(80, 120)):
         archive.offer(plans.take(np.arange(120)[part]))
@@ -50,14 +45,14 @@ def test_progress_is_a_new_box_and_a_replacement_is_not() -> None:
     """A plan in a new box is progress; a plan dominating the incumbent of its box replaces it
     (entered 1) without progress; a dominated plan is refused; invalid plans are refused."""
     archive = PlanArchive(COARSE)
-    first = _valid(1, 0)
+    first = valid_plans(1, 0)
     first = PlanBatch(first.genomes, np.full((1, 7), 0.6), first.violations)
     assert archive.offer(first).progress
-    better = PlanBatch(_valid(1, 1).genomes, np.full((1, 7), 0.55), np.zeros(1, np.int32))
+    better = PlanBatch(valid_plans(1, 1).genomes, np.full((1, 7), 0.55), np.zeros(1, np.int32))
     change = archive.offer(better)
     assert change.entered == 1 and not change.progress
     np.testing.assert_array_equal(archive.front().objectives, better.objectives)  # type: ignore[union-attr]
-    worse = PlanBatch(_valid(1, 2).genomes, np.full((1, 7), 0.9), np.zeros(1, np.int32))
+    worse = PlanBatch(valid_plans(1, 2).genomes, np.full((1, 7), 0.9), np.zeros(1, np.int32))
     assert archive.would_enter(worse).tolist() == [False] and archive.offer(worse).entered == 0
     with pytest.raises(ValueError, match="valid"):
         archive.offer(PlanBatch(worse.genomes, worse.objectives, np.ones(1, np.int32)))
@@ -66,7 +61,7 @@ def test_progress_is_a_new_box_and_a_replacement_is_not() -> None:
 def test_the_full_kind_is_the_non_dominated_set_and_would_enter_is_a_dry_run() -> None:
     """The full archive holds the non-dominated plans of all offered; `would_enter` predicts
     `offer` without changing the archive."""
-    plans = _valid(80, 7)
+    plans = valid_plans(80, 7)
     archive = PlanArchive(ArchiveSpec.full())
     archive.offer(plans.take(np.arange(40)))
     rest = plans.take(np.arange(40, 80))
@@ -79,7 +74,7 @@ def test_the_full_kind_is_the_non_dominated_set_and_would_enter_is_a_dry_run() -
 def test_restore_refills_the_same_archive() -> None:
     """An archive refilled from another's front (a checkpoint) has the same plans, in the same
     order, and answers newcomers the same way."""
-    plans = _valid(100, 3)
+    plans = valid_plans(100, 3)
     original = PlanArchive(COARSE)
     original.offer(plans.take(np.arange(60)))
     copy = PlanArchive(COARSE)
@@ -174,7 +169,7 @@ def test_the_full_kind_reports_the_plans_that_entered_and_left() -> None:
     """Each offer to a full archive names the plans it let in and those they pushed out:
     the front before, less those that left, plus those that entered (last, in offer order),
     is the front after; an offer that changes nothing reports neither."""
-    plans = _valid(120, 5)
+    plans = valid_plans(120, 5)
     archive = PlanArchive(ArchiveSpec.full())
     left_total = 0
     for part in range(6):
@@ -199,6 +194,6 @@ def test_the_full_kind_reports_the_plans_that_entered_and_left() -> None:
 def test_full_changes_compare_by_what_they_did() -> None:
     """Two full archives fed the same plans report equal changes (the plans they carry are
     not compared: arrays have no single truth value)."""
-    plans = _valid(40, 9)
+    plans = valid_plans(40, 9)
     a, b = PlanArchive(ArchiveSpec.full()), PlanArchive(ArchiveSpec.full())
     assert a.offer(plans) == b.offer(plans)
