@@ -240,8 +240,7 @@ def _least_violating(result: SolveResult, rule: ConstraintRule) -> str:
     batch = result.batch
     if not len(batch):
         return ""
-    cv = result.fitness.evaluate(batch.genomes).cv
-    keys = (batch.violations, cv) if rule is ConstraintRule.CV else (cv, batch.violations)
+    keys = (batch.violations, batch.cv) if rule is ConstraintRule.CV else (batch.cv, batch.violations)
     best = int(np.lexsort(keys)[0])  # the last key sorts first
     flown = result.fitness.timeline(batch.genomes, best)["violations"]
     assert isinstance(flown, dict)
