@@ -90,7 +90,6 @@ __all__ = [
 ]
 
 SNAPSHOT_FORMAT = "wrnsga-engine/1"
-MAX_CP_SEED_S = 3600.0
 
 
 class EngineOrderError(WrnsgaError):
